@@ -21,9 +21,12 @@ void create_pipeline(Pipeline& p, const DeviceInfo& device) {
     std::vector<float> decode = srgb_decode_table(), thresholds = srgb8_thresholds();
     p.srgb_decode = make_buffer(p, CL_MEM_READ_ONLY, decode.size() * 4, "sRGB decode table", decode.data());
     std::vector<uint8_t> first_codes = srgb8_first_codes(thresholds);
-    p.srgb8_thresholds = make_buffer(p, CL_MEM_READ_ONLY, thresholds.size() * 4, "sRGB table", thresholds.data());
-    p.srgb8_first_code = make_buffer(p, CL_MEM_READ_ONLY, first_codes.size(), "sRGB table", first_codes.data());
-    for (cl::Buffer* placeholder : {&p.texcoords, &p.colors, &p.textures, &p.texels, &p.blend_list, &p.vtx_light})
+    p.srgb8_thresholds =
+        make_buffer(p, CL_MEM_READ_ONLY, thresholds.size() * 4, "sRGB table", thresholds.data());
+    p.srgb8_first_code =
+        make_buffer(p, CL_MEM_READ_ONLY, first_codes.size(), "sRGB table", first_codes.data());
+    for (cl::Buffer* placeholder :
+         {&p.texcoords, &p.colors, &p.textures, &p.texels, &p.blend_list, &p.vtx_light})
         *placeholder = make_buffer(p, CL_MEM_READ_ONLY, 16, "placeholder");
 }
 
@@ -54,6 +57,7 @@ double build_kernels(Pipeline& p, const std::string& options, bool* from_cache) 
         p.pack_visibility = cl::Kernel(p.program, "pack_visibility");
         p.count_coverage = cl::Kernel(p.program, "count_coverage");
         p.shade_pixels = cl::Kernel(p.program, "shade_pixels");
+        p.shade_pixels_srgb8 = cl::Kernel(p.program, "shade_pixels_srgb8");
         p.blend_pixels = cl::Kernel(p.program, "blend_pixels");
         p.sample_texture_points = cl::Kernel(p.program, "sample_texture_points");
         p.encode_srgb8 = cl::Kernel(p.program, "encode_srgb8");
@@ -98,7 +102,8 @@ void allocate_frame_buffers(Pipeline& p, uint32_t vertex_count, uint32_t triangl
         p.vertex_lighting_allocated = false;
     }
     if (vertex_lighting && !p.vertex_lighting_allocated) {
-        p.vtx_light = make_buffer(p, CL_MEM_READ_WRITE, size_t(p.vertex_capacity) * 48, "per-vertex lighting");
+        p.vtx_light =
+            make_buffer(p, CL_MEM_READ_WRITE, size_t(p.vertex_capacity) * 48, "per-vertex lighting");
         p.vertex_lighting_allocated = true;
     }
     if (triangle_count > p.triangle_capacity) {
@@ -150,15 +155,15 @@ cl::Event launch_pixels(Pipeline& p, cl::Kernel& kernel) {
     size_t w = size_t(p.params.width), h = size_t(p.params.height);
     size_t global_x = (w + local_x - 1) / local_x * local_x;
     cl::Event event;
-    p.queue.enqueueNDRangeKernel(kernel, cl::NullRange, cl::NDRange(global_x, h), cl::NDRange(local_x, 1), nullptr,
-                                 &event);
+    p.queue.enqueueNDRangeKernel(kernel, cl::NullRange, cl::NDRange(global_x, h), cl::NDRange(local_x, 1),
+                                 nullptr, &event);
     return event;
 }
 
 cl_uint set_surface_args(Pipeline& p, cl::Kernel& k, cl_uint i) {
-    for (const cl::Buffer* b : {&p.tri_setup, &p.draws, &p.materials, &p.clip_pos, &p.world_pos, &p.world_nrm,
-                                &p.vtx_light, &p.texcoords, &p.colors, &p.textures, &p.texels, &p.srgb_decode,
-                                &p.lights, &p.frame})
+    for (const cl::Buffer* b :
+         {&p.tri_setup, &p.draws, &p.materials, &p.clip_pos, &p.world_pos, &p.world_nrm, &p.vtx_light,
+          &p.texcoords, &p.colors, &p.textures, &p.texels, &p.srgb_decode, &p.lights, &p.frame})
         k.setArg(i++, *b);
     return i;
 }

@@ -4,13 +4,13 @@
 // Tests run single stages through these functions on buffers they fill themselves.
 #pragma once
 
-#include "clraster_types.h"
-#include "opencl_device.h"
-
 #include <cstdint>
 #include <map>
 #include <string>
 #include <vector>
+
+#include "clraster_types.h"
+#include "opencl_device.h"
 
 namespace clr {
 
@@ -29,7 +29,8 @@ struct Pipeline {
     std::map<std::string, cl::Program> programs_by_options;
 
     cl::Kernel vertex_transform, setup_triangles, rasterize_atomic, rasterize_depth32, rasterize_id32,
-        pack_visibility, count_coverage, shade_pixels, blend_pixels, encode_srgb8, sample_texture_points;
+        pack_visibility, count_coverage, shade_pixels, shade_pixels_srgb8, blend_pixels, encode_srgb8,
+        sample_texture_points;
 
     // Scene data (uploaded once per scene); unused ones are 16-byte placeholders.
     cl::Buffer positions, normals, texcoords, colors, indices, draws, materials, textures, texels;
@@ -38,8 +39,8 @@ struct Pipeline {
     // Written once per pipeline: byte -> linear (textures) and linear -> byte (output) tables.
     cl::Buffer srgb_decode, srgb8_thresholds, srgb8_first_code;
     // Stage outputs.
-    cl::Buffer clip_pos, world_pos, world_nrm, vtx_light, tri_setup, visibility, depth32, ids32, coverage, color,
-        rgba8;
+    cl::Buffer clip_pos, world_pos, world_nrm, vtx_light, tri_setup, visibility, depth32, ids32, coverage,
+        color, rgba8;
 
     FrameParams params{};  // the host copy of `frame`
     CoveragePath coverage_path = CoveragePath::Atomic64;
@@ -61,15 +62,16 @@ double build_kernels(Pipeline& p, const std::string& options, bool* from_cache =
 // Allocates (or keeps, when large enough) the per-vertex, per-triangle and per-pixel buffers;
 // vtx_light only for flat and Gouraud shading. Checks each against the device's allocation limit
 // first and throws clr::Error naming it.
-void allocate_frame_buffers(Pipeline& p, uint32_t vertex_count, uint32_t triangle_count, int width, int height,
-                            uint32_t light_count, bool vertex_lighting);
+void allocate_frame_buffers(Pipeline& p, uint32_t vertex_count, uint32_t triangle_count, int width,
+                            int height, uint32_t light_count, bool vertex_lighting);
 
 // Sets the SURFACE_PARAMS block (kernels/surface.cl) as arguments first..first+13 of a kernel;
 // returns the index of the next argument.
 cl_uint set_surface_args(Pipeline& p, cl::Kernel& kernel, cl_uint first = 0);
 
 // A buffer of at least `bytes` (OpenCL forbids empty buffers), checked against the device limit.
-cl::Buffer make_buffer(Pipeline& p, cl_mem_flags flags, size_t bytes, const char* what, const void* host = nullptr);
+cl::Buffer make_buffer(Pipeline& p, cl_mem_flags flags, size_t bytes, const char* what,
+                       const void* host = nullptr);
 
 // Global size rounded up to a work-group size chosen from the device's preferred multiple and
 // the kernel's limit; `per_item_heavy` keeps groups small for kernels whose items do a lot of work.
@@ -83,9 +85,11 @@ cl::Event launch_pixels(Pipeline& p, cl::Kernel& kernel);
 // Stage launchers; each returns the events of the commands it enqueued, in order.
 std::vector<cl::Event> enqueue_vertex_transform(Pipeline& p);
 std::vector<cl::Event> enqueue_setup_triangles(Pipeline& p);
-std::vector<cl::Event> enqueue_coverage(Pipeline& p);  // clear + rasterize into `visibility`
+std::vector<cl::Event> enqueue_coverage(Pipeline& p);        // clear + rasterize into `visibility`
 std::vector<cl::Event> enqueue_coverage_count(Pipeline& p);  // clear + count into `coverage`
-std::vector<cl::Event> enqueue_shade_pixels(Pipeline& p);  // shade, then blend (if any)
+std::vector<cl::Event> enqueue_shade_pixels(Pipeline& p);    // shade into `color`, then blend (if any)
+std::vector<cl::Event> enqueue_shade_pixels_srgb8(
+    Pipeline& p);  // shade and encode into `rgba8` (no blending)
 std::vector<cl::Event> enqueue_encode_srgb8(Pipeline& p);
 
 // thresholds[k]: the smallest float whose exact sRGB encoding rounds to code k (k = 1..255;

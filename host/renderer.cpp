@@ -107,7 +107,8 @@ static SceneFeatures scene_features(const Scene& scene, const RenderSettings& se
             f.textures |= material.emissive_texture >= 0 && !mesh.emissive_texcoords.empty();
             f.textures |= material.metallic_roughness_texture >= 0 && !mesh.roughness_texcoords.empty();
             f.vertex_colors |= !mesh.colors.empty();
-            f.emissive |= material.emissive.x > 0.0f || material.emissive.y > 0.0f || material.emissive.z > 0.0f;
+            f.emissive |=
+                material.emissive.x > 0.0f || material.emissive.y > 0.0f || material.emissive.z > 0.0f;
             f.unlit |= material.unlit;
             f.blend |= material.alpha_mode == AlphaMode::Blend;
         }
@@ -132,8 +133,8 @@ void Renderer::load(const Scene& scene, const RenderSettings& settings) {
 
     // Specialise the program for what this scene needs.
     compile_ms_ = build_kernels(p, program_options(features, settings), &program_from_cache_);
-    p.coverage_path = settings.force_atomic32 || !p.device.int64_atomics ? CoveragePath::Atomic32
-                                                                          : CoveragePath::Atomic64;
+    p.coverage_path =
+        settings.force_atomic32 || !p.device.int64_atomics ? CoveragePath::Atomic32 : CoveragePath::Atomic64;
 
     auto start = Clock::now();
     // Textures: one record per (texture, colour space) a drawn slot samples.
@@ -151,16 +152,19 @@ void Renderer::load(const Scene& scene, const RenderSettings& settings) {
     std::vector<uint32_t> mesh_vertex_offset(scene.meshes.size()), mesh_index_offset(scene.meshes.size());
     std::vector<uint32_t> mesh_material(scene.meshes.size());
     std::vector<MaterialRecord> materials;
-    std::vector<std::pair<std::pair<int, int>, uint32_t>> material_variants;  // (material, slot mask) -> record
+    std::vector<std::pair<std::pair<int, int>, uint32_t>>
+        material_variants;  // (material, slot mask) -> record
     for (size_t m = 0; m < scene.meshes.size(); ++m) {
         const Mesh& mesh = scene.meshes[m];
         mesh_vertex_offset[m] = uint32_t(positions.size() / 3);
         mesh_index_offset[m] = uint32_t(indices.size());
-        const std::vector<glm::vec2>* uv[3] = {
-            scene_lighting || mesh.untransformed_texcoords.empty() ? &mesh.texcoords : &mesh.untransformed_texcoords,
-            &mesh.emissive_texcoords, &mesh.roughness_texcoords};
+        const std::vector<glm::vec2>* uv[3] = {scene_lighting || mesh.untransformed_texcoords.empty()
+                                                   ? &mesh.texcoords
+                                                   : &mesh.untransformed_texcoords,
+                                               &mesh.emissive_texcoords, &mesh.roughness_texcoords};
         for (size_t v = 0; v < mesh.positions.size(); ++v) {
-            positions.insert(positions.end(), {mesh.positions[v].x, mesh.positions[v].y, mesh.positions[v].z});
+            positions.insert(positions.end(),
+                             {mesh.positions[v].x, mesh.positions[v].y, mesh.positions[v].z});
             normals.insert(normals.end(), {mesh.normals[v].x, mesh.normals[v].y, mesh.normals[v].z});
             if (features.vertex_colors) {
                 glm::vec4 c = mesh.colors.empty() ? glm::vec4(1.0f) : mesh.colors[v];
@@ -237,7 +241,8 @@ void Renderer::load(const Scene& scene, const RenderSettings& settings) {
                 lo = glm::min(lo, v);
                 hi = glm::max(hi, v);
             }
-            blend_draws_.push_back({triangle_total, r.triangle_count, glm::vec3(d.world * glm::vec4((lo + hi) * 0.5f, 1.0f))});
+            blend_draws_.push_back(
+                {triangle_total, r.triangle_count, glm::vec3(d.world * glm::vec4((lo + hi) * 0.5f, 1.0f))});
         }
         vertex_total += r.vertex_count;
         triangle_total += r.triangle_count;
@@ -259,16 +264,18 @@ void Renderer::load(const Scene& scene, const RenderSettings& settings) {
             store3(r.radiance, l.color * l.intensity);
             r.cos_inner = std::cos(l.inner_cone);
             r.cos_outer = std::cos(l.outer_cone);
-            store3(r.attenuation, l.type == Light::Type::Directional ? glm::vec3(1.0f, 0.0f, 0.0f)
-                                                                     : settings.attenuation);
+            store3(r.attenuation,
+                   l.type == Light::Type::Directional ? glm::vec3(1.0f, 0.0f, 0.0f) : settings.attenuation);
             scene_lights_.push_back(r);
         }
     }
 
     auto upload = [&](cl::Buffer& buffer, const auto& data, const char* what) {
         using T = typename std::decay_t<decltype(data)>::value_type;
-        if (!data.empty()) buffer = make_buffer(p, CL_MEM_READ_ONLY, data.size() * sizeof(T), what, data.data());
-        else buffer = make_buffer(p, CL_MEM_READ_ONLY, 16, what);
+        if (!data.empty())
+            buffer = make_buffer(p, CL_MEM_READ_ONLY, data.size() * sizeof(T), what, data.data());
+        else
+            buffer = make_buffer(p, CL_MEM_READ_ONLY, 16, what);
     };
     try {
         upload(p.positions, positions, "vertex positions");
@@ -307,10 +314,11 @@ void Renderer::load(const Scene& scene, const RenderSettings& settings) {
     f.scene_lighting = scene_lighting ? 1u : 0u;
     f.vertex_colors = features.vertex_colors ? 1u : 0u;
     size_t pixels = size_t(settings.width) * settings.height;
-    device_bytes_ = (positions.size() + normals.size() + colors.size() + texcoords.size() + indices.size()) * 4 +
-                    draws.size() * sizeof(DrawRecord) + materials.size() * sizeof(MaterialRecord) +
-                    textures.texels.size() + uint64_t(vertex_total) * (40 + (p.vertex_lighting_allocated ? 48 : 0)) +
-                    uint64_t(triangle_total) * sizeof(TriSetup) + pixels * 28;
+    device_bytes_ =
+        (positions.size() + normals.size() + colors.size() + texcoords.size() + indices.size()) * 4 +
+        draws.size() * sizeof(DrawRecord) + materials.size() * sizeof(MaterialRecord) +
+        textures.texels.size() + uint64_t(vertex_total) * (40 + (p.vertex_lighting_allocated ? 48 : 0)) +
+        uint64_t(triangle_total) * sizeof(TriSetup) + pixels * 28;
 }
 
 void Renderer::upload_blend_list(const View& view) {
@@ -330,7 +338,8 @@ void Renderer::upload_blend_list(const View& view) {
         p.blend_capacity = uint32_t(frame_blend_list_.size());
     }
     p.params.blend_count = uint32_t(frame_blend_list_.size());
-    p.queue.enqueueWriteBuffer(p.blend_list, CL_FALSE, 0, frame_blend_list_.size() * 4, frame_blend_list_.data());
+    p.queue.enqueueWriteBuffer(p.blend_list, CL_FALSE, 0, frame_blend_list_.size() * 4,
+                               frame_blend_list_.data());
 }
 
 void Renderer::upload_lights(const View& view) {
@@ -367,8 +376,15 @@ FrameTimes Renderer::render(const View& view) {
         stages.emplace_back("vertex_transform", enqueue_vertex_transform(p));
         stages.emplace_back("setup_triangles", enqueue_setup_triangles(p));
         stages.emplace_back("rasterize", enqueue_coverage(p));
-        stages.emplace_back("shade_pixels", enqueue_shade_pixels(p));
-        stages.emplace_back("encode_srgb8", enqueue_encode_srgb8(p));
+        // Without blending, shading writes 8-bit sRGB directly; the linear colour is shaded again
+        // only if someone reads it (read_color_linear).
+        linear_color_current_ = p.params.blend_count > 0;
+        if (linear_color_current_) {
+            stages.emplace_back("shade_pixels", enqueue_shade_pixels(p));
+            stages.emplace_back("encode_srgb8", enqueue_encode_srgb8(p));
+        } else {
+            stages.emplace_back("shade_pixels", enqueue_shade_pixels_srgb8(p));
+        }
         p.queue.finish();
         times.frame_ms = ms_since(start);
         for (auto& [name, events] : stages) times.stages.push_back({name, events_span_ms(events)});
@@ -396,6 +412,15 @@ std::vector<uint8_t> Renderer::read_rgba8() {
 }
 
 std::vector<float> Renderer::read_color_linear() {
+    if (!linear_color_current_) {
+        // The same kernels on the same visibility buffer: the colours the 8-bit frame encoded.
+        try {
+            enqueue_shade_pixels(pipeline_);
+        } catch (const cl::Error& e) {
+            throw Error("render: " + describe_cl_error(e, pipeline_.device));
+        }
+        linear_color_current_ = true;
+    }
     std::vector<float> window =
         read_buffer<float>(pipeline_, pipeline_.color, pipeline_.pixel_count() * 4, &readback_ms_);
     return flip_rows(window, pipeline_.params.width, pipeline_.params.height, 4);

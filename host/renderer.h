@@ -1,16 +1,15 @@
 // renderer.h: the whole pipeline for one device: uploads a scene once, renders frames of it.
 #pragma once
 
-#include "camera.h"
-#include "pipeline.h"
-#include "scene.h"
-
-#include <glm/glm.hpp>
-
 #include <cstdint>
+#include <glm/glm.hpp>
 #include <string>
 #include <utility>
 #include <vector>
+
+#include "camera.h"
+#include "pipeline.h"
+#include "scene.h"
 
 namespace clr {
 
@@ -30,12 +29,12 @@ struct RenderSettings {
     int width = 1024, height = 768;
     LightMode light = LightMode::Scene;
     ShadingMode shading = ShadingMode::Phong;
-    bool specular = true;                       // false: Lambert only
+    bool specular = true;  // false: Lambert only
     FilterChoice filter = FilterChoice::Sampler;
-    float ambient = 0.1f;                       // La = ambient x base colour (CONVENTIONS.md)
-    glm::vec3 attenuation{0.0f, 0.0f, 1.0f};    // kc, kl, kq of point and spot lights
-    bool force_atomic32 = false;                // use the 32-bit fallback even with 64-bit atomics
-    bool general_kernels = false;               // one program for every scene, no specialisation
+    float ambient = 0.1f;                     // La = ambient x base colour (CONVENTIONS.md)
+    glm::vec3 attenuation{0.0f, 0.0f, 1.0f};  // kc, kl, kq of point and spot lights
+    bool force_atomic32 = false;              // use the 32-bit fallback even with 64-bit atomics
+    bool general_kernels = false;             // one program for every scene, no specialisation
 };
 
 struct StageTime {
@@ -44,7 +43,7 @@ struct StageTime {
 };
 
 struct FrameTimes {
-    double frame_ms = 0.0;  // wall clock, first enqueue to finished colour buffer
+    double frame_ms = 0.0;          // wall clock, first enqueue to finished colour buffer
     std::vector<StageTime> stages;  // from OpenCL profiling events
 };
 
@@ -58,7 +57,7 @@ float shininess_from_roughness(float roughness);
 void validate_scene(const Scene& scene);
 
 class Renderer {
-public:
+  public:
     explicit Renderer(const DeviceInfo& device);
 
     // Validates and uploads the scene, and builds (or fetches from the cache) the program
@@ -83,7 +82,7 @@ public:
     uint64_t triangle_count() const { return pipeline_.params.triangle_count; }
     uint64_t device_bytes() const { return device_bytes_; }  // buffers allocated for this scene
 
-private:
+  private:
     void upload_lights(const View& view);
     void upload_blend_list(const View& view);
 
@@ -100,9 +99,10 @@ private:
     std::vector<uint32_t> frame_blend_list_;  // what the current frame's blend-list upload reads
     double compile_ms_ = 0.0, upload_ms_ = 0.0, readback_ms_ = 0.0;
     bool program_from_cache_ = false;
+    bool linear_color_current_ = false;  // `color` holds the last frame's linear colour
     uint64_t device_bytes_ = 0;
 
-public:
+  public:
     // What the last frame's vertex transform wrote, per transformed vertex (draws end to end):
     // the render passes (host/aov.cpp) rebuild each pixel's surface normal from them.
     std::vector<float> read_clip_positions();   // x, y, z, w

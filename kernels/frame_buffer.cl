@@ -7,9 +7,6 @@ __kernel void encode_srgb8(__global const float4* color, __constant FrameParams*
                            __global uchar4* rgba8) {
     int px = get_global_id(0), py = get_global_id(1), width = frame->width, height = frame->height;
     if (px >= width || py >= height) return;
-    float4 c = color[(size_t)py * width + px];
-    uchar4 out = (uchar4)(srgb8_from_linear(c.x, srgb8_thresholds, srgb8_first_code),
-                          srgb8_from_linear(c.y, srgb8_thresholds, srgb8_first_code),
-                          srgb8_from_linear(c.z, srgb8_thresholds, srgb8_first_code), (uchar)255);
-    rgba8[(size_t)(height - 1 - py) * width + px] = out;
+    rgba8[(size_t)(height - 1 - py) * width + px] =
+        rgba8_from_linear(color[(size_t)py * width + px].xyz, srgb8_thresholds, srgb8_first_code);
 }

@@ -19,6 +19,32 @@
 #define SPECULAR_ON(frame) ((frame)->specular != 0)
 #endif
 
+/* x^y for x in [0, 1] and y >= 1 (the specular lobe), in plain float arithmetic with no library
+ * call: every IEEE device computes the same bits (the library pow may differ by a few ulp between
+ * devices), and it is about ten times faster than PoCL's pow. x = m 2^e with m in [sqrt(1/2),
+ * sqrt(2)); log2 m = 2/ln2 atanh(s), s = (m-1)/(m+1), |s| < 0.172, by its series to s^9; then
+ * 2^v = 2^k e^(g), |g| <= ln2/2, by Taylor to g^7. Relative error below 2e-7 (1 + |y log2 x|),
+ * so the absolute error of the lobe stays below 3e-7; results below 2^-126 flush to 0. */
+float pow_unit(float x, float y) {
+    if (!(x < 1.0f)) return 1.0f;
+    if (!(x >= 0x1p-126f)) return 0.0f; /* also NaN */
+    uint bits = as_uint(x);
+    int e = (int)(bits >> 23) - 127;
+    float m = as_float((bits & 0x007FFFFFu) | 0x3F800000u);
+    if (m > 1.41421356f) {
+        m *= 0.5f;
+        e += 1;
+    }
+    float s = (m - 1.0f) / (m + 1.0f), s2 = s * s;
+    float atanh_s = s + s * s2 * (0.333333333f + s2 * (0.2f + s2 * (0.142857143f + s2 * 0.111111111f)));
+    float v = y * ((float)e + atanh_s * 2.88539008f); /* y log2 x */
+    if (!(v > -126.0f)) return 0.0f;
+    float k = rint(v), g = (v - k) * 0.693147181f;
+    float p = 1.0f + g * (1.0f + g * (0.5f + g * (0.166666667f + g * (0.0416666667f +
+                  g * (0.00833333333f + g * (0.00138888889f + g * 0.000198412698f))))));
+    return p * as_float((uint)((int)k + 127) << 23);
+}
+
 /* The attenuated direction towards light `light` from p; returns the attenuation. */
 float light_direction(__global const LightRecord* light, float3 p, float3 n, float3* l) {
 #ifndef CLR_DIRECTIONAL_LIGHTS_ONLY
@@ -62,7 +88,7 @@ void accumulate_lights(__global const LightRecord* lights, __constant FrameParam
             float3 h = l + view;
             float hl = length(h);
             h = hl > 0.0f ? h / hl : n;
-            s += radiance * pow(fmax(dot(n, h), 0.0f), shininess);
+            s += radiance * pow_unit(fmax(dot(n, h), 0.0f), shininess);
         }
     }
     /* However bright the lights, the sums stay finite, so ks = 0 times them is 0, not NaN. */

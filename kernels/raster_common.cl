@@ -76,6 +76,12 @@ uchar srgb8_from_linear(float c, __constant const float* thresholds, __constant 
     return 255;
 }
 
+/* Linear RGB -> 8-bit sRGB, alpha 255 (the 8-bit outputs are opaque). */
+uchar4 rgba8_from_linear(float3 c, __constant const float* thresholds, __constant const uchar* first_code) {
+    return (uchar4)(srgb8_from_linear(c.x, thresholds, first_code), srgb8_from_linear(c.y, thresholds, first_code),
+                    srgb8_from_linear(c.z, thresholds, first_code), (uchar)255);
+}
+
 float srgb_decode(float c) {
     return c <= 0.04045f ? c / 12.92f : pow((c + 0.055f) / 1.055f, 2.4f);
 }

@@ -1,19 +1,36 @@
 /* shade_pixels.cl: stage 4. One work-item per pixel reads the visibility buffer, refetches the
  * winning triangle and shades it (surface.cl): hidden fragments are never shaded. blend_pixels
- * then composites alpha-BLEND triangles over the opaque result, back to front. */
+ * then composites alpha-BLEND triangles over the opaque result, back to front; without them,
+ * shade_pixels_srgb8 shades and encodes in one pass. */
 
+/* The linear colour of pixel (px, py): the background, or the visible triangle shaded. */
+float3 pixel_color(const SurfaceInputs* in, __global const ulong* visibility, int px, int py) {
+    uint t = (uint)visibility[(size_t)py * in->frame->width + px];
+    if (t == CLR_NO_TRIANGLE) return vload3(0, in->frame->background);
+    Fragment f = fragment_at(in, t, px, py);
+    return shade_fragment(in, &f, base_color_at(in, &f));
+}
+
+/* Linear colour into `color_out`, for blending, resolving samples, or a float readback. A 2D
+ * launch: x = column, y = window row. */
 __kernel void shade_pixels(SURFACE_PARAMS, __global const ulong* visibility, __global float4* color_out) {
-    size_t p = get_global_id(0);
-    int width = frame->width;
-    if (p >= (size_t)width * frame->height) return;
-    uint t = (uint)visibility[p];
-    if (t == CLR_NO_TRIANGLE) {
-        color_out[p] = (float4)(vload3(0, frame->background), 1.0f);
-        return;
-    }
+    int px = get_global_id(0), py = get_global_id(1);
+    if (px >= frame->width || py >= frame->height) return;
     SurfaceInputs in = SURFACE_INPUTS;
-    Fragment f = fragment_at(&in, t, (int)(p % width), (int)(p / width));
-    color_out[p] = (float4)(shade_fragment(&in, &f, base_color_at(&in, &f)), 1.0f);
+    color_out[(size_t)py * frame->width + px] = (float4)(pixel_color(&in, visibility, px, py), 1.0f);
+}
+
+/* Shading and encode_srgb8 fused, for frames whose colour goes straight to 8 bits: the 16-byte
+ * linear colour per pixel is never written nor read back. Same codes as encode_srgb8 of
+ * shade_pixels' output (the same functions on the same floats). */
+__kernel void shade_pixels_srgb8(SURFACE_PARAMS, __global const ulong* visibility,
+                                 __constant const float* srgb8_thresholds, __constant const uchar* srgb8_first_code,
+                                 __global uchar4* rgba8) {
+    int px = get_global_id(0), py = get_global_id(1);
+    if (px >= frame->width || py >= frame->height) return;
+    SurfaceInputs in = SURFACE_INPUTS;
+    rgba8[(size_t)(frame->height - 1 - py) * frame->width + px] =
+        rgba8_from_linear(pixel_color(&in, visibility, px, py), srgb8_thresholds, srgb8_first_code);
 }
 
 /* Alpha BLEND: every triangle of blend_list (sorted back to front by the host: draws by distance

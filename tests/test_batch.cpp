@@ -427,7 +427,7 @@ TEST_CASE("batch: a job of 120 frames over three scenes renders unattended with 
         CHECK(f.find("frame")->is(clr::json::Type::Number));
         const clr::json::Value* stages = f.find("stages");
         for (const char* stage :
-             {"vertex_transform", "setup_triangles", "rasterize", "shade_pixels", "encode_srgb8"})
+             {"vertex_transform", "setup_triangles", "rasterize", "shade_pixels"})
             CHECK(stages->find(stage) != nullptr);
         CHECK(f.find("frame_ms")->as_number() > 0.0);
         CHECK(f.find("total_ms")->as_number() >= f.find("frame_ms")->as_number());

@@ -217,6 +217,14 @@ TEST_CASE("a lit sphere matches the Blinn-Phong formula at sampled pixels", "[pi
     CHECK(int(r.rgba8[1]) == 26);
 }
 
+// round(255 * srgb(c)) for the exact curve, in double.
+static int exact_code(double c) {
+    if (!(c > 0.0)) return 0;  // NaN, zero and negatives
+    c = std::min(c, 1.0);
+    double e = c <= 0.0031308 ? 12.92 * c : 1.055 * std::pow(c, 1 / 2.4) - 0.055;
+    return int(std::floor(e * 255 + 0.5));
+}
+
 TEST_CASE("encode_srgb8 gives the exact rounding of the exact sRGB curve", "[pipeline][output]") {
     // Every threshold, the float just below it, a dense sweep, and the edge cases, laid out as a
     // frame's colour buffer and run through the encode kernel alone.
@@ -248,12 +256,6 @@ TEST_CASE("encode_srgb8 gives the exact rounding of the exact sRGB curve", "[pip
     p.queue.finish();
     std::vector<uint8_t> image = renderer.read_rgba8();  // rows flipped: image row 0 = window row h-1
 
-    auto exact_code = [](double c) {
-        if (!(c > 0.0)) return 0;  // NaN, zero and negatives
-        c = std::min(c, 1.0);
-        double e = c <= 0.0031308 ? 12.92 * c : 1.055 * std::pow(c, 1 / 2.4) - 0.055;
-        return int(std::floor(e * 255 + 0.5));
-    };
     int mismatches = 0;
     for (int y = 0; y < height; ++y)
         for (int x = 0; x < width; ++x)
@@ -266,4 +268,27 @@ TEST_CASE("encode_srgb8 gives the exact rounding of the exact sRGB curve", "[pip
                 }
             }
     CHECK(mismatches == 0);
+}
+
+TEST_CASE("shading fused with the 8-bit encode gives the codes of the linear colour", "[pipeline][output]") {
+    // A frame without blending is shaded straight into 8 bits; read_color_linear shades the same
+    // visibility buffer into floats. Every code must be the exact encoding of that float.
+    for (const char* spec : {"sphere:20000", "quads:4:tex"}) {
+        clr::Scene scene = clr::make_synthetic_scene(spec, 160, 120);
+        clr::RenderSettings settings;
+        settings.light = clr::LightMode::Headlight;
+        Rendered r = render(scene, clr::make_view(scene, clr::kAutoCamera, 160, 120), 160, 120, settings);
+        int mismatches = 0, lit = 0;
+        for (size_t i = 0; i < r.rgba8.size(); ++i) {
+            if (i % 4 == 3) {
+                CHECK(int(r.rgba8[i]) == 255);
+                continue;
+            }
+            lit += r.rgba8[i] != 26;
+            if (int(r.rgba8[i]) != exact_code(r.color[i])) ++mismatches;
+        }
+        INFO(spec);
+        CHECK(lit > 1000);
+        CHECK(mismatches == 0);
+    }
 }
