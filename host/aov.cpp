@@ -175,6 +175,9 @@ uint32_t SceneAovTables::material_of_triangle(uint32_t triangle) const {
 AovImages read_aovs(Renderer& renderer, const View& view, const SceneAovTables& tables,
                     const std::vector<AovPass>& passes) {
     const FrameParams& params = renderer.pipeline().params;
+    if (!passes.empty() && renderer.samples() > 1)
+        throw Error("render passes: not available with " + std::to_string(renderer.samples()) +
+                    " samples per pixel (they are per sample, not per pixel)");
     AovImages out;
     const int w = out.width = params.width, h = out.height = params.height;
     const size_t pixels = size_t(w) * size_t(h);
@@ -245,7 +248,7 @@ std::vector<std::string> frame_output_files(const std::string& output, const std
 OutputTimes write_frame_outputs(Renderer& renderer, const View& view, const SceneAovTables& tables,
                                 const std::vector<AovPass>& passes, const std::string& output) {
     OutputTimes times;
-    const int w = renderer.pipeline().params.width, h = renderer.pipeline().params.height;
+    const int w = renderer.output_width(), h = renderer.output_height();
     const size_t pixels = size_t(w) * size_t(h);
     auto start = Clock::now();
     const bool exr = is_exr(output);

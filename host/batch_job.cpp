@@ -156,8 +156,8 @@ struct SettingsSpec {
     std::string output_pattern;
 };
 
-const std::vector<std::string> kSettingKeys = {"width",    "height",  "shading", "light", "filter",
-                                               "specular", "ambient", "aov",     "output"};
+const std::vector<std::string> kSettingKeys = {"width",    "height",  "shading", "light",  "filter",
+                                               "specular", "ambient", "aov",     "output", "samples"};
 
 void apply_settings(const json::Value& object, const std::string& where, SettingsSpec& spec,
                     Problems& problems) {
@@ -190,6 +190,12 @@ void apply_settings(const json::Value& object, const std::string& where, Setting
                 s.specular = v.as_bool();
             else
                 get_word<bool>(v, at, {{"on", true}, {"off", false}}, problems, &s.specular);
+        } else if (m.key == "samples") {
+            const double n = v.is(json::Type::Number) ? v.as_number() : 0.0;
+            if (n == 1.0 || n == 4.0 || n == 16.0)
+                s.samples = int(n);
+            else
+                problems.add(at, samples_problem(0, 1, 1) + found(v));
         } else if (m.key == "ambient") {
             if (!v.is(json::Type::Number) || !(v.as_number() >= 0.0) || !std::isfinite(v.as_number()))
                 problems.add(at, "expected a number >= 0" + found(v));
@@ -336,6 +342,7 @@ std::string settings_key(const RenderSettings& s) {
     key << s.width << 'x' << s.height << ' ' << int(s.light) << int(s.shading) << int(s.specular)
         << int(s.filter) << ' ' << std::hexfloat << s.ambient << ' ' << s.attenuation.x << ','
         << s.attenuation.y << ',' << s.attenuation.z << ' ' << s.force_atomic32 << s.general_kernels;
+    key << ' ' << s.samples;
     return key.str();
 }
 
@@ -547,6 +554,14 @@ Job parse_job(const std::string& text, const std::string& path, const std::strin
         spec.settings = settings.settings;
         spec.aovs = settings.aovs;
         spec.output_pattern = settings.output_pattern;
+        if (samples_per_axis(spec.settings.samples) > 1) {
+            const std::string problem =
+                samples_problem(spec.settings.samples, spec.settings.width, spec.settings.height);
+            if (!problem.empty()) problems.add(at + ".samples", problem);
+            if (!spec.aovs.empty())
+                problems.add(at + ".aov",
+                             "render passes need \"samples\": 1 (they are per sample, not per pixel)");
+        }
 
         const json::Value* scene = item.find("scene");
         const json::Value* synthetic = item.find("synthetic");

@@ -16,6 +16,7 @@
 //   "specular"         true | false ("on" | "off" also accepted)
 //   "ambient"          number >= 0
 //   "aov"              "depth,normal" or ["depth", "normal"] (see aov.h), or "all"
+//   "samples"          1, 4 or 16 samples per pixel (renderer.h; no "aov" with more than 1)
 //   "output"           file name pattern, relative to the job file's directory unless absolute:
 //                      {scene} {camera} {frame} {frame:0N} (zero-padded to N digits) {render};
 //                      {{ and }} are literal braces

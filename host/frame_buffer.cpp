@@ -1,4 +1,5 @@
-// frame_buffer.cpp: launches kernels/frame_buffer.cl (linear colour -> 8-bit sRGB).
+// frame_buffer.cpp: launches kernels/frame_buffer.cl (linear colour -> 8-bit sRGB, and the
+// supersampling resolve).
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -54,6 +55,32 @@ std::vector<cl::Event> enqueue_encode_srgb8(Pipeline& p) {
     k.setArg(3, p.srgb8_first_code);
     k.setArg(4, p.rgba8);
     return {launch_pixels(p, k)};
+}
+
+// The resolve kernels run over the output pixels: the sample grid's size divided by k.
+static cl::Event launch_resolve(Pipeline& p, cl::Kernel& k) {
+    const int per_axis = p.samples_per_axis;
+    return launch_pixels(p, k, size_t(p.params.width / per_axis), size_t(p.params.height / per_axis));
+}
+
+std::vector<cl::Event> enqueue_resolve_samples(Pipeline& p) {
+    cl::Kernel& k = p.resolve_samples;
+    k.setArg(0, p.color);
+    k.setArg(1, p.frame);
+    k.setArg(2, cl_int(p.samples_per_axis));
+    k.setArg(3, p.resolved);
+    return {launch_resolve(p, k)};
+}
+
+std::vector<cl::Event> enqueue_resolve_samples_srgb8(Pipeline& p) {
+    cl::Kernel& k = p.resolve_samples_srgb8;
+    k.setArg(0, p.color);
+    k.setArg(1, p.frame);
+    k.setArg(2, cl_int(p.samples_per_axis));
+    k.setArg(3, p.srgb8_thresholds);
+    k.setArg(4, p.srgb8_first_code);
+    k.setArg(5, p.rgba8);
+    return {launch_resolve(p, k)};
 }
 
 }  // namespace clr

@@ -61,6 +61,8 @@ double build_kernels(Pipeline& p, const std::string& options, bool* from_cache) 
         p.blend_pixels = cl::Kernel(p.program, "blend_pixels");
         p.sample_texture_points = cl::Kernel(p.program, "sample_texture_points");
         p.encode_srgb8 = cl::Kernel(p.program, "encode_srgb8");
+        p.resolve_samples = cl::Kernel(p.program, "resolve_samples");
+        p.resolve_samples_srgb8 = cl::Kernel(p.program, "resolve_samples_srgb8");
     } catch (const cl::Error& e) {
         throw Error(describe_cl_error(e, device));
     }
@@ -93,7 +95,7 @@ cl::Buffer make_buffer(Pipeline& p, cl_mem_flags flags, size_t bytes, const char
 }
 
 void allocate_frame_buffers(Pipeline& p, uint32_t vertex_count, uint32_t triangle_count, int width,
-                            int height, uint32_t light_count, bool vertex_lighting) {
+                            int height, uint32_t light_count, bool vertex_lighting, int samples_per_axis) {
     if (vertex_count > p.vertex_capacity) {
         p.clip_pos = make_buffer(p, CL_MEM_READ_WRITE, size_t(vertex_count) * 16, "clip-space vertices");
         p.world_pos = make_buffer(p, CL_MEM_READ_WRITE, size_t(vertex_count) * 12, "world-space vertices");
@@ -116,15 +118,19 @@ void allocate_frame_buffers(Pipeline& p, uint32_t vertex_count, uint32_t triangl
                                "lights");
         p.light_capacity = std::max<uint32_t>(light_count, 1);
     }
-    if (width != p.pixel_width || height != p.pixel_height) {
-        size_t pixels = size_t(width) * size_t(height);
+    const int k = samples_per_axis;
+    if (width * k != p.pixel_width || height * k != p.pixel_height || k != p.samples_per_axis) {
+        size_t outputs = size_t(width) * size_t(height), pixels = outputs * size_t(k) * size_t(k);
         p.visibility = make_buffer(p, CL_MEM_READ_WRITE, pixels * 8, "visibility buffer");
         p.color = make_buffer(p, CL_MEM_READ_WRITE, pixels * 16, "colour buffer");
-        p.rgba8 = make_buffer(p, CL_MEM_WRITE_ONLY, pixels * 4, "8-bit colour buffer");
+        p.rgba8 = make_buffer(p, CL_MEM_WRITE_ONLY, outputs * 4, "8-bit colour buffer");
+        p.resolved =
+            k > 1 ? make_buffer(p, CL_MEM_READ_WRITE, outputs * 16, "resolved colour buffer") : cl::Buffer();
         // Allocated on first use: the 32-bit fallback's buffers and the coverage-count AOV.
         p.depth32 = p.ids32 = p.coverage = cl::Buffer();
-        p.pixel_width = width;
-        p.pixel_height = height;
+        p.pixel_width = width * k;
+        p.pixel_height = height * k;
+        p.samples_per_axis = k;
     }
 }
 
@@ -146,13 +152,16 @@ cl::Event launch_1d(Pipeline& p, cl::Kernel& kernel, size_t items, bool per_item
 }
 
 cl::Event launch_pixels(Pipeline& p, cl::Kernel& kernel) {
+    return launch_pixels(p, kernel, size_t(p.params.width), size_t(p.params.height));
+}
+
+cl::Event launch_pixels(Pipeline& p, cl::Kernel& kernel, size_t w, size_t h) {
     size_t multiple = kernel.getWorkGroupInfo<CL_KERNEL_PREFERRED_WORK_GROUP_SIZE_MULTIPLE>(p.device.device);
     size_t limit = std::min(kernel.getWorkGroupInfo<CL_KERNEL_WORK_GROUP_SIZE>(p.device.device),
                             std::max<size_t>(p.device.max_work_item_size, 1));
     multiple = std::max<size_t>(1, std::min(multiple, limit));
     // Rows of pixels as work-groups of about 256 along x (the vectorised dimension), one row high.
     size_t local_x = std::max(multiple, (std::min<size_t>(256, limit) / multiple) * multiple);
-    size_t w = size_t(p.params.width), h = size_t(p.params.height);
     size_t global_x = (w + local_x - 1) / local_x * local_x;
     cl::Event event;
     p.queue.enqueueNDRangeKernel(kernel, cl::NullRange, cl::NDRange(global_x, h), cl::NDRange(local_x, 1),

@@ -41,14 +41,21 @@ struct Pipeline {
     // Stage outputs.
     cl::Buffer clip_pos, world_pos, world_nrm, vtx_light, tri_setup, visibility, depth32, ids32, coverage,
         color, rgba8;
+    // Supersampling (samples_per_axis k > 1): visibility and color hold the k x k sample grid
+    // (params.width = k x the output width); rgba8 and `resolved` (linear, allocated only when
+    // k > 1) hold the output size. The resolve kernels are in kernels/frame_buffer.cl.
+    cl::Buffer resolved;
+    cl::Kernel resolve_samples, resolve_samples_srgb8;
 
     FrameParams params{};  // the host copy of `frame`
     CoveragePath coverage_path = CoveragePath::Atomic64;
     uint32_t vertex_capacity = 0, triangle_capacity = 0, light_capacity = 0, blend_capacity = 0;
     bool vertex_lighting_allocated = false;
     int pixel_width = 0, pixel_height = 0;  // size the frame buffers were allocated for
+    int samples_per_axis = 1;               // ... and their k (output size = pixel size / k)
 
-    size_t pixel_count() const { return size_t(params.width) * size_t(params.height); }
+    size_t pixel_count() const { return size_t(params.width) * size_t(params.height); }  // samples
+    size_t output_pixel_count() const { return pixel_count() / size_t(samples_per_axis * samples_per_axis); }
 };
 
 // Creates the context and the in-order profiling queue for one device.
@@ -61,9 +68,10 @@ double build_kernels(Pipeline& p, const std::string& options, bool* from_cache =
 
 // Allocates (or keeps, when large enough) the per-vertex, per-triangle and per-pixel buffers;
 // vtx_light only for flat and Gouraud shading. Checks each against the device's allocation limit
-// first and throws clr::Error naming it.
+// first and throws clr::Error naming it. width x height is the output size; with samples_per_axis
+// k > 1 the per-sample buffers are k width x k height.
 void allocate_frame_buffers(Pipeline& p, uint32_t vertex_count, uint32_t triangle_count, int width,
-                            int height, uint32_t light_count, bool vertex_lighting);
+                            int height, uint32_t light_count, bool vertex_lighting, int samples_per_axis = 1);
 
 // Sets the SURFACE_PARAMS block (kernels/surface.cl) as arguments first..first+13 of a kernel;
 // returns the index of the next argument.
@@ -81,6 +89,8 @@ cl::Event launch_1d(Pipeline& p, cl::Kernel& kernel, size_t items, bool per_item
 // A 2D launch over the frame's pixels: get_global_id(0) = x, get_global_id(1) = y (window rows),
 // so pixel kernels never divide to find their coordinates.
 cl::Event launch_pixels(Pipeline& p, cl::Kernel& kernel);
+// The same over a width x height grid (the resolve kernels run at output size).
+cl::Event launch_pixels(Pipeline& p, cl::Kernel& kernel, size_t width, size_t height);
 
 // Stage launchers; each returns the events of the commands it enqueued, in order.
 std::vector<cl::Event> enqueue_vertex_transform(Pipeline& p);
@@ -91,6 +101,10 @@ std::vector<cl::Event> enqueue_shade_pixels(Pipeline& p);    // shade into `colo
 std::vector<cl::Event> enqueue_shade_pixels_srgb8(
     Pipeline& p);  // shade and encode into `rgba8` (no blending)
 std::vector<cl::Event> enqueue_encode_srgb8(Pipeline& p);
+// Supersampling: the box filter of each output pixel's k x k samples of `color`, into `resolved`
+// (linear) or, fused with the encode, into `rgba8`.
+std::vector<cl::Event> enqueue_resolve_samples(Pipeline& p);
+std::vector<cl::Event> enqueue_resolve_samples_srgb8(Pipeline& p);
 
 // thresholds[k]: the smallest float whose exact sRGB encoding rounds to code k (k = 1..255;
 // thresholds[256] = +inf).

@@ -57,6 +57,32 @@ float shininess_from_roughness(float roughness) {
     return float(std::clamp(2.0 / std::max(r * r * r * r, 1e-8) - 2.0, 1.0, 10000.0));
 }
 
+int samples_per_axis(int samples, bool allow_64) {
+    switch (samples) {
+        case 1:
+            return 1;
+        case 4:
+            return 2;
+        case 16:
+            return 4;
+        case 64:
+            return allow_64 ? 8 : 0;
+        default:
+            return 0;
+    }
+}
+
+std::string samples_problem(int samples, int width, int height, bool allow_64) {
+    const int k = samples_per_axis(samples, allow_64);
+    if (k == 0) return allow_64 ? "expected 1, 4, 16 or 64" : "expected 1, 4 or 16";
+    if (long(width) * k > CLR_MAX_VIEWPORT || long(height) * k > CLR_MAX_VIEWPORT)
+        return "the sample grid of " + std::to_string(long(width) * k) + "x" +
+               std::to_string(long(height) * k) + " for " + std::to_string(width) + "x" +
+               std::to_string(height) + " exceeds the " + std::to_string(CLR_MAX_VIEWPORT) +
+               "-pixel viewport limit";
+    return "";
+}
+
 void validate_scene(const Scene& scene) {
     const std::string& name = scene.source;
     for (size_t m = 0; m < scene.meshes.size(); ++m) {
@@ -125,6 +151,10 @@ void Renderer::load(const Scene& scene, const RenderSettings& settings) {
         settings.height > CLR_MAX_VIEWPORT)
         throw Error("image size " + std::to_string(settings.width) + "x" + std::to_string(settings.height) +
                     ": width and height must be between 1 and " + std::to_string(CLR_MAX_VIEWPORT));
+    const std::string samples_error = samples_problem(settings.samples, settings.width, settings.height);
+    if (!samples_error.empty())
+        throw Error("samples " + std::to_string(settings.samples) + ": " + samples_error);
+    const int k = samples_per_axis(settings.samples);  // the pipeline renders a k-times-larger viewport
     validate_scene(scene);
     settings_ = settings;
     Pipeline& p = pipeline_;
@@ -289,7 +319,7 @@ void Renderer::load(const Scene& scene, const RenderSettings& settings) {
         upload(p.texels, textures.texels, "texels");
         allocate_frame_buffers(p, vertex_total, triangle_total, settings.width, settings.height,
                                uint32_t(std::max<size_t>(scene_lights_.size(), 1)),
-                               settings.shading != ShadingMode::Phong || settings.general_kernels);
+                               settings.shading != ShadingMode::Phong || settings.general_kernels, k);
         p.queue.finish();
     } catch (const cl::Error& e) {
         throw Error(scene.source + ": upload: " + describe_cl_error(e, p.device));
@@ -298,8 +328,8 @@ void Renderer::load(const Scene& scene, const RenderSettings& settings) {
 
     FrameParams& f = p.params;
     f = FrameParams{};
-    f.width = settings.width;
-    f.height = settings.height;
+    f.width = settings.width * k;
+    f.height = settings.height * k;
     f.ambient = settings.ambient;
     float bg = background_linear();
     store3(f.background, glm::vec3(bg));
@@ -313,12 +343,12 @@ void Renderer::load(const Scene& scene, const RenderSettings& settings) {
     filter_codes(settings, &f.filter_min, &f.filter_mag);
     f.scene_lighting = scene_lighting ? 1u : 0u;
     f.vertex_colors = features.vertex_colors ? 1u : 0u;
-    size_t pixels = size_t(settings.width) * settings.height;
+    const size_t pixels = size_t(settings.width) * settings.height, samples = pixels * size_t(k * k);
     device_bytes_ =
         (positions.size() + normals.size() + colors.size() + texcoords.size() + indices.size()) * 4 +
         draws.size() * sizeof(DrawRecord) + materials.size() * sizeof(MaterialRecord) +
         textures.texels.size() + uint64_t(vertex_total) * (40 + (p.vertex_lighting_allocated ? 48 : 0)) +
-        uint64_t(triangle_total) * sizeof(TriSetup) + pixels * 28;
+        uint64_t(triangle_total) * sizeof(TriSetup) + samples * 24 + pixels * (k > 1 ? 20 : 4);
 }
 
 void Renderer::upload_blend_list(const View& view) {
@@ -378,8 +408,13 @@ FrameTimes Renderer::render(const View& view) {
         stages.emplace_back("rasterize", enqueue_coverage(p));
         // Without blending, shading writes 8-bit sRGB directly; the linear colour is shaded again
         // only if someone reads it (read_color_linear).
-        linear_color_current_ = p.params.blend_count > 0;
-        if (linear_color_current_) {
+        linear_color_current_ = p.params.blend_count > 0 || p.samples_per_axis > 1;
+        resolved_current_ = false;
+        if (p.samples_per_axis > 1) {
+            // Supersampled: linear samples (blended), then the box filter fused with the encode.
+            stages.emplace_back("shade_pixels", enqueue_shade_pixels(p));
+            stages.emplace_back("resolve_samples", enqueue_resolve_samples_srgb8(p));
+        } else if (linear_color_current_) {
             stages.emplace_back("shade_pixels", enqueue_shade_pixels(p));
             stages.emplace_back("encode_srgb8", enqueue_encode_srgb8(p));
         } else {
@@ -408,10 +443,25 @@ static std::vector<T> read_buffer(Pipeline& p, const cl::Buffer& buffer, size_t 
 }
 
 std::vector<uint8_t> Renderer::read_rgba8() {
-    return read_buffer<uint8_t>(pipeline_, pipeline_.rgba8, pipeline_.pixel_count() * 4, &readback_ms_);
+    return read_buffer<uint8_t>(pipeline_, pipeline_.rgba8, pipeline_.output_pixel_count() * 4,
+                                &readback_ms_);
 }
 
 std::vector<float> Renderer::read_color_linear() {
+    if (pipeline_.samples_per_axis > 1) {
+        // The samples' linear colour is current after every frame; the filter runs on demand.
+        if (!resolved_current_) {
+            try {
+                enqueue_resolve_samples(pipeline_);
+            } catch (const cl::Error& e) {
+                throw Error("render: " + describe_cl_error(e, pipeline_.device));
+            }
+            resolved_current_ = true;
+        }
+        std::vector<float> window = read_buffer<float>(pipeline_, pipeline_.resolved,
+                                                       pipeline_.output_pixel_count() * 4, &readback_ms_);
+        return flip_rows(window, settings_.width, settings_.height, 4);
+    }
     if (!linear_color_current_) {
         // The same kernels on the same visibility buffer: the colours the 8-bit frame encoded.
         try {

@@ -35,7 +35,19 @@ struct RenderSettings {
     glm::vec3 attenuation{0.0f, 0.0f, 1.0f};  // kc, kl, kq of point and spot lights
     bool force_atomic32 = false;              // use the 32-bit fallback even with 64-bit atomics
     bool general_kernels = false;             // one program for every scene, no specialisation
+    // Supersampling: 1, 4 or 16 samples per pixel on an ordered grid (k x k sub-pixel positions
+    // at the centres of the sub-cells, k = 1, 2, 4), shaded at every sample (the pipeline renders
+    // a k width x k height viewport with the same camera) and box-filtered in linear light.
+    int samples = 1;
 };
+
+// k for `samples` = k x k samples per pixel (1, 4, 16; 64 too with allow_64, for the oracle), or
+// 0 for any other count.
+int samples_per_axis(int samples, bool allow_64 = false);
+// What is wrong with rendering `samples` per pixel at width x height ("expected 1, 4 or 16", or
+// the sample grid beyond CLR_MAX_VIEWPORT), or "" when nothing is; for one-line errors that
+// name the option.
+std::string samples_problem(int samples, int width, int height, bool allow_64 = false);
 
 struct StageTime {
     std::string stage;
@@ -67,6 +79,9 @@ class Renderer {
     // Renders one frame from `view` into the device colour buffers and waits for it.
     FrameTimes render(const View& view);
 
+    // Colour at the output size (settings.width x height), resolved when samples > 1; the
+    // visibility, coverage counts and triangle setup are those of the sample grid (k width x k
+    // height, sample (k x + i, k y + j) belonging to pixel (x, y)).
     std::vector<uint8_t> read_rgba8();             // sRGB RGBA8, image rows (top first)
     std::vector<float> read_color_linear();        // linear RGBA float, image rows (top first)
     std::vector<uint64_t> read_visibility();       // keys, window rows (row 0 = bottom)
@@ -81,6 +96,9 @@ class Renderer {
     double last_readback_ms() const { return readback_ms_; }
     uint64_t triangle_count() const { return pipeline_.params.triangle_count; }
     uint64_t device_bytes() const { return device_bytes_; }  // buffers allocated for this scene
+    int output_width() const { return settings_.width; }     // the image read_rgba8 returns
+    int output_height() const { return settings_.height; }
+    int samples() const { return settings_.samples; }
 
   private:
     void upload_lights(const View& view);
@@ -100,6 +118,7 @@ class Renderer {
     double compile_ms_ = 0.0, upload_ms_ = 0.0, readback_ms_ = 0.0;
     bool program_from_cache_ = false;
     bool linear_color_current_ = false;  // `color` holds the last frame's linear colour
+    bool resolved_current_ = false;      // `resolved` holds it filtered (samples > 1)
     uint64_t device_bytes_ = 0;
 
   public:

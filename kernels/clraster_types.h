@@ -6,7 +6,8 @@
  * sources when it builds the program.
  *
  * Buffers of one frame, who writes (W) and reads (R) them, and their sizes
- * (V = transformed vertices, T = triangles, P = width * height pixels):
+ * (V = transformed vertices, T = triangles, P = width * height pixels, O = output pixels: with
+ * k x k samples per pixel (supersampling) P is the sample grid, k^2 O; otherwise P = O):
  *
  *   positions   float[3 * Vsrc]   host upload      R vertex_transform           object space
  *   normals     float[3 * Vsrc]   host upload      R vertex_transform
@@ -31,7 +32,9 @@
  *   tri_setup   TriSetup[T]       W setup_triangles    R rasterize_*, shade_pixels
  *   visibility  ulong[P]          W rasterize_* (atomic min)  R shade_pixels   cleared to CLR_EMPTY_KEY
  *   color       float[4 * P]      W shade_pixels       R encode_srgb8, host readback (linear light)
- *   rgba8       uchar[4 * P]      W encode_srgb8       R host readback
+ *                                 R resolve_samples*   (samples > 1)
+ *   rgba8       uchar[4 * O]      W encode_srgb8, resolve_samples_srgb8   R host readback
+ *   resolved    float[4 * O]      W resolve_samples    R host readback   (samples > 1 only)
  *   srgb8_thresholds float[257]   host, once       R encode_srgb8   exact linear -> sRGB8 code
  *   srgb8_first_code uchar[3328]  host, once       R encode_srgb8   (see srgb8_from_linear)
  */

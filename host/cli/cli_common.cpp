@@ -65,11 +65,20 @@ std::string output_path(const Args& args, const std::string& command) {
     return output;
 }
 
-int parse_frame_options(const Args& args, clr::RenderSettings& settings) {
+int parse_frame_options(const Args& args, clr::RenderSettings& settings, bool allow_64_samples) {
     if (args.options.count("--width"))
         settings.width = parse_int(args.options.at("--width"), "--width", 1, CLR_MAX_VIEWPORT);
     if (args.options.count("--height"))
         settings.height = parse_int(args.options.at("--height"), "--height", 1, CLR_MAX_VIEWPORT);
+    if (args.options.count("--samples")) {
+        const std::string& text = args.options.at("--samples");
+        char* end = nullptr;
+        long n = std::strtol(text.c_str(), &end, 10);
+        if (text.empty() || *end != '\0' || n < 1 || n > 64) n = 0;
+        std::string problem = clr::samples_problem(int(n), settings.width, settings.height, allow_64_samples);
+        if (!problem.empty()) throw Error("--samples '" + text + "': " + problem);
+        settings.samples = int(n);
+    }
     std::string light = args.options.count("--light") ? args.options.at("--light") : "scene";
     if (light == "headlight")
         settings.light = clr::LightMode::Headlight;

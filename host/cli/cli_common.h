@@ -27,9 +27,10 @@ float parse_float(const std::string& text, const std::string& what);
 // -o/--output, checked to be writable; throws "<command>: no output file (-o OUT)" without one.
 std::string output_path(const Args& args, const std::string& command);
 
-// The options render and reference-render share: --width, --height, --light (into settings)
-// and --camera (its return value: an index, or clr::kAutoCamera).
-int parse_frame_options(const Args& args, clr::RenderSettings& settings);
+// The options render and reference-render share: --width, --height, --light, --samples (into
+// settings; 64 only with allow_64_samples) and --camera (its return value: an index, or
+// clr::kAutoCamera).
+int parse_frame_options(const Args& args, clr::RenderSettings& settings, bool allow_64_samples = false);
 
 // SCENE (a .gltf/.glb path) or --synthetic SPEC.
 clr::Scene load_scene(const Args& args, int width, int height);

@@ -1,6 +1,7 @@
 // reference_command.cpp: the hidden command `clraster reference-render SCENE -o OUT`: renders a
 // scene with the double-precision oracle (host/reference_renderer.h) instead of the pipeline, for
-// scripts/accuracy-report. Same camera, lights and size options as `render`.
+// scripts/accuracy-report and scripts/speed-vs-error. Same camera, lights and size options as
+// `render`; --samples N renders the oracle at k W x k H (N = k x k) and box-filters on the host.
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -27,28 +28,57 @@ const char* kReferenceUsage =
     "  --width W --height H  image size (default 1024 x 768)\n"
     "  --camera auto|N       auto-fit camera (default) or the scene's glTF camera N\n"
     "  --light scene|headlight\n"
+    "  --samples 1|4|16|64   samples per pixel on an ordered 1x1, 2x2, 4x4 or 8x8 grid, box-filtered\n"
+    "                        in linear light, in double (default 1)\n"
     "  --ids FILE            also write the triangle id of every pixel: raw little-endian uint32,\n"
     "                        rows top first, 4294967295 where empty\n";
+
+// Each output pixel the mean of its k x k samples (window rows), in double.
+std::vector<glm::dvec3> box_filter(const std::vector<glm::dvec3>& samples, int width, int height, int k) {
+    std::vector<glm::dvec3> out(size_t(width) * size_t(height), glm::dvec3(0.0));
+    const size_t sample_width = size_t(width) * size_t(k);
+    for (int y = 0; y < height; ++y)
+        for (int x = 0; x < width; ++x) {
+            glm::dvec3 sum(0.0);
+            for (int j = 0; j < k; ++j)
+                for (int i = 0; i < k; ++i)
+                    sum += samples[(size_t(y) * size_t(k) + size_t(j)) * sample_width +
+                                   size_t(x) * size_t(k) + size_t(i)];
+            out[size_t(y) * size_t(width) + size_t(x)] = sum / double(k * k);
+        }
+    return out;
+}
 
 }  // namespace
 
 int command_reference_render(int argc, char** argv) {
     Args args = parse_args(
         argc, argv, 2,
-        {"-o", "--output", "--width", "--height", "--camera", "--light", "--ids", "--synthetic"}, {});
+        {"-o", "--output", "--width", "--height", "--camera", "--light", "--ids", "--synthetic", "--samples"},
+        {});
     if (args.help) {
         std::cout << kReferenceUsage;
         return 0;
     }
     std::string output = output_path(args, "reference-render");
     clr::RenderSettings settings;
-    const int camera_index = parse_frame_options(args, settings);
+    const int camera_index = parse_frame_options(args, settings, true);
+    if (args.options.count("--ids") && settings.samples > 1)
+        throw Error("--ids: triangle ids need --samples 1 (they are per sample, not per pixel)");
 
     clr::Scene scene = load_scene(args, settings.width, settings.height);
     print_warnings(scene);
     clr::validate_scene(scene);
     clr::View view = clr::make_view(scene, camera_index, settings.width, settings.height);
-    clr::ReferenceFrame frame = clr::reference_render(scene, view, settings);
+    // The same camera over a k-times-larger viewport (make_view depends on the aspect ratio only,
+    // and k W / k H rounds to the same float as W / H since k is a power of two).
+    const int k = clr::samples_per_axis(settings.samples, true);
+    clr::RenderSettings grid = settings;
+    grid.width = settings.width * k;
+    grid.height = settings.height * k;
+    grid.samples = 1;
+    clr::ReferenceFrame frame = clr::reference_render(scene, view, grid);
+    if (k > 1) frame.color = box_filter(frame.color, settings.width, settings.height, k);
 
     const int w = settings.width, h = settings.height;
     auto window_index = [&](int x, int image_row) {

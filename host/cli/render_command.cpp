@@ -29,6 +29,9 @@ const char* kRenderUsage =
     "  --synthetic SPEC      a built-in scene: sphere:N, quads:L (CONVENTIONS.md)\n"
     "  -o, --output OUT      .png .jpg .tif .bmp .tga (8-bit sRGB) or .exr (linear float)\n"
     "  --width W --height H  image size in pixels (default 1024 x 768)\n"
+    "  --samples 1|4|16      samples per pixel on an ordered 1x1, 2x2 or 4x4 grid, each shaded and\n"
+    "                        box-filtered in linear light (default 1); W and H times 1, 2 or 4 must\n"
+    "                        not exceed 16384; --aov needs 1\n"
     "  --camera auto|N       auto-fit camera (default) or the scene's glTF camera N\n"
     "  --light scene|headlight\n"
     "                        scene: the scene's lights (a headlight if none), vertex colours and\n"
@@ -86,7 +89,8 @@ T choice(const Args& args, const std::string& option, const std::map<std::string
 int command_render(int argc, char** argv) {
     Args args = parse_args(argc, argv, 2,
                            {"-o", "--output", "--width", "--height", "--camera", "--light", "--device",
-                            "--frames", "--synthetic", "--aov", "--coverage", "--shading", "--specular", "--filter", "--kernels", "--attenuation", "--ambient"},
+                            "--frames", "--synthetic", "--aov", "--coverage", "--shading", "--specular",
+                            "--filter", "--kernels", "--attenuation", "--ambient", "--samples"},
                            {"--stats"});
     if (args.help) {
         std::cout << kRenderUsage;
@@ -105,6 +109,8 @@ int command_render(int argc, char** argv) {
 
     clr::RenderSettings settings;
     const int camera_index = parse_frame_options(args, settings);
+    if (!aovs.empty() && settings.samples > 1)
+        throw Error("--aov: render passes need --samples 1 (they are per sample, not per pixel)");
     std::string coverage = args.options.count("--coverage") ? args.options["--coverage"] : "atomic";
     if (coverage == "atomic32")
         settings.force_atomic32 = true;
@@ -178,7 +184,8 @@ int command_render(int argc, char** argv) {
         for (size_t i = 0; i < stage_order.size(); ++i)
             j << (i ? ", " : "") << "\"" << stage_order[i] << "\": " << median(stage_ms[stage_order[i]]);
         j << "}, \"triangles\": " << renderer.triangle_count() << ", \"width\": " << w
-          << ", \"height\": " << h << ", \"device_bytes\": " << renderer.device_bytes() << ", \"device\": \""
+          << ", \"height\": " << h << ", \"samples\": " << settings.samples
+          << ", \"device_bytes\": " << renderer.device_bytes() << ", \"device\": \""
           << json_escape(device.device_name) << "\"}\n";
         std::cout << j.str();
     } else if (stats) {
