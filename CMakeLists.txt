@@ -43,6 +43,7 @@ set(KERNEL_FILES
   kernels/vertex_transform.cl
   kernels/setup_triangles.cl
   kernels/rasterize_atomic.cl
+  kernels/rasterize_binned.cl
   kernels/shade_pixels.cl
   kernels/frame_buffer.cl)
 list(TRANSFORM KERNEL_FILES PREPEND ${CMAKE_SOURCE_DIR}/ OUTPUT_VARIABLE KERNEL_PATHS)

@@ -341,7 +341,7 @@ std::string settings_key(const RenderSettings& s) {
     std::ostringstream key;
     key << s.width << 'x' << s.height << ' ' << int(s.light) << int(s.shading) << int(s.specular)
         << int(s.filter) << ' ' << std::hexfloat << s.ambient << ' ' << s.attenuation.x << ','
-        << s.attenuation.y << ',' << s.attenuation.z << ' ' << s.force_atomic32 << s.general_kernels;
+        << s.attenuation.y << ',' << s.attenuation.z << ' ' << int(s.coverage) << s.general_kernels;
     key << ' ' << s.samples;
     return key.str();
 }

@@ -50,6 +50,7 @@ double build_kernels(Pipeline& p, const std::string& options, bool* from_cache) 
     if (from_cache) *from_cache = built.from_cache;
     try {
         p.vertex_transform = cl::Kernel(p.program, "vertex_transform");
+        p.project_vertices = cl::Kernel(p.program, "project_vertices");
         p.setup_triangles = cl::Kernel(p.program, "setup_triangles");
         if (device.int64_atomics) p.rasterize_atomic = cl::Kernel(p.program, "rasterize_atomic");
         p.rasterize_depth32 = cl::Kernel(p.program, "rasterize_depth32");
@@ -63,6 +64,12 @@ double build_kernels(Pipeline& p, const std::string& options, bool* from_cache) 
         p.encode_srgb8 = cl::Kernel(p.program, "encode_srgb8");
         p.resolve_samples = cl::Kernel(p.program, "resolve_samples");
         p.resolve_samples_srgb8 = cl::Kernel(p.program, "resolve_samples_srgb8");
+        p.count_bins = cl::Kernel(p.program, "count_bins");
+        p.scan_bin_chunks = cl::Kernel(p.program, "scan_bin_chunks");
+        p.scan_tiles = cl::Kernel(p.program, "scan_tiles");
+        p.scatter_bins = cl::Kernel(p.program, "scatter_bins");
+        p.rasterize_tiles = cl::Kernel(p.program, "rasterize_tiles");
+        p.group_limits.clear();  // new kernel objects
     } catch (const cl::Error& e) {
         throw Error(describe_cl_error(e, device));
     }
@@ -100,6 +107,8 @@ void allocate_frame_buffers(Pipeline& p, uint32_t vertex_count, uint32_t triangl
         p.clip_pos = make_buffer(p, CL_MEM_READ_WRITE, size_t(vertex_count) * 16, "clip-space vertices");
         p.world_pos = make_buffer(p, CL_MEM_READ_WRITE, size_t(vertex_count) * 12, "world-space vertices");
         p.world_nrm = make_buffer(p, CL_MEM_READ_WRITE, size_t(vertex_count) * 12, "world-space normals");
+        p.window_pos = make_buffer(p, CL_MEM_READ_WRITE, size_t(vertex_count) * sizeof(WindowVertex),
+                                   "window-space vertices");
         p.vertex_capacity = vertex_count;
         p.vertex_lighting_allocated = false;
     }
@@ -111,6 +120,7 @@ void allocate_frame_buffers(Pipeline& p, uint32_t vertex_count, uint32_t triangl
     if (triangle_count > p.triangle_capacity) {
         p.tri_setup =
             make_buffer(p, CL_MEM_READ_WRITE, size_t(triangle_count) * sizeof(TriSetup), "triangle setup");
+        p.tri_bounds = make_buffer(p, CL_MEM_READ_WRITE, size_t(triangle_count) * 16, "triangle bounds");
         p.triangle_capacity = triangle_count;
     }
     if (light_count > p.light_capacity || !p.lights()) {
@@ -134,12 +144,22 @@ void allocate_frame_buffers(Pipeline& p, uint32_t vertex_count, uint32_t triangl
     }
 }
 
+Pipeline::GroupLimits Pipeline::kernel_limits(const cl::Kernel& kernel) {
+    auto found = group_limits.find(kernel());
+    if (found != group_limits.end()) return found->second;
+    GroupLimits g;
+    g.limit = std::min(kernel.getWorkGroupInfo<CL_KERNEL_WORK_GROUP_SIZE>(device.device),
+                       std::max<size_t>(device.max_work_item_size, 1));
+    g.multiple = std::max<size_t>(
+        1, std::min(kernel.getWorkGroupInfo<CL_KERNEL_PREFERRED_WORK_GROUP_SIZE_MULTIPLE>(device.device),
+                    g.limit));
+    group_limits.emplace(kernel(), g);
+    return g;
+}
+
 cl::Event launch_1d(Pipeline& p, cl::Kernel& kernel, size_t items, bool per_item_heavy,
                     const std::vector<cl::Event>* wait) {
-    size_t multiple = kernel.getWorkGroupInfo<CL_KERNEL_PREFERRED_WORK_GROUP_SIZE_MULTIPLE>(p.device.device);
-    size_t limit = std::min(kernel.getWorkGroupInfo<CL_KERNEL_WORK_GROUP_SIZE>(p.device.device),
-                            std::max<size_t>(p.device.max_work_item_size, 1));
-    multiple = std::max<size_t>(1, std::min(multiple, limit));
+    const auto [multiple, limit] = p.kernel_limits(kernel);
     // Pixel kernels: groups of about 256 vectorise well. Triangle kernels do unequal work per
     // item: groups of one preferred multiple spread it over the compute units.
     size_t local =
@@ -156,10 +176,7 @@ cl::Event launch_pixels(Pipeline& p, cl::Kernel& kernel) {
 }
 
 cl::Event launch_pixels(Pipeline& p, cl::Kernel& kernel, size_t w, size_t h) {
-    size_t multiple = kernel.getWorkGroupInfo<CL_KERNEL_PREFERRED_WORK_GROUP_SIZE_MULTIPLE>(p.device.device);
-    size_t limit = std::min(kernel.getWorkGroupInfo<CL_KERNEL_WORK_GROUP_SIZE>(p.device.device),
-                            std::max<size_t>(p.device.max_work_item_size, 1));
-    multiple = std::max<size_t>(1, std::min(multiple, limit));
+    const auto [multiple, limit] = p.kernel_limits(kernel);
     // Rows of pixels as work-groups of about 256 along x (the vectorised dimension), one row high.
     size_t local_x = std::max(multiple, (std::min<size_t>(256, limit) / multiple) * multiple);
     size_t global_x = (w + local_x - 1) / local_x * local_x;
@@ -208,3 +225,5 @@ static_assert(sizeof(TextureRecord) == 96, "TextureRecord layout");
 static_assert(sizeof(LightRecord) == 64, "LightRecord layout");
 static_assert(sizeof(FrameParams) == 160, "FrameParams layout");
 static_assert(sizeof(TriSetup) == 112, "TriSetup layout");
+static_assert(sizeof(BinGrid) == 32, "BinGrid layout");
+static_assert(sizeof(WindowVertex) == 16, "WindowVertex layout");

@@ -14,9 +14,10 @@
 
 namespace clr {
 
-// Coverage paths with the same visibility buffer: one 64-bit atomic min per fragment, or two
-// passes of 32-bit atomics for devices without cl_khr_int64_extended_atomics.
-enum class CoveragePath { Atomic64, Atomic32 };
+// Coverage paths with the same visibility buffer: one 64-bit atomic min per fragment (the GPU
+// design), two passes of 32-bit atomics for devices without cl_khr_int64_extended_atomics, or
+// triangles binned to tiles and each tile resolved privately (the CPU design).
+enum class CoveragePath { Atomic64, Atomic32, Binned };
 
 struct Pipeline {
     DeviceInfo device;
@@ -28,9 +29,10 @@ struct Pipeline {
     // of different specialisations builds (or loads from the disk cache) each one only once.
     std::map<std::string, cl::Program> programs_by_options;
 
-    cl::Kernel vertex_transform, setup_triangles, rasterize_atomic, rasterize_depth32, rasterize_id32,
-        pack_visibility, count_coverage, shade_pixels, shade_pixels_srgb8, blend_pixels, encode_srgb8,
-        sample_texture_points;
+    cl::Kernel vertex_transform, project_vertices, setup_triangles, rasterize_atomic, rasterize_depth32,
+        rasterize_id32, pack_visibility, count_coverage, shade_pixels, shade_pixels_srgb8, blend_pixels,
+        encode_srgb8, sample_texture_points, count_bins, scan_bin_chunks, scan_tiles, scatter_bins,
+        rasterize_tiles;
 
     // Scene data (uploaded once per scene); unused ones are 16-byte placeholders.
     cl::Buffer positions, normals, texcoords, colors, indices, draws, materials, textures, texels;
@@ -39,13 +41,19 @@ struct Pipeline {
     // Written once per pipeline: byte -> linear (textures) and linear -> byte (output) tables.
     cl::Buffer srgb_decode, srgb8_thresholds, srgb8_first_code;
     // Stage outputs.
-    cl::Buffer clip_pos, world_pos, world_nrm, vtx_light, tri_setup, visibility, depth32, ids32, coverage,
-        color, rgba8;
+    cl::Buffer clip_pos, world_pos, world_nrm, vtx_light, window_pos, tri_setup, tri_bounds, visibility,
+        depth32, ids32, coverage, color, rgba8;
     // Supersampling (samples_per_axis k > 1): visibility and color hold the k x k sample grid
     // (params.width = k x the output width); rgba8 and `resolved` (linear, allocated only when
     // k > 1) hold the output size. The resolve kernels are in kernels/frame_buffer.cl.
     cl::Buffer resolved;
     cl::Kernel resolve_samples, resolve_samples_srgb8;
+    // The binned coverage path (kernels/rasterize_binned.cl), allocated on first use.
+    cl::Buffer bin_grid, bin_counts, tile_totals, tile_offsets, bins;
+    BinGrid bin_grid_params{};  // the host copy of `bin_grid`
+    size_t bin_count_capacity = 0;
+    uint32_t tile_capacity = 0, bins_allocated = 0, bins_wanted = 0;  // bins_wanted: after an overflow
+    cl_uint bin_entries = 0;  // the last frame's bin entries, read back with the frame
 
     FrameParams params{};  // the host copy of `frame`
     CoveragePath coverage_path = CoveragePath::Atomic64;
@@ -56,6 +64,15 @@ struct Pipeline {
 
     size_t pixel_count() const { return size_t(params.width) * size_t(params.height); }  // samples
     size_t output_pixel_count() const { return pixel_count() / size_t(samples_per_axis * samples_per_axis); }
+
+    // The kernel's preferred work-group multiple and its work-group size limit on this device,
+    // queried once per kernel.
+    struct GroupLimits {
+        size_t multiple = 1, limit = 1;
+    };
+    std::map<cl_kernel, GroupLimits> group_limits;
+    GroupLimits kernel_limits(const cl::Kernel& kernel);
+    size_t kernel_group_limit(const cl::Kernel& kernel) { return kernel_limits(kernel).limit; }
 };
 
 // Creates the context and the in-order profiling queue for one device.
@@ -97,6 +114,12 @@ std::vector<cl::Event> enqueue_vertex_transform(Pipeline& p);
 std::vector<cl::Event> enqueue_setup_triangles(Pipeline& p);
 std::vector<cl::Event> enqueue_coverage(Pipeline& p);        // clear + rasterize into `visibility`
 std::vector<cl::Event> enqueue_coverage_count(Pipeline& p);  // clear + count into `coverage`
+// The binned path (enqueue_coverage calls it for CoveragePath::Binned). Bins grow only on
+// overflow: after the frame's commands finish, binned_coverage_complete returns false when the
+// bins were too small, having grown them, and the frame's coverage must be enqueued again.
+void prepare_binned_coverage(Pipeline& p);
+std::vector<cl::Event> enqueue_binned_coverage(Pipeline& p);
+bool binned_coverage_complete(Pipeline& p);
 std::vector<cl::Event> enqueue_shade_pixels(Pipeline& p);    // shade into `color`, then blend (if any)
 std::vector<cl::Event> enqueue_shade_pixels_srgb8(
     Pipeline& p);  // shade and encode into `rgba8` (no blending)

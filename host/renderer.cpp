@@ -146,6 +146,22 @@ static SceneFeatures scene_features(const Scene& scene, const RenderSettings& se
     return f;
 }
 
+CoveragePath coverage_path_for(CoverageChoice choice, const DeviceInfo& device) {
+    const CoveragePath atomic = device.int64_atomics ? CoveragePath::Atomic64 : CoveragePath::Atomic32;
+    switch (choice) {
+        case CoverageChoice::Atomic:
+            return atomic;
+        case CoverageChoice::Atomic32:
+            return CoveragePath::Atomic32;
+        case CoverageChoice::Binned:
+            return CoveragePath::Binned;
+        case CoverageChoice::Auto:
+            break;
+    }
+    // CPUs: one global atomic per fragment costs ~15x a private compare, and tiles vectorise.
+    return (device.type & CL_DEVICE_TYPE_CPU) ? CoveragePath::Binned : atomic;
+}
+
 void Renderer::load(const Scene& scene, const RenderSettings& settings) {
     if (settings.width < 1 || settings.height < 1 || settings.width > CLR_MAX_VIEWPORT ||
         settings.height > CLR_MAX_VIEWPORT)
@@ -163,8 +179,7 @@ void Renderer::load(const Scene& scene, const RenderSettings& settings) {
 
     // Specialise the program for what this scene needs.
     compile_ms_ = build_kernels(p, program_options(features, settings), &program_from_cache_);
-    p.coverage_path =
-        settings.force_atomic32 || !p.device.int64_atomics ? CoveragePath::Atomic32 : CoveragePath::Atomic64;
+    p.coverage_path = coverage_path_for(settings.coverage, p.device);
 
     auto start = Clock::now();
     // Textures: one record per (texture, colour space) a drawn slot samples.
@@ -403,24 +418,29 @@ FrameTimes Renderer::render(const View& view) {
         upload_blend_list(view);
         write_frame_params(p);
         std::vector<std::pair<const char*, std::vector<cl::Event>>> stages;
-        stages.emplace_back("vertex_transform", enqueue_vertex_transform(p));
-        stages.emplace_back("setup_triangles", enqueue_setup_triangles(p));
-        stages.emplace_back("rasterize", enqueue_coverage(p));
-        // Without blending, shading writes 8-bit sRGB directly; the linear colour is shaded again
-        // only if someone reads it (read_color_linear).
-        linear_color_current_ = p.params.blend_count > 0 || p.samples_per_axis > 1;
-        resolved_current_ = false;
-        if (p.samples_per_axis > 1) {
-            // Supersampled: linear samples (blended), then the box filter fused with the encode.
-            stages.emplace_back("shade_pixels", enqueue_shade_pixels(p));
-            stages.emplace_back("resolve_samples", enqueue_resolve_samples_srgb8(p));
-        } else if (linear_color_current_) {
-            stages.emplace_back("shade_pixels", enqueue_shade_pixels(p));
-            stages.emplace_back("encode_srgb8", enqueue_encode_srgb8(p));
-        } else {
-            stages.emplace_back("shade_pixels", enqueue_shade_pixels_srgb8(p));
-        }
-        p.queue.finish();
+        // Once, unless the binned path's bins outgrew their buffer: then they have grown and the
+        // frame runs again (a host check after the frame, never a wait inside it).
+        do {
+            stages.clear();
+            stages.emplace_back("vertex_transform", enqueue_vertex_transform(p));
+            stages.emplace_back("setup_triangles", enqueue_setup_triangles(p));
+            stages.emplace_back("rasterize", enqueue_coverage(p));
+            // Without blending, shading writes 8-bit sRGB directly; the linear colour is shaded again
+            // only if someone reads it (read_color_linear).
+            linear_color_current_ = p.params.blend_count > 0 || p.samples_per_axis > 1;
+            resolved_current_ = false;
+            if (p.samples_per_axis > 1) {
+                // Supersampled: linear samples (blended), then the box filter fused with the encode.
+                stages.emplace_back("shade_pixels", enqueue_shade_pixels(p));
+                stages.emplace_back("resolve_samples", enqueue_resolve_samples_srgb8(p));
+            } else if (linear_color_current_) {
+                stages.emplace_back("shade_pixels", enqueue_shade_pixels(p));
+                stages.emplace_back("encode_srgb8", enqueue_encode_srgb8(p));
+            } else {
+                stages.emplace_back("shade_pixels", enqueue_shade_pixels_srgb8(p));
+            }
+            p.queue.finish();
+        } while (!binned_coverage_complete(p));
         times.frame_ms = ms_since(start);
         for (auto& [name, events] : stages) times.stages.push_back({name, events_span_ms(events)});
     } catch (const cl::Error& e) {

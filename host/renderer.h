@@ -25,6 +25,10 @@ enum class ShadingMode { Flat, Gouraud, Phong };  // CONVENTIONS.md "Light and s
 // (CONVENTIONS.md) filters trilinearly whatever the samplers say.
 enum class FilterChoice { Sampler, Nearest, Bilinear, Trilinear };
 
+// --coverage: binned on CPUs and atomic elsewhere (auto), or one path whatever the device; all
+// give the same visibility buffer. atomic: 64-bit atomics, or the 32-bit fallback without them.
+enum class CoverageChoice { Auto, Atomic, Atomic32, Binned };
+
 struct RenderSettings {
     int width = 1024, height = 768;
     LightMode light = LightMode::Scene;
@@ -33,7 +37,7 @@ struct RenderSettings {
     FilterChoice filter = FilterChoice::Sampler;
     float ambient = 0.1f;                     // La = ambient x base colour (CONVENTIONS.md)
     glm::vec3 attenuation{0.0f, 0.0f, 1.0f};  // kc, kl, kq of point and spot lights
-    bool force_atomic32 = false;              // use the 32-bit fallback even with 64-bit atomics
+    CoverageChoice coverage = CoverageChoice::Auto;  // --coverage
     bool general_kernels = false;             // one program for every scene, no specialisation
     // Supersampling: 1, 4 or 16 samples per pixel on an ordered grid (k x k sub-pixel positions
     // at the centres of the sub-cells, k = 1, 2, 4), shaded at every sample (the pipeline renders
@@ -58,6 +62,9 @@ struct FrameTimes {
     double frame_ms = 0.0;          // wall clock, first enqueue to finished colour buffer
     std::vector<StageTime> stages;  // from OpenCL profiling events
 };
+
+// The coverage path a choice means on a device.
+CoveragePath coverage_path_for(CoverageChoice choice, const DeviceInfo& device);
 
 // The glTF metallic-roughness -> Blinn-Phong mapping of CONVENTIONS.md.
 float specular_from_roughness(float roughness);

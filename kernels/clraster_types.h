@@ -29,8 +29,20 @@
  *   world_nrm   float[3 * V]      W vertex_transform   R shade_pixels
  *   vtx_light   float[12 * V]     W vertex_transform   R shade_pixels   (flat and Gouraud only)
  *                                 diffuse+ambient RGB and specular RGB, front then back face
+ *   window_pos  WindowVertex[V]   W project_vertices   R setup_triangles
  *   tri_setup   TriSetup[T]       W setup_triangles    R rasterize_*, shade_pixels
+ *   tri_bounds  int4[T]           W setup_triangles    R count_bins, scatter_bins   pixel box
+ *                                 (min_x, min_y, max_x, max_y) of what the opaque pass draws,
+ *                                 empty (1, 1, 0, 0) for culled and blended triangles
  *   visibility  ulong[P]          W rasterize_* (atomic min)  R shade_pixels   cleared to CLR_EMPTY_KEY
+ *                                 (rasterize_tiles writes every pixel once instead: no clear)
+ * The binned coverage path (kernels/rasterize_binned.cl; N = tiles, C = bin_grid->chunks):
+ *   bin_grid    BinGrid[1]        host per size    R count_bins, scan_*, scatter_bins, rasterize_tiles
+ *   bin_counts  uint[N * C]       W count_bins (zeroed by the host), scan_bin_chunks, scatter_bins
+ *                                 R scan_bin_chunks, scatter_bins   per (tile, chunk), tile-major
+ *   tile_totals uint[N]           W scan_bin_chunks    R scan_tiles
+ *   tile_offsets uint[N + 1]      W scan_tiles         R scatter_bins, rasterize_tiles, host (last)
+ *   bins        uint[capacity]    W scatter_bins       R rasterize_tiles   triangle indices by tile
  *   color       float[4 * P]      W shade_pixels       R encode_srgb8, host readback (linear light)
  *                                 R resolve_samples*   (samples > 1)
  *   rgba8       uchar[4 * O]      W encode_srgb8, resolve_samples_srgb8   R host readback
@@ -76,6 +88,19 @@ typedef float clr_f32;
  * the lower triangle index: the result does not depend on execution order. */
 #define CLR_EMPTY_KEY 0x3F800000FFFFFFFFUL /* depth 1.0 (GL clear value), no triangle */
 #define CLR_NO_TRIANGLE 0xFFFFFFFFu
+
+/* The binned coverage path's screen tiles: CLR_TILE_SIZE^2 pixels, one work-item each. */
+#define CLR_TILE_SHIFT 3
+#define CLR_TILE_SIZE (1 << CLR_TILE_SHIFT)
+
+/* How triangles are binned this frame (host/rasterize_binned.cpp). */
+typedef struct {
+    clr_u32 tiles_x, tiles_y; /* ceil(width / CLR_TILE_SIZE), ceil(height / CLR_TILE_SIZE) */
+    clr_u32 chunks;           /* triangle chunks, one work-item each in count_bins/scatter_bins */
+    clr_u32 chunk_triangles;  /* triangles per chunk (the last may have fewer) */
+    clr_u32 capacity;         /* entries the bins buffer holds */
+    clr_u32 pad0, pad1, pad2;
+} BinGrid;
 
 /* DrawRecord.flags */
 #define CLR_DRAW_MIRRORED 1u /* det(mat3(world)) < 0: front faces are clockwise */
@@ -196,6 +221,20 @@ typedef struct {
     clr_u32 scene_lighting; /* (runtime) vertex colours, emissive, unlit, blending */
     clr_u32 vertex_colors;  /* (runtime) the colors buffer holds COLOR_0 */
 } FrameParams;
+
+/* WindowVertex.outside: where a clip-space vertex lies. */
+#define CLR_VERTEX_FRUSTUM 63u          /* bits 0-5: x < -w, x > w, y < -w, y > w, z < -w, z > w */
+#define CLR_VERTEX_CLIP_NEAR 64u        /* bits 6-10: beyond the clip planes of setup_triangles.cl */
+#define CLR_VERTEX_CLIP (31u << 6)      /* (near, then the four guard-band planes) */
+#define CLR_VERTEX_NO_WINDOW (1u << 11) /* w <= 0 or a non-finite window position */
+#define CLR_VERTEX_NONFINITE (1u << 12) /* a NaN or infinite clip coordinate */
+
+/* One transformed vertex in window space (project_vertices). */
+typedef struct {
+    clr_i32 x, y;    /* snapped window position, 1/256 pixel (valid without NO_WINDOW) */
+    clr_f32 z;       /* window depth */
+    clr_u32 outside; /* CLR_VERTEX_* */
+} WindowVertex;
 
 /* TriSetup.flags */
 #define CLR_TRI_CULLED 1u    /* back-facing, degenerate, non-finite, outside, or no pixel centre */

@@ -51,7 +51,7 @@ float light_direction(__global const LightRecord* light, float3 p, float3 n, flo
     if (light->type != CLR_LIGHT_DIRECTIONAL) {
         float3 to_light = vload3(0, light->position) - p;
         float c = length(to_light);
-        *l = c > 0.0f ? to_light / c : n; /* a light exactly at the surface lights it head-on */
+        *l = c > 0.0f ? to_light * (1.0f / c) : n; /* a light exactly at the surface lights it head-on */
         float kc = light->attenuation[0], kl = light->attenuation[1], kq = light->attenuation[2];
         /* The floor keeps a light at distance 0 finite, however bright. */
         float attenuation = 1.0f / fmax(kc + kl * c + kq * c * c, 1e-6f);
@@ -87,7 +87,7 @@ void accumulate_lights(__global const LightRecord* lights, __constant FrameParam
         if (SPECULAR_ON(frame) && ndl > 0.0f) {
             float3 h = l + view;
             float hl = length(h);
-            h = hl > 0.0f ? h / hl : n;
+            h = hl > 0.0f ? h * (1.0f / hl) : n;
             s += radiance * pow_unit(fmax(dot(n, h), 0.0f), shininess);
         }
     }
@@ -101,5 +101,5 @@ float3 view_direction(__constant FrameParams* frame, float3 p, float3 n) {
     if (frame->orthographic) return vload3(0, frame->view_dir);
     float3 v = vload3(0, frame->eye) - p;
     float vl = length(v);
-    return vl > 0.0f ? v / vl : n;
+    return vl > 0.0f ? v * (1.0f / vl) : n;
 }

@@ -1,6 +1,8 @@
-/* setup_triangles.cl: stage 2. One work-item per triangle: near-plane and guard-band clipping in
- * homogeneous coordinates, viewport transform, snapping to 1/256 pixel, culling, and the exact
- * integer edge functions, bounding box and depth plane that coverage needs (TriSetup). */
+/* setup_triangles.cl: stage 2. project_vertices (one work-item per vertex) classifies each vertex
+ * against the frustum, the near plane and the guard band and snaps it to 1/256 pixel; then
+ * setup_triangles (one work-item per triangle): near-plane and guard-band clipping in homogeneous
+ * coordinates where a vertex needs it, culling, and the exact integer edge functions, bounding
+ * box and depth plane that coverage needs (TriSetup). */
 
 #define CLR_MAX_POLYGON 9 /* a triangle clipped by the near plane and four guard planes */
 #define CLR_LABEL_NEAR 3  /* polygon edge labels: 0..2 = the triangle's edges */
@@ -64,13 +66,57 @@ void clip_polygon(float4* v, int* label, int* count, int plane, float hw, float 
     *count = m;
 }
 
-__kernel void setup_triangles(__global const uint* indices, __global const DrawRecord* draws,
-                              __global const MaterialRecord* materials,
-                              __global const float* clip_pos, __constant FrameParams* frame,
-                              __global TriSetup* tri_setup) {
-    uint t = get_global_id(0);
-    if (t >= frame->triangle_count) return;
+/* Viewport transform and snapping of clip-space c to 1/256 pixel; false when w <= 0 or the window
+ * position is not finite. project_vertices and the clipping path both use it, so a vertex gets the
+ * same bits either way. */
+bool snap_to_window(float4 c, float hw, float hh, long* x, long* y, float* z) {
+    if (!(c.w > 0.0f)) return false;
+    float xw = (c.x / c.w + 1.0f) * hw;
+    float yw = (c.y / c.w + 1.0f) * hh;
+    float zw = (c.z / c.w) * 0.5f + 0.5f;
+    if (!isfinite(xw) || !isfinite(yw) || !isfinite(zw)) return false;
+    /* A vertex clipped onto the guard band may land just beyond it by float rounding on a very
+     * long edge: it belongs on the band, and guard-band edges are dropped anyway. */
+    xw = clamp(xw, -CLR_GUARD_BAND_PIXELS, CLR_GUARD_BAND_PIXELS);
+    yw = clamp(yw, -CLR_GUARD_BAND_PIXELS, CLR_GUARD_BAND_PIXELS);
+    *x = (long)rint(xw * 256.0f);
+    *y = (long)rint(yw * 256.0f);
+    *z = zw;
+    return true;
+}
 
+/* Stage 2a, one work-item per transformed vertex: the per-vertex half of setup. A vertex of a
+ * closed mesh belongs to about six triangles; its outcodes and, when it needs no clipping, its
+ * snapped window position are computed once here instead of once per triangle. */
+__kernel void project_vertices(__global const float* clip_pos, __constant FrameParams* frame,
+                               __global WindowVertex* window_pos) {
+    uint v = get_global_id(0);
+    if (v >= frame->vertex_count) return;
+    float4 c = vload4(v, clip_pos);
+    WindowVertex out = {0, 0, 0.0f, 0u};
+    if (!all(isfinite(c))) {
+        out.outside = CLR_VERTEX_NONFINITE;
+    } else {
+        float hw = 0.5f * (float)frame->width, hh = 0.5f * (float)frame->height;
+        uint codes = (c.x < -c.w ? 1u : 0u) | (c.x > c.w ? 2u : 0u) | (c.y < -c.w ? 4u : 0u) |
+                     (c.y > c.w ? 8u : 0u) | (c.z < -c.w ? 16u : 0u) | (c.z > c.w ? 32u : 0u);
+        for (int plane = 0; plane < 5; ++plane)
+            if (clip_plane_distance(c, plane, hw, hh) < 0.0f) codes |= CLR_VERTEX_CLIP_NEAR << plane;
+        long x = 0, y = 0;
+        float z = 0.0f;
+        if (!snap_to_window(c, hw, hh, &x, &y, &z)) codes |= CLR_VERTEX_NO_WINDOW;
+        out.x = (int)x; /* |x| <= 2^29 */
+        out.y = (int)y;
+        out.z = z;
+        out.outside = codes;
+    }
+    window_pos[v] = out;
+}
+
+/* The setup of triangle t (flags CLR_TRI_CULLED and an empty box when nothing of it is drawn). */
+TriSetup setup_triangle(uint t, __global const uint* indices, __global const DrawRecord* draws,
+                        __global const MaterialRecord* materials, __global const float* clip_pos,
+                        __global const WindowVertex* window_pos, __constant FrameParams* frame) {
     TriSetup s;
     for (int e = 0; e < 4; ++e) {
         s.edge_a[e] = 0;
@@ -89,75 +135,65 @@ __kernel void setup_triangles(__global const uint* indices, __global const DrawR
     for (int i = 0; i < 3; ++i) s.vertex[i] = draw->dst_vertex_offset + min(local_index[i], draw->vertex_count - 1);
     if (local_index[0] >= draw->vertex_count || local_index[1] >= draw->vertex_count ||
         local_index[2] >= draw->vertex_count) {
-        tri_setup[t] = s; /* the host validates indices; never read out of bounds regardless */
-        return;
+        return s; /* the host validates indices; never read out of bounds regardless */
     }
 
-    float4 v[CLR_MAX_POLYGON];
-    int label[CLR_MAX_POLYGON];
-    int n = 3;
-    for (int i = 0; i < 3; ++i) {
-        v[i] = vload4(s.vertex[i], clip_pos);
-        label[i] = i;
-    }
-    if (!all(isfinite(v[0])) || !all(isfinite(v[1])) || !all(isfinite(v[2]))) {
+    WindowVertex wv[3] = {window_pos[s.vertex[0]], window_pos[s.vertex[1]], window_pos[s.vertex[2]]};
+    uint any_outside = wv[0].outside | wv[1].outside | wv[2].outside;
+    uint all_outside = wv[0].outside & wv[1].outside & wv[2].outside;
+    if (any_outside & CLR_VERTEX_NONFINITE) {
         s.flags |= CLR_TRI_NONFINITE;
-        tri_setup[t] = s;
-        return;
+        return s;
     }
     /* Trivial reject: all three vertices outside one frustum plane. */
-    bool outside = false;
-    for (int axis = 0; axis < 3; ++axis) {
-        float a0 = axis == 0 ? v[0].x : axis == 1 ? v[0].y : v[0].z;
-        float a1 = axis == 0 ? v[1].x : axis == 1 ? v[1].y : v[1].z;
-        float a2 = axis == 0 ? v[2].x : axis == 1 ? v[2].y : v[2].z;
-        outside |= a0 < -v[0].w && a1 < -v[1].w && a2 < -v[2].w;
-        outside |= a0 > v[0].w && a1 > v[1].w && a2 > v[2].w;
-    }
-    if (outside) {
-        tri_setup[t] = s;
-        return;
-    }
+    if (all_outside & CLR_VERTEX_FRUSTUM) return s;
 
-    float hw = 0.5f * (float)frame->width, hh = 0.5f * (float)frame->height;
-    for (int plane = 0; plane < 5; ++plane) {
-        bool crosses = false;
-        for (int i = 0; i < n; ++i) crosses |= clip_plane_distance(v[i], plane, hw, hh) < 0.0f;
-        if (crosses) {
-            clip_polygon(v, label, &n, plane, hw, hh);
-            s.flags |= CLR_TRI_CLIPPED;
+    /* The polygon to draw in snapped window coordinates: the triangle itself when no vertex lies
+     * beyond the near plane or the guard band (its vertices projected once by project_vertices),
+     * else the triangle clipped against those planes. label[i] names the edge from i to i + 1. */
+    long Xp[CLR_MAX_POLYGON], Yp[CLR_MAX_POLYGON];
+    float Zp[CLR_MAX_POLYGON];
+    int label[CLR_MAX_POLYGON];
+    int n = 3;
+    if (!(any_outside & CLR_VERTEX_CLIP)) {
+        if (any_outside & CLR_VERTEX_NO_WINDOW) return s;
+        for (int i = 0; i < 3; ++i) {
+            Xp[i] = wv[i].x;
+            Yp[i] = wv[i].y;
+            Zp[i] = wv[i].z;
+            label[i] = i;
         }
+    } else {
+        float4 v[CLR_MAX_POLYGON];
+        for (int i = 0; i < 3; ++i) {
+            v[i] = vload4(s.vertex[i], clip_pos);
+            label[i] = i;
+        }
+        float hw = 0.5f * (float)frame->width, hh = 0.5f * (float)frame->height;
+        for (int plane = 0; plane < 5; ++plane) {
+            bool crosses = false;
+            for (int i = 0; i < n; ++i) crosses |= clip_plane_distance(v[i], plane, hw, hh) < 0.0f;
+            if (crosses) clip_polygon(v, label, &n, plane, hw, hh);
+        }
+        s.flags |= CLR_TRI_CLIPPED;
+        for (int i = 0; i < n; ++i)
+            if (!snap_to_window(v[i], hw, hh, &Xp[i], &Yp[i], &Zp[i])) return s;
     }
 
-    /* Viewport transform and snapping. */
+    /* A vertex that snaps onto its predecessor ends a zero-length edge: drop that edge. */
     long X[CLR_MAX_POLYGON], Y[CLR_MAX_POLYGON];
     float Z[CLR_MAX_POLYGON];
     int m = 0;
     for (int i = 0; i < n; ++i) {
-        float4 c = v[i];
-        if (!(c.w > 0.0f)) { tri_setup[t] = s; return; }
-        float xw = (c.x / c.w + 1.0f) * hw;
-        float yw = (c.y / c.w + 1.0f) * hh;
-        float zw = (c.z / c.w) * 0.5f + 0.5f;
-        if (!isfinite(xw) || !isfinite(yw) || !isfinite(zw)) {
-            tri_setup[t] = s;
-            return;
-        }
-        /* A vertex clipped onto the guard band may land just beyond it by float rounding on a
-         * very long edge: it belongs on the band, and guard-band edges are dropped anyway. */
-        xw = clamp(xw, -CLR_GUARD_BAND_PIXELS, CLR_GUARD_BAND_PIXELS);
-        yw = clamp(yw, -CLR_GUARD_BAND_PIXELS, CLR_GUARD_BAND_PIXELS);
-        long xs = (long)rint(xw * 256.0f), ys = (long)rint(yw * 256.0f);
-        /* A vertex that snaps onto its predecessor ends a zero-length edge: drop that edge. */
-        if (m > 0 && xs == X[m - 1] && ys == Y[m - 1]) {
+        if (m > 0 && Xp[i] == X[m - 1] && Yp[i] == Y[m - 1]) {
             label[m - 1] = label[i];
             continue;
         }
-        X[m] = xs; Y[m] = ys; Z[m] = zw;
+        X[m] = Xp[i]; Y[m] = Yp[i]; Z[m] = Zp[i];
         label[m++] = label[i];
     }
     if (m > 1 && X[m - 1] == X[0] && Y[m - 1] == Y[0]) --m;
-    if (m < 3) { tri_setup[t] = s; return; }
+    if (m < 3) return s;
 
     /* Twice the signed area in 1/65536 pixel^2; |X|, |Y| < 2^29 keep the sum below 2^63. */
     long area = 0;
@@ -165,10 +201,10 @@ __kernel void setup_triangles(__global const uint* indices, __global const DrawR
         int j = i + 1 == m ? 0 : i + 1;
         area += X[i] * Y[j] - X[j] * Y[i];
     }
-    if (area == 0) { tri_setup[t] = s; return; }
+    if (area == 0) return s;
     __global const MaterialRecord* material = &materials[draw->material];
     bool front = (area > 0) != ((draw->flags & CLR_DRAW_MIRRORED) != 0);
-    if (!front && !(material->flags & CLR_MATERIAL_DOUBLE_SIDED)) { tri_setup[t] = s; return; }
+    if (!front && !(material->flags & CLR_MATERIAL_DOUBLE_SIDED)) return s;
     /* Alpha MASK varies per fragment only with a base colour texture or vertex colours (tested in
      * coverage); otherwise it keeps or discards the whole primitive here. BLEND triangles are
      * left to blend_pixels when the scene's blending is on. */
@@ -182,7 +218,7 @@ __kernel void setup_triangles(__global const uint* indices, __global const DrawR
         varies |= VERTEX_COLORS(frame);
 #endif
         if (varies) alpha_flags = CLR_TRI_ALPHA_TEST;
-        else if (material->base_color[3] < material->alpha_cutoff) { tri_setup[t] = s; return; }
+        else if (material->base_color[3] < material->alpha_cutoff) return s;
     }
 #if defined(CLR_BLEND) || defined(CLR_GENERAL)
     if (material->alpha_mode == CLR_ALPHA_BLEND && SCENE_LIGHTING(frame)) alpha_flags = CLR_TRI_BLEND;
@@ -198,7 +234,7 @@ __kernel void setup_triangles(__global const uint* indices, __global const DrawR
         /* Top-left rule in image orientation (rows top first): with y up and the interior on the
          * left, a left edge goes down (dy < 0) and a top edge goes in -x. */
         bool top_left = dy < 0 || (dy == 0 && dx < 0);
-        if (edges == 4) { tri_setup[t] = s; return; } /* impossible for a convex clip */
+        if (edges == 4) return s; /* impossible for a convex clip */
         s.edge_a[edges] = (int)(-dy);
         s.edge_b[edges] = (int)dx;
         s.edge_c[edges] = dx * (128 - Y[p]) - dy * (128 - X[p]) - (top_left ? 0 : 1);
@@ -215,7 +251,7 @@ __kernel void setup_triangles(__global const uint* indices, __global const DrawR
     long py0 = -((128 - lo_y) >> 8), py1 = (hi_y - 128) >> 8;
     px0 = max(px0, 0L); py0 = max(py0, 0L);
     px1 = min(px1, (long)frame->width - 1); py1 = min(py1, (long)frame->height - 1);
-    if (px0 > px1 || py0 > py1) { tri_setup[t] = s; return; }
+    if (px0 > px1 || py0 > py1) return s;
     s.min_x = (int)px0; s.max_x = (int)px1; s.min_y = (int)py0; s.max_y = (int)py1;
 
     /* Depth plane through the best-conditioned fan triangle of the polygon. */
@@ -235,5 +271,18 @@ __kernel void setup_triangles(__global const uint* indices, __global const DrawR
     s.z_dy = gy * 256.0f;
     s.z_ref = Z[0] + (gx * ox + gy * oy);
     s.flags = (s.flags & CLR_TRI_CLIPPED) | (front ? 0u : CLR_TRI_BACKFACE) | alpha_flags;
+    return s;
+}
+
+__kernel void setup_triangles(__global const uint* indices, __global const DrawRecord* draws,
+                              __global const MaterialRecord* materials, __global const float* clip_pos,
+                              __global const WindowVertex* window_pos, __constant FrameParams* frame,
+                              __global TriSetup* tri_setup, __global int4* tri_bounds) {
+    uint t = get_global_id(0);
+    if (t >= frame->triangle_count) return;
+    TriSetup s = setup_triangle(t, indices, draws, materials, clip_pos, window_pos, frame);
     tri_setup[t] = s;
+    /* The binned path's compact view (16 bytes, not 112): the box of what the opaque pass draws. */
+    tri_bounds[t] = (s.flags & (CLR_TRI_CULLED | CLR_TRI_BLEND)) ? (int4)(1, 1, 0, 0)
+                                                                 : (int4)(s.min_x, s.min_y, s.max_x, s.max_y);
 }

@@ -6,7 +6,7 @@
 /* The linear colour of pixel (px, py): the background, or the visible triangle shaded. */
 float3 pixel_color(const SurfaceInputs* in, __global const ulong* visibility, int px, int py) {
     uint t = (uint)visibility[(size_t)py * in->frame->width + px];
-    if (t == CLR_NO_TRIANGLE) return vload3(0, in->frame->background);
+    if (t >= in->frame->triangle_count) return vload3(0, in->frame->background); /* CLR_NO_TRIANGLE */
     Fragment f = fragment_at(in, t, px, py);
     return shade_fragment(in, &f, base_color_at(in, &f));
 }

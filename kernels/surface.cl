@@ -72,11 +72,14 @@ Fragment fragment_at(const SurfaceInputs* in, uint t, int px, int py) {
     float3 r0 = (float3)(c0.x, c0.y, c0.w), r1 = (float3)(c1.x, c1.y, c1.w), r2 = (float3)(c2.x, c2.y, c2.w);
     float3 k0 = cross(r1, r2), k1 = cross(r2, r0), k2 = cross(r0, r1);
     float3 w = (float3)(dot(p, k0), dot(p, k1), dot(p, k2));
-    float sum = w.x + w.y + w.z;
-    f.b = w / sum;
+    float inv_sum = 1.0f / (w.x + w.y + w.z);
+    f.b = w * inv_sum;
+#ifdef CLR_TEXTURES
+    /* Only texture filtering needs the derivatives (mip level). */
     float3 dx = (float3)(k0.x, k1.x, k2.x), dy = (float3)(k0.y, k1.y, k2.y);
-    f.db_dx = (dx - f.b * (dx.x + dx.y + dx.z)) / sum * sx;
-    f.db_dy = (dy - f.b * (dy.x + dy.y + dy.z)) / sum * sy;
+    f.db_dx = (dx - f.b * (dx.x + dx.y + dx.z)) * (inv_sum * sx);
+    f.db_dy = (dy - f.b * (dy.x + dy.y + dy.z)) * (inv_sum * sy);
+#endif
     return f;
 }
 
@@ -143,7 +146,7 @@ float3 shade_fragment(const SurfaceInputs* in, const Fragment* f, float4 base) {
             nl = length(n);
             if (f->draw->flags & CLR_DRAW_MIRRORED) n = -n;
         }
-        n = nl > 0.0f ? n / nl : (float3)(0.0f, 0.0f, 1.0f);
+        n = nl > 0.0f ? n * (1.0f / nl) : (float3)(0.0f, 0.0f, 1.0f);
         if (back) n = -n;
         float shininess = material->shininess;
 #ifdef CLR_TEXTURES

@@ -30,6 +30,11 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SYNTHETIC_SCENES = ["sphere:10000", "sphere:1000000", "sphere:4000000", "quads:16", "quads:16:tex"]
 SHARED_SCENES = ["MetalRoughSpheresNoTextures", "Duck", "WaterBottle", "NormalTangentTest"]
 RESOLUTIONS = [(1920, 1080), (3840, 2160)]
+# --scaling: cost against triangles (sphere sizes at 1920x1080), against pixels (sphere:1000000 at
+# four sizes) and the issue's large case, 10 million triangles at 3840x2160.
+SCALING_SPHERES = ["sphere:10000", "sphere:100000", "sphere:1000000", "sphere:4000000"]
+SCALING_RESOLUTIONS = [(960, 540), (1920, 1080), (2880, 1620), (3840, 2160)]
+LARGE_CASE = ("sphere:10000000", 3840, 2160)
 
 
 class RunFailed(Exception):
@@ -59,6 +64,10 @@ def parse_args():
     p.add_argument("--images", default=os.path.join("out", "bench"),
                    help="folder for both renderers' images (default out/bench)")
     p.add_argument("--timeout", type=int, default=1800, help="seconds allowed for one render")
+    p.add_argument("--scaling", action="store_true",
+                   help="instead of the scene list: sphere:10^4..4*10^6 at 1920x1080, sphere:1000000 at "
+                        "960x540..3840x2160 and sphere:10000000 at 3840x2160, with a linear fit of time "
+                        "and memory against triangles and pixels")
     args = p.parse_args()
     if args.frames <= 0:
         args.frames = 3 if args.quick else 10
@@ -301,6 +310,53 @@ def table(header, rows):
     return "\n".join(lines)
 
 
+def scaling_cases():
+    cases = [(s, 1920, 1080) for s in SCALING_SPHERES]
+    cases += [("sphere:1000000", w, h) for w, h in SCALING_RESOLUTIONS if (w, h) != (1920, 1080)]
+    return cases + [LARGE_CASE]
+
+
+def linear_fit(points):
+    """Least squares value = a + b triangles + c pixels over (triangles, pixels, value) points."""
+    m = np.array([[1.0, t, p] for t, p, _ in points])
+    v = np.array([value for _, _, value in points])
+    coefficients, *_ = np.linalg.lstsq(m, v, rcond=None)
+    return coefficients, m @ coefficients
+
+
+def scaling_tables(report):
+    """Frame time and device memory against triangles and pixels: a fit of a + b T + c P over the
+    sweep (the large case excluded, so it tests the fit) and each run's deviation from it."""
+    runs = [r for r in report["results"] if not error_of(r)]
+    if len(runs) < 4:
+        return ""
+    sweep = [r for r in runs if (r["scene"], r["width"], r["height"]) != LARGE_CASE]
+    out = []
+    for label in ("clraster", "llvmpipe"):
+        key = lambda r: (r[label]["triangles"], r[label]["width"] * r[label]["height"])
+        points = [key(r) + (r[label]["frame_ms_median"],) for r in sweep]
+        (a, b, c), _ = linear_fit(points)
+        rows = []
+        for r in runs:
+            t, p = key(r)
+            predicted = a + b * t + c * p
+            measured = r[label]["frame_ms_median"]
+            rows.append([r["scene"], f"{r['width']}x{r['height']}", f"{t:,}", ms(measured), ms(predicted),
+                         f"{100.0 * (measured - predicted) / predicted:+.0f}%",
+                         mib(r[label].get("device_bytes")), mib(r[label].get("peak_host_bytes"))])
+        out += [f"{label}: frame ms = {a:.2f} + {b * 1e6:.2f} ns x triangles + {c * 1e6:.2f} ns x pixels "
+                f"(least squares over the sweep; the last row is outside it)", "",
+                table(["scene", "size", "triangles", "median ms", "fit ms", "off fit", "device MiB",
+                       "peak host MiB"], rows), ""]
+    memory = [(r["clraster"]["triangles"], r["clraster"]["width"] * r["clraster"]["height"],
+               r["clraster"]["device_bytes"]) for r in runs if r["clraster"].get("device_bytes")]
+    if len(memory) >= 3:
+        (a, b, c), _ = linear_fit(memory)
+        out.append(f"clraster device memory: {a / 2**20:.1f} MiB + {b:.1f} bytes per triangle + {c:.1f} bytes "
+                   f"per pixel (least squares over every run above)")
+    return "\n".join(out)
+
+
 def render_tables(report):
     m = report["machine"]
     gl_device = next((r["llvmpipe"]["device"] for r in report["results"]
@@ -363,6 +419,8 @@ def render_tables(report):
                                                           "GL upload", "GL readback"], stage_rows)]
     if failures:
         out += ["", "Failed:"] + failures
+    if report.get("scaling"):
+        out += ["", "Scaling:", "", scaling_tables(report)]
     return "\n".join(out)
 
 
@@ -380,26 +438,32 @@ def main():
 
     report = {"machine": describe_machine(args.threads), "frames": args.frames, "results": [],
               "skipped": []}
-    for name in select_scenes(args.scenes):
-        source = scene_source(name, args.scene_dir)
-        if source is None:
-            print(f"bench: skipping {name}: not found in {args.scene_dir}", file=sys.stderr)
-            report["skipped"].append(name)
-            continue
-        for width, height in resolutions:
-            print(f"bench: {name} {width}x{height} ...", file=sys.stderr, flush=True)
-            result = run_case(args, name, source, width, height, clraster, gl_reference)
-            report["results"].append(result)
-            problem = error_of(result)
-            if problem:
-                print(f"bench:   {problem}", file=sys.stderr)
-            else:
-                print(f"bench:   clraster {result['clraster']['frame_ms_median']:.2f} ms, "
-                      f"llvmpipe {result['llvmpipe']['frame_ms_median']:.2f} ms", file=sys.stderr)
-            # Written after every case, so an interrupted run keeps what it measured.
-            with open(args.json + ".tmp", "w") as f:
-                json.dump(report, f, indent=2)
-            shutil.move(args.json + ".tmp", args.json)
+    if args.scaling:
+        report["scaling"] = True
+        cases = [(name, scene_source(name, args.scene_dir), w, h) for name, w, h in scaling_cases()]
+    else:
+        cases = []
+        for name in select_scenes(args.scenes):
+            source = scene_source(name, args.scene_dir)
+            if source is None:
+                print(f"bench: skipping {name}: not found in {args.scene_dir}", file=sys.stderr)
+                report["skipped"].append(name)
+                continue
+            cases += [(name, source, width, height) for width, height in resolutions]
+    for name, source, width, height in cases:
+        print(f"bench: {name} {width}x{height} ...", file=sys.stderr, flush=True)
+        result = run_case(args, name, source, width, height, clraster, gl_reference)
+        report["results"].append(result)
+        problem = error_of(result)
+        if problem:
+            print(f"bench:   {problem}", file=sys.stderr)
+        else:
+            print(f"bench:   clraster {result['clraster']['frame_ms_median']:.2f} ms, "
+                  f"llvmpipe {result['llvmpipe']['frame_ms_median']:.2f} ms", file=sys.stderr)
+        # Written after every case, so an interrupted run keeps what it measured.
+        with open(args.json + ".tmp", "w") as f:
+            json.dump(report, f, indent=2)
+        shutil.move(args.json + ".tmp", args.json)
     print(render_tables(report))
     print(f"\nbench: results in {args.json}, images in {args.images}/", file=sys.stderr)
     return 1 if any(error_of(r) for r in report["results"]) else 0

@@ -66,7 +66,7 @@ TEST_CASE("determinism: 20 renders of the same scene are bit-identical", "[oracl
     }
     CHECK(differing == 0);
     // The 32-bit two-pass coverage path gives the same frame.
-    settings.force_atomic32 = true;
+    settings.coverage = clr::CoverageChoice::Atomic32;
     clr::Renderer fallback(test_device());
     fallback.load(scene, settings);
     fallback.render(view);

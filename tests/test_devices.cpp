@@ -218,6 +218,7 @@ TEST_CASE("a device without 64-bit atomics gets the two-pass 32-bit program and 
     clr::RenderSettings settings;
     settings.width = w;
     settings.height = h;
+    settings.coverage = clr::CoverageChoice::Atomic;  // not the binned path CPUs get by default
     clr::Renderer renderer(without);
     renderer.load(scene, settings);
     CHECK(renderer.pipeline().coverage_path == clr::CoveragePath::Atomic32);

@@ -16,28 +16,6 @@ using namespace test_support;
 
 namespace {
 
-// The main glTF file of every scene folder in scenes/ and ../shared/scenes/. On the Oclgrind
-// simulator (thousands of times slower than PoCL) the repository's own scenes stand for all.
-std::vector<std::string> scene_files() {
-    std::vector<std::string> files;
-    std::vector<const char*> roots = {"/scenes"};
-    if (!running_on_simulator()) roots.push_back("/../shared/scenes");
-    for (const char* root : roots) {
-        std::filesystem::path dir = std::filesystem::path(CLRASTER_SOURCE_DIR).concat(root);
-        if (!std::filesystem::is_directory(dir)) continue;
-        std::vector<std::filesystem::path> folders;
-        for (const auto& entry : std::filesystem::directory_iterator(dir))
-            if (entry.is_directory()) folders.push_back(entry.path());
-        std::sort(folders.begin(), folders.end());
-        for (const auto& folder : folders) {
-            std::filesystem::path main = folder / (folder.filename().string() + ".gltf");
-            if (!std::filesystem::exists(main)) main = folder / (folder.filename().string() + ".glb");
-            if (std::filesystem::exists(main)) files.push_back(main.string());
-        }
-    }
-    return files;
-}
-
 // Colour tolerance for whole scenes (linear, relative to max(1, |c|)). The shading stage test
 // bounds float32 shading by 100 u (1 + |c|) plus ks s e, where e is the float error of n.h; e is
 // ~20 u for ordinary triangles but grows with the conditioning of the barycentrics, and on the

@@ -124,7 +124,7 @@ TEST_CASE("the nearer triangle wins the depth test, and ties go to the lower ind
         pos.insert(pos.end(), again.begin(), again.end());
         for (bool atomic32 : {false, true}) {
             clr::RenderSettings s;
-            s.force_atomic32 = atomic32;
+            s.coverage = atomic32 ? clr::CoverageChoice::Atomic32 : clr::CoverageChoice::Atomic;
             Rendered r = render(triangles_scene(pos, {3, 4, 5, 0, 1, 2}), identity_view(), w, h, s);
             int covered = 0, wrong = 0;
             for (uint64_t key : r.visibility) {
@@ -143,7 +143,7 @@ TEST_CASE("the 32-bit fallback produces the same visibility buffer as 64-bit ato
     clr::Scene scene = clr::make_synthetic_scene("sphere:2000", w, h);
     clr::View view = clr::make_view(scene, clr::kAutoCamera, w, h);
     clr::RenderSettings s64, s32;
-    s32.force_atomic32 = true;
+    s32.coverage = clr::CoverageChoice::Atomic32;
     Rendered a = render(scene, view, w, h, s64), b = render(scene, view, w, h, s32);
     CHECK(a.visibility == b.visibility);
     CHECK(a.rgba8 == b.rgba8);

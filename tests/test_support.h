@@ -58,6 +58,28 @@ inline std::vector<clr::DeviceInfo> test_devices() {
     return out;
 }
 
+// The main glTF file of every scene folder in scenes/ and ../shared/scenes/. On the Oclgrind
+// simulator (thousands of times slower than PoCL) the repository's own scenes stand for all.
+inline std::vector<std::string> scene_files() {
+    std::vector<std::string> files;
+    std::vector<const char*> roots = {"/scenes"};
+    if (!running_on_simulator()) roots.push_back("/../shared/scenes");
+    for (const char* root : roots) {
+        std::filesystem::path dir = std::filesystem::path(CLRASTER_SOURCE_DIR).concat(root);
+        if (!std::filesystem::is_directory(dir)) continue;
+        std::vector<std::filesystem::path> folders;
+        for (const auto& entry : std::filesystem::directory_iterator(dir))
+            if (entry.is_directory()) folders.push_back(entry.path());
+        std::sort(folders.begin(), folders.end());
+        for (const auto& folder : folders) {
+            std::filesystem::path main = folder / (folder.filename().string() + ".gltf");
+            if (!std::filesystem::exists(main)) main = folder / (folder.filename().string() + ".glb");
+            if (std::filesystem::exists(main)) files.push_back(main.string());
+        }
+    }
+    return files;
+}
+
 // A view whose view and projection are the identity: clip = world, w = 1, so NDC = position and a
 // window coordinate x maps to position (2 x / width - 1), exactly for binary fractions.
 inline clr::View identity_view() {

@@ -49,9 +49,10 @@ const char* kRenderUsage =
     "  --attenuation KC,KL,KQ  point/spot light attenuation 1/(kc + kl c + kq c^2) (default 0,0,1)\n"
     "  --ambient A           ambient factor (default 0.1)\n"
     "  --device D            OpenCL device: index or part of its name (see 'clraster devices')\n"
-    "  --coverage atomic|atomic32\n"
-    "                        64-bit atomic-min visibility (default when available) or the two-pass\n"
-    "                        32-bit fallback (same image)\n"
+    "  --coverage auto|binned|atomic|atomic32\n"
+    "                        binned: triangles binned to 8x8 tiles, each tile resolved privately\n"
+    "                        (auto on CPUs); atomic: one 64-bit atomic min per fragment (auto\n"
+    "                        elsewhere); atomic32: the two-pass 32-bit fallback. Same image.\n"
     "  --aov PASS[,PASS]     render passes beside the colour: depth, normal, triangle, material,\n"
     "                        coverage, or all (see below)\n"
     "  --frames N            render N timed frames after one warm-up frame (default 1)\n"
@@ -111,11 +112,13 @@ int command_render(int argc, char** argv) {
     const int camera_index = parse_frame_options(args, settings);
     if (!aovs.empty() && settings.samples > 1)
         throw Error("--aov: render passes need --samples 1 (they are per sample, not per pixel)");
-    std::string coverage = args.options.count("--coverage") ? args.options["--coverage"] : "atomic";
-    if (coverage == "atomic32")
-        settings.force_atomic32 = true;
-    else if (coverage != "atomic")
-        throw Error("--coverage '" + coverage + "': expected atomic or atomic32");
+    settings.coverage =
+        choice(args, "--coverage",
+               std::map<std::string, clr::CoverageChoice>{{"auto", clr::CoverageChoice::Auto},
+                                                          {"atomic", clr::CoverageChoice::Atomic},
+                                                          {"atomic32", clr::CoverageChoice::Atomic32},
+                                                          {"binned", clr::CoverageChoice::Binned}},
+               clr::CoverageChoice::Auto);
     const std::map<std::string, clr::ShadingMode> shading_modes = {
         {"phong", clr::ShadingMode::Phong}, {"gouraud", clr::ShadingMode::Gouraud}, {"flat", clr::ShadingMode::Flat}};
     settings.shading = choice(args, "--shading", shading_modes, clr::ShadingMode::Phong);

@@ -1,0 +1,216 @@
+/* rasterize_binned.cl: stage 3, the coverage path for CPUs (after llvmpipe and Laine & Karras,
+ * HPG 2011). The front end bins triangles to 8x8-pixel tiles; the back end gives each tile to one
+ * work-item, which resolves depth for its 64 pixels in private memory with 8-wide vectors (one
+ * pixel row per vector) and writes each pixel once: no atomics, no visibility clear.
+ *
+ *   count_bins       one work-item per chunk of triangles counts, per tile, the triangles of its
+ *                    chunk that may cover a pixel of the tile (bin_counts[tile * chunks + chunk])
+ *   scan_bin_chunks  per tile: chunk counts -> offsets within the tile's bin, and the tile total
+ *   scan_tiles       one work-group: tile totals -> tile offsets (exclusive scan; the last
+ *                    entry is the number of bin entries of the frame)
+ *   scatter_bins     each chunk writes its triangle indices to the offsets it counted
+ *   rasterize_tiles  one work-item per tile walks its bin
+ *
+ * Counting and scattering visit the same (triangle, tile) pairs in the same order, so every bin
+ * lists its triangles in ascending index order whatever the device, and no triangle is dropped:
+ * when the bins outgrow bin_grid->capacity, scatter writes nothing, rasterize_tiles writes empty
+ * tiles, and the host grows the buffer and runs the frame again. The visibility
+ * buffer is the same minimum over the same keys as rasterize_atomic's, so both paths give
+ * bit-identical results (tests/test_binned_coverage.cpp). */
+
+/* The largest value edge function e takes at a pixel centre of the rectangle [x0, x1] x [y0, y1]:
+ * it is linear, so at the corner its gradient points to. */
+long edge_max_over(__global const TriSetup* s, int e, int x0, int x1, int y0, int y1) {
+    int x = s->edge_a[e] > 0 ? x1 : x0, y = s->edge_b[e] > 0 ? y1 : y0;
+    return s->edge_c[e] + 256L * ((long)s->edge_a[e] * x + (long)s->edge_b[e] * y);
+}
+
+long edge_min_over(__global const TriSetup* s, int e, int x0, int x1, int y0, int y1) {
+    int x = s->edge_a[e] > 0 ? x0 : x1, y = s->edge_b[e] > 0 ? y0 : y1;
+    return s->edge_c[e] + 256L * ((long)s->edge_a[e] * x + (long)s->edge_b[e] * y);
+}
+
+/* Pixels of tile (tx, ty) inside the triangle's bounding box: [*x0, *x1] x [*y0, *y1]. */
+void tile_box(__global const TriSetup* s, int tx, int ty, int* x0, int* x1, int* y0, int* y1) {
+    *x0 = max(tx * CLR_TILE_SIZE, s->min_x);
+    *x1 = min(tx * CLR_TILE_SIZE + CLR_TILE_SIZE - 1, s->max_x);
+    *y0 = max(ty * CLR_TILE_SIZE, s->min_y);
+    *y1 = min(ty * CLR_TILE_SIZE + CLR_TILE_SIZE - 1, s->max_y);
+}
+
+/* Hierarchical reject: false when some edge is negative at every pixel centre of the tile (within
+ * the bounding box), so the triangle covers none of them. Exact, so never drops a fragment. */
+bool tile_may_be_covered(__global const TriSetup* s, int tx, int ty) {
+    int x0, x1, y0, y1;
+    tile_box(s, tx, ty, &x0, &x1, &y0, &y1);
+    for (int e = 0; e < 4; ++e)
+        if (edge_max_over(s, e, x0, x1, y0, y1) < 0) return false;
+    return true;
+}
+
+/* Hierarchical accept: every pixel centre of the tile within the bounding box is covered. */
+bool tile_fully_covered(__global const TriSetup* s, int tx, int ty) {
+    int x0, x1, y0, y1;
+    tile_box(s, tx, ty, &x0, &x1, &y0, &y1);
+    for (int e = 0; e < 4; ++e)
+        if (edge_min_over(s, e, x0, x1, y0, y1) < 0) return false;
+    return true;
+}
+
+/* The triangles of chunk `chunk`: [*first, *end). */
+void chunk_triangles(__constant BinGrid* grid, __constant FrameParams* frame, uint chunk, uint* first, uint* end) {
+    *first = min(chunk * grid->chunk_triangles, frame->triangle_count);
+    *end = min(*first + grid->chunk_triangles, frame->triangle_count);
+}
+
+/* Does a pixel box lie in one tile? */
+bool in_one_tile(int4 box) {
+    return (box.x >> CLR_TILE_SHIFT) == (box.z >> CLR_TILE_SHIFT) && (box.y >> CLR_TILE_SHIFT) == (box.w >> CLR_TILE_SHIFT);
+}
+
+/* Visits every tile (tx, ty) that triangle t with pixel box `box` (from tri_bounds) may cover,
+ * row by row: the tile of a box within one tile, else the tiles of the box that the edge
+ * functions do not reject. count_bins and scatter_bins both use it, so they see the same
+ * (triangle, tile) pairs in the same order. Most triangles of a dense mesh lie in one tile and
+ * never read their 112-byte setup here. */
+#define FOR_EACH_TILE_OF(box, t, tx, ty)                                                       \
+    for (int ty = (box).y >> CLR_TILE_SHIFT; ty <= (box).w >> CLR_TILE_SHIFT; ++ty)            \
+        for (int tx = (box).x >> CLR_TILE_SHIFT; tx <= (box).z >> CLR_TILE_SHIFT; ++tx)        \
+            if (in_one_tile(box) || tile_may_be_covered(&tri_setup[t], tx, ty))
+
+__kernel void count_bins(__global const TriSetup* tri_setup, __global const int4* tri_bounds, __constant FrameParams* frame,
+                         __constant BinGrid* grid, __global uint* bin_counts) {
+    uint chunk = get_global_id(0), first, end;
+    if (chunk >= grid->chunks) return;
+    chunk_triangles(grid, frame, chunk, &first, &end);
+    for (uint t = first; t < end; ++t) {
+        int4 box = tri_bounds[t];
+        if (box.x > box.z) continue; /* culled or blended */
+        FOR_EACH_TILE_OF(box, t, tx, ty) ++bin_counts[(size_t)(ty * grid->tiles_x + tx) * grid->chunks + chunk];
+    }
+}
+
+/* Per tile: each chunk's count becomes its offset within the tile's bin (chunks in order). */
+__kernel void scan_bin_chunks(__constant BinGrid* grid, __global uint* bin_counts, __global uint* tile_totals) {
+    uint tile = get_global_id(0);
+    if (tile >= grid->tiles_x * grid->tiles_y) return;
+    __global uint* counts = bin_counts + (size_t)tile * grid->chunks;
+    uint sum = 0;
+    for (uint c = 0; c < grid->chunks; ++c) {
+        uint n = counts[c];
+        counts[c] = sum;
+        sum += n;
+    }
+    tile_totals[tile] = sum;
+}
+
+/* Exclusive scan of the tile totals by one work-group: each work-item sums a contiguous segment,
+ * work-item 0 scans the segment sums, then each work-item writes its segment's offsets.
+ * tile_offsets has tiles + 1 entries; the last is the frame's number of bin entries (saturated
+ * at 2^32 - 1, beyond any capacity, so it still reads as an overflow). */
+__kernel void scan_tiles(__constant BinGrid* grid, __global const uint* tile_totals, __global uint* tile_offsets,
+                         __local ulong* segment_sums) {
+    uint tiles = grid->tiles_x * grid->tiles_y, lid = get_local_id(0), n = get_local_size(0);
+    uint per_item = (tiles + n - 1) / n, begin = min(lid * per_item, tiles), end = min(begin + per_item, tiles);
+    ulong sum = 0;
+    for (uint i = begin; i < end; ++i) sum += tile_totals[i];
+    segment_sums[lid] = sum;
+    barrier(CLK_LOCAL_MEM_FENCE);
+    if (lid == 0) {
+        ulong running = 0;
+        for (uint i = 0; i < n; ++i) {
+            ulong segment = segment_sums[i];
+            segment_sums[i] = running;
+            running += segment;
+        }
+        tile_offsets[tiles] = (uint)min(running, (ulong)0xFFFFFFFFu);
+    }
+    barrier(CLK_LOCAL_MEM_FENCE);
+    ulong offset = segment_sums[lid];
+    for (uint i = begin; i < end; ++i) {
+        tile_offsets[i] = (uint)min(offset, (ulong)0xFFFFFFFFu);
+        offset += tile_totals[i];
+    }
+}
+
+__kernel void scatter_bins(__global const TriSetup* tri_setup, __global const int4* tri_bounds, __constant FrameParams* frame,
+                           __constant BinGrid* grid, __global uint* bin_counts,
+                           __global const uint* tile_offsets, __global uint* bins) {
+    uint chunk = get_global_id(0), first, end;
+    if (chunk >= grid->chunks) return;
+    if (tile_offsets[grid->tiles_x * grid->tiles_y] > grid->capacity) return; /* the host grows the bins */
+    chunk_triangles(grid, frame, chunk, &first, &end);
+    for (uint t = first; t < end; ++t) {
+        int4 box = tri_bounds[t];
+        if (box.x > box.z) continue;
+        /* This chunk owns its (tile, chunk) cursors: plain increments, no atomics. */
+        FOR_EACH_TILE_OF(box, t, tx, ty) {
+            uint tile = ty * grid->tiles_x + tx;
+            bins[tile_offsets[tile] + bin_counts[(size_t)tile * grid->chunks + chunk]++] = t;
+        }
+    }
+}
+
+__kernel void rasterize_tiles(SURFACE_PARAMS, __constant BinGrid* grid, __global const uint* tile_offsets,
+                              __global const uint* bins, __global ulong* visibility) {
+    uint tile = get_global_id(0), tiles = grid->tiles_x * grid->tiles_y;
+    if (tile >= tiles) return;
+    /* Bins that overflowed were not written: the tile is left empty (so shading reads valid keys)
+     * and the host runs the frame again with larger bins. */
+    bool overflowed = tile_offsets[tiles] > grid->capacity;
+    int tx = tile % grid->tiles_x, ty = tile / grid->tiles_x;
+    int X0 = tx * CLR_TILE_SIZE, Y0 = ty * CLR_TILE_SIZE;
+    const int8 lane = (int8)(0, 1, 2, 3, 4, 5, 6, 7);
+    const int8 px = X0 + lane;
+    ulong8 best[CLR_TILE_SIZE];
+    for (int r = 0; r < CLR_TILE_SIZE; ++r) best[r] = (ulong8)(CLR_EMPTY_KEY);
+    SurfaceInputs in = SURFACE_INPUTS;
+
+    for (uint i = tile_offsets[tile], end = overflowed ? i : tile_offsets[tile + 1]; i < end; ++i) {
+        uint t = bins[i];
+        TriSetup s = tri_setup[t];
+        int row0 = max(Y0, s.min_y) - Y0, row1 = min(Y0 + CLR_TILE_SIZE - 1, s.max_y) - Y0;
+        long8 in_box = convert_long8(px >= s.min_x && px <= s.max_x);
+        bool full = tile_fully_covered(&tri_setup[t], tx, ty);
+        bool alpha_tested = (s.flags & CLR_TRI_ALPHA_TEST) != 0;
+        /* Edge functions of the first row, stepped exactly (integers) from row to row. */
+        long8 edge[4];
+        for (int e = 0; e < 4; ++e)
+            edge[e] = (long8)(s.edge_c[e] + 256L * ((long)s.edge_a[e] * X0 + (long)s.edge_b[e] * (Y0 + row0))) +
+                      convert_long8(lane) * (256L * s.edge_a[e]);
+        /* depth_at's operations, lane-wise, so every pixel gets the atomic path's float. */
+        float8 zx = convert_float8(px - s.min_x) * s.z_dx;
+        for (int r = row0; r <= row1; ++r) {
+            float8 z = (float8)(s.z_ref) + (zx + (float8)((float)(Y0 + r - s.min_y) * s.z_dy));
+            z = select((float8)(0.0f), z, z > 0.0f);
+            long8 inside = in_box & convert_long8(z < 1.0f);
+            if (!full) {
+                for (int e = 0; e < 4; ++e) {
+                    inside &= edge[e] >= 0;
+                    edge[e] += 256L * s.edge_b[e];
+                }
+            }
+            if (alpha_tested) {
+                long lanes[CLR_TILE_SIZE];
+                vstore8(inside, 0, lanes);
+                for (int l = 0; l < CLR_TILE_SIZE; ++l)
+                    if (lanes[l] && !alpha_test_passes(&in, t, X0 + l, Y0 + r)) lanes[l] = 0;
+                inside = vload8(0, lanes);
+            }
+            ulong8 key = (convert_ulong8(as_uint8(z)) << 32) | (ulong8)(t);
+            best[r] = select(best[r], min(best[r], key), as_ulong8(inside));
+        }
+    }
+
+    int rows = min(CLR_TILE_SIZE, frame->height - Y0), cols = min(CLR_TILE_SIZE, frame->width - X0);
+    for (int r = 0; r < rows; ++r) {
+        __global ulong* row = visibility + (size_t)(Y0 + r) * frame->width + X0;
+        if (cols == CLR_TILE_SIZE) {
+            vstore8(best[r], 0, row);
+        } else {
+            ulong keys[CLR_TILE_SIZE];
+            vstore8(best[r], 0, keys);
+            for (int l = 0; l < cols; ++l) row[l] = keys[l];
+        }
+    }
+}
