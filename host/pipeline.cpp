@@ -80,6 +80,17 @@ static std::string mib(uint64_t bytes) {
     return std::to_string((bytes + (1u << 20) - 1) >> 20) + " MiB";
 }
 
+uint64_t Pipeline::device_bytes() const {
+    uint64_t total = 0;
+    for (const cl::Buffer* b :
+         {&positions, &normals, &texcoords, &colors, &indices, &draws, &materials, &textures, &texels, &frame,
+          &lights, &blend_list, &srgb_decode, &srgb8_thresholds, &srgb8_first_code, &clip_pos, &world_pos,
+          &world_nrm, &vtx_light, &window_pos, &tri_setup, &tri_bounds, &visibility, &depth32, &ids32, &coverage,
+          &color, &rgba8, &resolved, &bin_grid, &bin_counts, &tile_totals, &tile_offsets, &bins})
+        if ((*b)()) total += b->getInfo<CL_MEM_SIZE>();
+    return total;
+}
+
 cl::Buffer make_buffer(Pipeline& p, cl_mem_flags flags, size_t bytes, const char* what, const void* host) {
     const size_t host_bytes = bytes;
     bytes = std::max<size_t>(bytes, 16);

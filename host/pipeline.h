@@ -65,6 +65,9 @@ struct Pipeline {
     size_t pixel_count() const { return size_t(params.width) * size_t(params.height); }  // samples
     size_t output_pixel_count() const { return pixel_count() / size_t(samples_per_axis * samples_per_axis); }
 
+    // Bytes of every buffer this pipeline holds now (queried from OpenCL, so nothing is missed).
+    uint64_t device_bytes() const;
+
     // The kernel's preferred work-group multiple and its work-group size limit on this device,
     // queried once per kernel.
     struct GroupLimits {

@@ -358,12 +358,6 @@ void Renderer::load(const Scene& scene, const RenderSettings& settings) {
     filter_codes(settings, &f.filter_min, &f.filter_mag);
     f.scene_lighting = scene_lighting ? 1u : 0u;
     f.vertex_colors = features.vertex_colors ? 1u : 0u;
-    const size_t pixels = size_t(settings.width) * settings.height, samples = pixels * size_t(k * k);
-    device_bytes_ =
-        (positions.size() + normals.size() + colors.size() + texcoords.size() + indices.size()) * 4 +
-        draws.size() * sizeof(DrawRecord) + materials.size() * sizeof(MaterialRecord) +
-        textures.texels.size() + uint64_t(vertex_total) * (40 + (p.vertex_lighting_allocated ? 48 : 0)) +
-        uint64_t(triangle_total) * sizeof(TriSetup) + samples * 24 + pixels * (k > 1 ? 20 : 4);
 }
 
 void Renderer::upload_blend_list(const View& view) {

@@ -102,7 +102,7 @@ class Renderer {
     double upload_ms() const { return upload_ms_; }
     double last_readback_ms() const { return readback_ms_; }
     uint64_t triangle_count() const { return pipeline_.params.triangle_count; }
-    uint64_t device_bytes() const { return device_bytes_; }  // buffers allocated for this scene
+    uint64_t device_bytes() const { return pipeline_.device_bytes(); }  // every buffer held now
     int output_width() const { return settings_.width; }     // the image read_rgba8 returns
     int output_height() const { return settings_.height; }
     int samples() const { return settings_.samples; }
@@ -126,7 +126,6 @@ class Renderer {
     bool program_from_cache_ = false;
     bool linear_color_current_ = false;  // `color` holds the last frame's linear colour
     bool resolved_current_ = false;      // `resolved` holds it filtered (samples > 1)
-    uint64_t device_bytes_ = 0;
 
   public:
     // What the last frame's vertex transform wrote, per transformed vertex (draws end to end):

@@ -35,14 +35,17 @@ float pow_unit(float x, float y) {
         m *= 0.5f;
         e += 1;
     }
-    float s = (m - 1.0f) / (m + 1.0f), s2 = s * s;
-    float atanh_s = s + s * s2 * (0.333333333f + s2 * (0.2f + s2 * (0.142857143f + s2 * 0.111111111f)));
-    float v = y * ((float)e + atanh_s * 2.88539008f); /* y log2 x */
+    /* Both polynomials in Estrin's form: independent halves, a short dependency chain. */
+    float s = (m - 1.0f) / (m + 1.0f), s2 = s * s, s4 = s2 * s2;
+    float series = (0.333333333f + s2 * 0.2f) + s4 * (0.142857143f + s2 * 0.111111111f);
+    float v = y * ((float)e + (s + s * s2 * series) * 2.88539008f); /* y log2 x */
     if (!(v > -126.0f)) return 0.0f;
-    float k = rint(v), g = (v - k) * 0.693147181f;
-    float p = 1.0f + g * (1.0f + g * (0.5f + g * (0.166666667f + g * (0.0416666667f +
-                  g * (0.00833333333f + g * (0.00138888889f + g * 0.000198412698f))))));
-    return p * as_float((uint)((int)k + 127) << 23);
+    /* v <= 0: truncating v - 1/2 rounds v to a nearest integer k (no library rint), |v - k| <= 1/2. */
+    int k = (int)(v - 0.5f);
+    float g = (v - (float)k) * 0.693147181f, g2 = g * g, g4 = g2 * g2;
+    float p = ((1.0f + g) + g2 * (0.5f + g * 0.166666667f)) +
+              g4 * ((0.0416666667f + g * 0.00833333333f) + g2 * (0.00138888889f + g * 0.000198412698f));
+    return p * as_float((uint)(k + 127) << 23);
 }
 
 /* The attenuated direction towards light `light` from p; returns the attenuation. */
