@@ -69,6 +69,7 @@ double build_kernels(Pipeline& p, const std::string& options, bool* from_cache) 
         p.scan_tiles = cl::Kernel(p.program, "scan_tiles");
         p.scatter_bins = cl::Kernel(p.program, "scatter_bins");
         p.rasterize_tiles = cl::Kernel(p.program, "rasterize_tiles");
+        if (device.int64_atomics) p.rasterize_small_triangles = cl::Kernel(p.program, "rasterize_small_triangles");
         p.group_limits.clear();  // new kernel objects
     } catch (const cl::Error& e) {
         throw Error(describe_cl_error(e, device));

@@ -32,7 +32,7 @@ struct Pipeline {
     cl::Kernel vertex_transform, project_vertices, setup_triangles, rasterize_atomic, rasterize_depth32,
         rasterize_id32, pack_visibility, count_coverage, shade_pixels, shade_pixels_srgb8, blend_pixels,
         encode_srgb8, sample_texture_points, count_bins, scan_bin_chunks, scan_tiles, scatter_bins,
-        rasterize_tiles;
+        rasterize_tiles, rasterize_small_triangles;
 
     // Scene data (uploaded once per scene); unused ones are 16-byte placeholders.
     cl::Buffer positions, normals, texcoords, colors, indices, draws, materials, textures, texels;

@@ -113,6 +113,14 @@ std::vector<cl::Event> enqueue_binned_coverage(Pipeline& p) {
     raster.setArg(next + 3, p.visibility);
     events.push_back(launch_1d(p, raster, tiles, true));
 
+    if (p.device.int64_atomics) {
+        cl::Kernel& small = p.rasterize_small_triangles;
+        next = set_surface_args(p, small);
+        small.setArg(next, p.tri_bounds);
+        small.setArg(next + 1, p.visibility);
+        events.push_back(launch_1d(p, small, p.params.triangle_count, false));
+    }
+
     // The frame's bin entries, read with the frame (no wait): binned_coverage_complete checks it.
     p.queue.enqueueReadBuffer(p.tile_offsets, CL_FALSE, tiles * 4, 4, &p.bin_entries);
     return events;

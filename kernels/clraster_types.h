@@ -89,7 +89,10 @@ typedef float clr_f32;
 #define CLR_EMPTY_KEY 0x3F800000FFFFFFFFUL /* depth 1.0 (GL clear value), no triangle */
 #define CLR_NO_TRIANGLE 0xFFFFFFFFu
 
-/* The binned coverage path's screen tiles: CLR_TILE_SIZE^2 pixels, one work-item each. */
+/* The binned coverage path's screen tiles: CLR_TILE_SIZE^2 pixels, one work-item each. Triangles
+ * whose pixel box is at most CLR_SMALL_TRIANGLE x CLR_SMALL_TRIANGLE pixels skip the bins on
+ * devices with 64-bit atomics: a few atomics cost less than a bin entry. */
+#define CLR_SMALL_TRIANGLE 2
 #define CLR_TILE_SHIFT 3
 #define CLR_TILE_SIZE (1 << CLR_TILE_SHIFT)
 

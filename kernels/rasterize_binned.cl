@@ -10,6 +10,8 @@
  *                    entry is the number of bin entries of the frame)
  *   scatter_bins     each chunk writes its triangle indices to the offsets it counted
  *   rasterize_tiles  one work-item per tile walks its bin
+ *   rasterize_small_triangles  (with 64-bit atomics) triangles of at most 2x2 pixels, left out of
+ *                    the bins, each with a few atomic mins on top of the tiles' result
  *
  * Counting and scattering visit the same (triangle, tile) pairs in the same order, so every bin
  * lists its triangles in ascending index order whatever the device, and no triangle is dropped:
@@ -63,6 +65,15 @@ void chunk_triangles(__constant BinGrid* grid, __constant FrameParams* frame, ui
     *end = min(*first + grid->chunk_triangles, frame->triangle_count);
 }
 
+/* Is a (non-empty) pixel box small enough for rasterize_small_triangles instead of the bins? */
+bool small_triangle(int4 box) {
+#ifdef CLR_HAVE_INT64_ATOMICS
+    return box.z - box.x < CLR_SMALL_TRIANGLE && box.w - box.y < CLR_SMALL_TRIANGLE;
+#else
+    return false;
+#endif
+}
+
 /* Does a pixel box lie in one tile? */
 bool in_one_tile(int4 box) {
     return (box.x >> CLR_TILE_SHIFT) == (box.z >> CLR_TILE_SHIFT) && (box.y >> CLR_TILE_SHIFT) == (box.w >> CLR_TILE_SHIFT);
@@ -85,7 +96,7 @@ __kernel void count_bins(__global const TriSetup* tri_setup, __global const int4
     chunk_triangles(grid, frame, chunk, &first, &end);
     for (uint t = first; t < end; ++t) {
         int4 box = tri_bounds[t];
-        if (box.x > box.z) continue; /* culled or blended */
+        if (box.x > box.z || small_triangle(box)) continue; /* culled, blended or small */
         FOR_EACH_TILE_OF(box, t, tx, ty) ++bin_counts[(size_t)(ty * grid->tiles_x + tx) * grid->chunks + chunk];
     }
 }
@@ -142,7 +153,7 @@ __kernel void scatter_bins(__global const TriSetup* tri_setup, __global const in
     chunk_triangles(grid, frame, chunk, &first, &end);
     for (uint t = first; t < end; ++t) {
         int4 box = tri_bounds[t];
-        if (box.x > box.z) continue;
+        if (box.x > box.z || small_triangle(box)) continue;
         /* This chunk owns its (tile, chunk) cursors: plain increments, no atomics. */
         FOR_EACH_TILE_OF(box, t, tx, ty) {
             uint tile = ty * grid->tiles_x + tx;
@@ -214,3 +225,27 @@ __kernel void rasterize_tiles(SURFACE_PARAMS, __constant BinGrid* grid, __global
         }
     }
 }
+
+#ifdef CLR_HAVE_INT64_ATOMICS
+/* After rasterize_tiles: the small triangles the bins left out, one work-item each, every covered
+ * pixel of its box (at most CLR_SMALL_TRIANGLE^2) an atomic min into the visibility buffer the
+ * tiles wrote. The minimum over all keys is the same whichever kernel contributed a key. */
+__kernel void rasterize_small_triangles(SURFACE_PARAMS, __global const int4* tri_bounds, __global ulong* visibility) {
+    uint t = get_global_id(0);
+    if (t >= frame->triangle_count) return;
+    int4 box = tri_bounds[t];
+    if (box.x > box.z || !small_triangle(box)) return;
+    TriSetup s = tri_setup[t];
+    bool alpha_tested = (s.flags & CLR_TRI_ALPHA_TEST) != 0;
+    SurfaceInputs in = SURFACE_INPUTS;
+    for (int py = box.y; py <= box.w; ++py)
+        for (int px = box.x; px <= box.z; ++px) {
+            bool inside = true;
+            for (int e = 0; e < 4; ++e)
+                inside &= s.edge_c[e] + 256L * ((long)s.edge_a[e] * px + (long)s.edge_b[e] * py) >= 0;
+            float z = depth_at(&s, px, py);
+            if (inside && z < 1.0f && !(alpha_tested && !alpha_test_passes(&in, t, px, py)))
+                atom_min(visibility + (size_t)py * frame->width + px, ((ulong)as_uint(z) << 32) | t);
+        }
+}
+#endif

@@ -120,8 +120,8 @@ TEST_CASE("binned coverage: hard triangles give the atomic paths' visibility", "
 
 TEST_CASE("binned coverage: bins list, in ascending order, every triangle covering a pixel of the tile",
           "[binned][pipeline]") {
-    const int w = 77, h = 53;
-    clr::Scene scene = clr::make_synthetic_scene("sphere:3000", w, h);
+    const int w = 237, h = 155;
+    clr::Scene scene = clr::make_synthetic_scene("sphere:6000", w, h);
     clr::View view = clr::make_view(scene, clr::kAutoCamera, w, h);
     clr::RenderSettings settings;
     settings.coverage = clr::CoverageChoice::Binned;
@@ -141,9 +141,16 @@ TEST_CASE("binned coverage: bins list, in ascending order, every triangle coveri
     // Which triangles cover a pixel of each tile, from the coverage-count-free reference test.
     std::vector<TriSetup> setups = r->read_tri_setup();
     std::vector<std::set<uint32_t>> must(tiles);
+    size_t small_triangles = 0;
     for (uint32_t t = 0; t < setups.size(); ++t) {
         const TriSetup& s = setups[t];
         if (s.flags & (CLR_TRI_CULLED | CLR_TRI_BLEND)) continue;
+        // With 64-bit atomics, triangles of at most 2x2 pixels skip the bins.
+        const bool small = s.max_x - s.min_x < CLR_SMALL_TRIANGLE && s.max_y - s.min_y < CLR_SMALL_TRIANGLE;
+        if (small && p.device.int64_atomics) {
+            ++small_triangles;
+            continue;
+        }
         for (int py = s.min_y; py <= s.max_y; ++py)
             for (int px = s.min_x; px <= s.max_x; ++px) {
                 bool inside = true;
@@ -168,7 +175,9 @@ TEST_CASE("binned coverage: bins list, in ascending order, every triangle coveri
         for (uint32_t t : must[tile]) missing += !have.count(t);
         listed += must[tile].size();
     }
+    INFO(listed << " (triangle, tile) pairs listed, " << small_triangles << " small triangles");
     CHECK(listed > 500);
+    if (p.device.int64_atomics) CHECK(small_triangles > 100);  // the other kind is exercised too
     CHECK(missing == 0);
     CHECK(unordered == 0);
     CHECK(outside_box == 0);
