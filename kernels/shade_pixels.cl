@@ -28,9 +28,16 @@ __kernel void shade_pixels_srgb8(SURFACE_PARAMS, __global const ulong* visibilit
                                  __global uchar4* rgba8) {
     int px = get_global_id(0), py = get_global_id(1);
     if (px >= frame->width || py >= frame->height) return;
-    SurfaceInputs in = SURFACE_INPUTS;
-    rgba8[(size_t)(frame->height - 1 - py) * frame->width + px] =
-        rgba8_from_linear(pixel_color(&in, visibility, px, py), srgb8_thresholds, srgb8_first_code);
+    __global uchar4* out = rgba8 + (size_t)(frame->height - 1 - py) * frame->width + px;
+    uint t = (uint)visibility[(size_t)py * frame->width + px];
+    float3 c = vload3(0, frame->background);
+    /* The surface inputs only for covered pixels: PoCL keeps a copy of the struct per work-item. */
+    if (t < frame->triangle_count) {
+        SurfaceInputs in = SURFACE_INPUTS;
+        Fragment f = fragment_at(&in, t, px, py);
+        c = shade_fragment(&in, &f, base_color_at(&in, &f));
+    }
+    *out = rgba8_from_linear(c, srgb8_thresholds, srgb8_first_code);
 }
 
 /* Alpha BLEND: every triangle of blend_list (sorted back to front by the host: draws by distance
