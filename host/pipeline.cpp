@@ -144,7 +144,7 @@ void allocate_frame_buffers(Pipeline& p, uint32_t vertex_count, uint32_t triangl
     if (width * k != p.pixel_width || height * k != p.pixel_height || k != p.samples_per_axis) {
         size_t outputs = size_t(width) * size_t(height), pixels = outputs * size_t(k) * size_t(k);
         p.visibility = make_buffer(p, CL_MEM_READ_WRITE, pixels * 8, "visibility buffer");
-        p.color = make_buffer(p, CL_MEM_READ_WRITE, pixels * 16, "colour buffer");
+        p.color = cl::Buffer();  // ensure_color_buffer: only frames that need linear colour
         p.rgba8 = make_buffer(p, CL_MEM_WRITE_ONLY, outputs * 4, "8-bit colour buffer");
         p.resolved =
             k > 1 ? make_buffer(p, CL_MEM_READ_WRITE, outputs * 16, "resolved colour buffer") : cl::Buffer();
@@ -167,6 +167,10 @@ Pipeline::GroupLimits Pipeline::kernel_limits(const cl::Kernel& kernel) {
                     g.limit));
     group_limits.emplace(kernel(), g);
     return g;
+}
+
+void ensure_color_buffer(Pipeline& p) {
+    if (!p.color()) p.color = make_buffer(p, CL_MEM_READ_WRITE, p.pixel_count() * 16, "colour buffer");
 }
 
 cl::Event launch_1d(Pipeline& p, cl::Kernel& kernel, size_t items, bool per_item_heavy,

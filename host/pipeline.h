@@ -93,6 +93,10 @@ double build_kernels(Pipeline& p, const std::string& options, bool* from_cache =
 void allocate_frame_buffers(Pipeline& p, uint32_t vertex_count, uint32_t triangle_count, int width,
                             int height, uint32_t light_count, bool vertex_lighting, int samples_per_axis = 1);
 
+// The linear colour buffer (16 bytes per sample), allocated the first time a frame needs it:
+// blending, supersampling or a float readback; frames shaded straight to 8 bits never do.
+void ensure_color_buffer(Pipeline& p);
+
 // Sets the SURFACE_PARAMS block (kernels/surface.cl) as arguments first..first+13 of a kernel;
 // returns the index of the next argument.
 cl_uint set_surface_args(Pipeline& p, cl::Kernel& kernel, cl_uint first = 0);

@@ -6,6 +6,7 @@
 namespace clr {
 
 std::vector<cl::Event> enqueue_shade_pixels(Pipeline& p) {
+    ensure_color_buffer(p);
     cl::Kernel& k = p.shade_pixels;
     cl_uint next = set_surface_args(p, k);
     k.setArg(next, p.visibility);

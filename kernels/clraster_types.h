@@ -44,6 +44,7 @@
  *   tile_offsets uint[N + 1]      W scan_tiles         R scatter_bins, rasterize_tiles, host (last)
  *   bins        uint[capacity]    W scatter_bins       R rasterize_tiles   triangle indices by tile
  *   color       float[4 * P]      W shade_pixels       R encode_srgb8, host readback (linear light)
+ *                                 allocated on first use: frames shaded straight to rgba8 skip it
  *                                 R resolve_samples*   (samples > 1)
  *   rgba8       uchar[4 * O]      W encode_srgb8, resolve_samples_srgb8   R host readback
  *   resolved    float[4 * O]      W resolve_samples    R host readback   (samples > 1 only)

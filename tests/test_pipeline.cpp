@@ -250,6 +250,7 @@ TEST_CASE("encode_srgb8 gives the exact rounding of the exact sRGB curve", "[pip
     std::vector<float> rgba(size_t(width) * height * 4, 1.0f);
     for (size_t i = 0; i < size_t(width) * height; ++i)
         for (int c = 0; c < 3; ++c) rgba[4 * i + c] = values[3 * i + c];
+    clr::ensure_color_buffer(p);
     p.queue.enqueueWriteBuffer(p.color, CL_TRUE, 0, rgba.size() * 4, rgba.data());
     clr::write_frame_params(p);
     clr::enqueue_encode_srgb8(p);
@@ -291,4 +292,24 @@ TEST_CASE("shading fused with the 8-bit encode gives the codes of the linear col
         CHECK(lit > 1000);
         CHECK(mismatches == 0);
     }
+}
+
+TEST_CASE("device_bytes counts every buffer held: per pixel and per triangle at least what the stages need",
+          "[pipeline][memory]") {
+    // The buffers' own sizes (CL_MEM_SIZE), so a buffer added later is never left out: at least the
+    // visibility (8) and 8-bit colour (4) bytes per pixel and the triangle setup (112) per triangle.
+    clr::Scene scene = clr::make_synthetic_scene("sphere:2000", 64, 48);
+    clr::View view = clr::make_view(scene, clr::kAutoCamera, 64, 48);
+    std::unique_ptr<clr::Renderer> small = rendered_frame(scene, view, 64, 48);
+    std::unique_ptr<clr::Renderer> large = rendered_frame(scene, view, 256, 192);
+    const uint64_t triangles = small->triangle_count();
+    CHECK(small->device_bytes() >= 64 * 48 * 12 + triangles * sizeof(TriSetup));
+    const uint64_t more_pixels = 256 * 192 - 64 * 48;
+    CHECK(large->device_bytes() - small->device_bytes() >= more_pixels * 12);
+    CHECK(large->device_bytes() - small->device_bytes() <= more_pixels * 64);  // nothing unaccounted per pixel
+    // Shaded straight to 8 bits: no linear colour buffer until something reads linear colour.
+    CHECK(small->pipeline().color() == nullptr);
+    const uint64_t before = small->device_bytes();
+    small->read_color_linear();
+    CHECK(small->device_bytes() == before + 64 * 48 * 16);
 }

@@ -260,10 +260,12 @@ TEST_CASE("supersampling: 1 sample is the unfiltered pipeline, and sample counts
     // 16 samples on the same renderer: buffers for the sample grid, allocated once per size.
     settings.samples = 16;
     renderer.load(duck, settings);
-    const cl_mem visibility = renderer.pipeline().visibility(), color = renderer.pipeline().color(),
-                 resolved = renderer.pipeline().resolved(), rgba8 = renderer.pipeline().rgba8();
+    const cl_mem visibility = renderer.pipeline().visibility(), resolved = renderer.pipeline().resolved(),
+                 rgba8 = renderer.pipeline().rgba8();
     REQUIRE(resolved != nullptr);
     clr::FrameTimes t16 = renderer.render(view);
+    const cl_mem color = renderer.pipeline().color();  // allocated by the first frame that shades linear
+    REQUIRE(color != nullptr);
     names.clear();
     for (const clr::StageTime& s : t16.stages) names.push_back(s.stage);
     CHECK(names == std::vector<std::string>{"vertex_transform", "setup_triangles", "rasterize",
