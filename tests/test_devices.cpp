@@ -327,18 +327,16 @@ TEST_CASE("check-devices reports a device that cannot render as failed and exits
         WARN("needs the Oclgrind and PoCL pthread devices (the suite's Oclgrind entry has both)");
         return;
     }
-    // Oclgrind given 1 MiB of memory stands for a small device: a 320 x 240 colour buffer (16
-    // bytes a pixel, 1.2 MB) is refused there, and PoCL, listed after it, still renders.
+    // Oclgrind given 1 MiB of memory stands for a small device: a 480 x 360 visibility buffer (8
+    // bytes a pixel, 1.4 MB) is refused there, and PoCL, listed after it, still renders.
     Run r =
         run_cli_with_env("OCLGRIND_GLOBAL_MEM_SIZE=1048576",
-                         "check-devices --synthetic sphere:200 --width 320 --height 240 --frames 1 --devices "
+                         "check-devices --synthetic sphere:200 --width 480 --height 360 --frames 1 --devices "
                          "oclgrind,pthread");
     INFO("stdout: " << r.out << "\nstderr: " << r.err);
     CHECK(r.status == 1);
-    CHECK_THAT(
-        r.out,
-        Contains(
-            "failed: colour buffer: needs 2 MiB in one buffer, but Oclgrind Simulator allows at most 1 MiB"));
+    CHECK_THAT(r.out, Contains("failed: visibility buffer: needs 2 MiB in one buffer, but Oclgrind Simulator "
+                               "allows at most 1 MiB"));
     CHECK_THAT(r.out, Contains("reference"));  // pthread, the first device that rendered
     CHECK_THAT(r.out, Contains("1 of 2 runs failed or differ beyond the tolerance"));
 }
