@@ -92,8 +92,9 @@ typedef float clr_f32;
 
 /* The binned coverage path's screen tiles: CLR_TILE_SIZE^2 pixels, one work-item each. Triangles
  * whose pixel box is at most CLR_SMALL_TRIANGLE x CLR_SMALL_TRIANGLE pixels skip the bins on
- * devices with 64-bit atomics: a few atomics cost less than a bin entry. */
-#define CLR_SMALL_TRIANGLE 2
+ * devices with 64-bit atomics: up to 16 atomics cost less than a bin entry (measured on PoCL:
+ * sphere:1000000 coverage 17.5 ms with 2, 11.6 with 3, 9.4 with 4). */
+#define CLR_SMALL_TRIANGLE 4
 #define CLR_TILE_SHIFT 3
 #define CLR_TILE_SIZE (1 << CLR_TILE_SHIFT)
 

@@ -10,7 +10,7 @@
  *                    entry is the number of bin entries of the frame)
  *   scatter_bins     each chunk writes its triangle indices to the offsets it counted
  *   rasterize_tiles  one work-item per tile walks its bin
- *   rasterize_small_triangles  (with 64-bit atomics) triangles of at most 2x2 pixels, left out of
+ *   rasterize_small_triangles  (with 64-bit atomics) triangles of at most 4x4 pixels, left out of
  *                    the bins, each with a few atomic mins on top of the tiles' result
  *
  * Counting and scattering visit the same (triangle, tile) pairs in the same order, so every bin

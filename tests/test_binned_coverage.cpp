@@ -120,8 +120,8 @@ TEST_CASE("binned coverage: hard triangles give the atomic paths' visibility", "
 
 TEST_CASE("binned coverage: bins list, in ascending order, every triangle covering a pixel of the tile",
           "[binned][pipeline]") {
-    const int w = 237, h = 155;
-    clr::Scene scene = clr::make_synthetic_scene("sphere:6000", w, h);
+    const int w = 317, h = 213;
+    clr::Scene scene = clr::make_synthetic_scene("sphere:3000", w, h);
     clr::View view = clr::make_view(scene, clr::kAutoCamera, w, h);
     clr::RenderSettings settings;
     settings.coverage = clr::CoverageChoice::Binned;
@@ -145,7 +145,7 @@ TEST_CASE("binned coverage: bins list, in ascending order, every triangle coveri
     for (uint32_t t = 0; t < setups.size(); ++t) {
         const TriSetup& s = setups[t];
         if (s.flags & (CLR_TRI_CULLED | CLR_TRI_BLEND)) continue;
-        // With 64-bit atomics, triangles of at most 2x2 pixels skip the bins.
+        // With 64-bit atomics, triangles of at most CLR_SMALL_TRIANGLE^2 pixels skip the bins.
         const bool small = s.max_x - s.min_x < CLR_SMALL_TRIANGLE && s.max_y - s.min_y < CLR_SMALL_TRIANGLE;
         if (small && p.device.int64_atomics) {
             ++small_triangles;
