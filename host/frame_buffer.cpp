@@ -49,11 +49,7 @@ std::vector<float> srgb_decode_table() {
 
 std::vector<cl::Event> enqueue_encode_srgb8(Pipeline& p) {
     cl::Kernel& k = p.encode_srgb8;
-    k.setArg(0, p.color);
-    k.setArg(1, p.frame);
-    k.setArg(2, p.srgb8_thresholds);
-    k.setArg(3, p.srgb8_first_code);
-    k.setArg(4, p.rgba8);
+    set_args(k, 0, p.color, p.frame, p.srgb8_thresholds, p.srgb8_first_code, p.rgba8);
     return {launch_pixels(p, k)};
 }
 
@@ -65,21 +61,14 @@ static cl::Event launch_resolve(Pipeline& p, cl::Kernel& k) {
 
 std::vector<cl::Event> enqueue_resolve_samples(Pipeline& p) {
     cl::Kernel& k = p.resolve_samples;
-    k.setArg(0, p.color);
-    k.setArg(1, p.frame);
-    k.setArg(2, cl_int(p.samples_per_axis));
-    k.setArg(3, p.resolved);
+    set_args(k, 0, p.color, p.frame, cl_int(p.samples_per_axis), p.resolved);
     return {launch_resolve(p, k)};
 }
 
 std::vector<cl::Event> enqueue_resolve_samples_srgb8(Pipeline& p) {
     cl::Kernel& k = p.resolve_samples_srgb8;
-    k.setArg(0, p.color);
-    k.setArg(1, p.frame);
-    k.setArg(2, cl_int(p.samples_per_axis));
-    k.setArg(3, p.srgb8_thresholds);
-    k.setArg(4, p.srgb8_first_code);
-    k.setArg(5, p.rgba8);
+    set_args(k, 0, p.color, p.frame, cl_int(p.samples_per_axis), p.srgb8_thresholds, p.srgb8_first_code,
+             p.rgba8);
     return {launch_resolve(p, k)};
 }
 

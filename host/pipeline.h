@@ -97,6 +97,14 @@ void allocate_frame_buffers(Pipeline& p, uint32_t vertex_count, uint32_t triangl
 // blending, supersampling or a float readback; frames shaded straight to 8 bits never do.
 void ensure_color_buffer(Pipeline& p);
 
+// Sets kernel arguments first, first + 1, ... to `args`, in the kernel's parameter order; returns
+// the index after the last.
+template <typename... Args>
+cl_uint set_args(cl::Kernel& kernel, cl_uint first, const Args&... args) {
+    (kernel.setArg(first++, args), ...);
+    return first;
+}
+
 // Sets the SURFACE_PARAMS block (kernels/surface.cl) as arguments first..first+13 of a kernel;
 // returns the index of the next argument.
 cl_uint set_surface_args(Pipeline& p, cl::Kernel& kernel, cl_uint first = 0);
@@ -127,9 +135,9 @@ std::vector<cl::Event> enqueue_coverage_count(Pipeline& p);  // clear + count in
 void prepare_binned_coverage(Pipeline& p);
 std::vector<cl::Event> enqueue_binned_coverage(Pipeline& p);
 bool binned_coverage_complete(Pipeline& p);
-std::vector<cl::Event> enqueue_shade_pixels(Pipeline& p);    // shade into `color`, then blend (if any)
-std::vector<cl::Event> enqueue_shade_pixels_srgb8(
-    Pipeline& p);  // shade and encode into `rgba8` (no blending)
+std::vector<cl::Event> enqueue_shade_pixels(Pipeline& p);  // shade into `color`, then blend (if any)
+// Shade and encode into `rgba8` in one pass (frames without blending).
+std::vector<cl::Event> enqueue_shade_pixels_srgb8(Pipeline& p);
 std::vector<cl::Event> enqueue_encode_srgb8(Pipeline& p);
 // Supersampling: the box filter of each output pixel's k x k samples of `color`, into `resolved`
 // (linear) or, fused with the encode, into `rgba8`.

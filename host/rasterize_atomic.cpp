@@ -27,15 +27,10 @@ std::vector<cl::Event> enqueue_coverage(Pipeline& p) {
     depth.setArg(set_surface_args(p, depth), p.depth32);
     events.push_back(launch_1d(p, depth, triangles, true));
     cl::Kernel& ids = p.rasterize_id32;
-    cl_uint next = set_surface_args(p, ids);
-    ids.setArg(next, p.depth32);
-    ids.setArg(next + 1, p.ids32);
+    set_args(ids, set_surface_args(p, ids), p.depth32, p.ids32);
     events.push_back(launch_1d(p, ids, triangles, true));
     cl::Kernel& pack = p.pack_visibility;
-    pack.setArg(0, p.depth32);
-    pack.setArg(1, p.ids32);
-    pack.setArg(2, p.frame);
-    pack.setArg(3, p.visibility);
+    set_args(pack, 0, p.depth32, p.ids32, p.frame, p.visibility);
     events.push_back(launch_1d(p, pack, pixels, false));
     return events;
 }
@@ -46,9 +41,7 @@ std::vector<cl::Event> enqueue_coverage_count(Pipeline& p) {
     std::vector<cl::Event> events(1);
     p.queue.enqueueFillBuffer(p.coverage, cl_uint(0), 0, pixels * 4, nullptr, &events[0]);
     cl::Kernel& k = p.count_coverage;
-    k.setArg(0, p.tri_setup);
-    k.setArg(1, p.frame);
-    k.setArg(2, p.coverage);
+    set_args(k, 0, p.tri_setup, p.frame, p.coverage);
     events.push_back(launch_1d(p, k, p.params.triangle_count, true));
     return events;
 }

@@ -72,52 +72,32 @@ std::vector<cl::Event> enqueue_binned_coverage(Pipeline& p) {
     p.queue.enqueueFillBuffer(p.bin_counts, cl_uint(0), 0, tiles * g.chunks * 4, nullptr, &events[0]);
 
     cl::Kernel& count = p.count_bins;
-    count.setArg(0, p.tri_setup);
-    count.setArg(1, p.tri_bounds);
-    count.setArg(2, p.frame);
-    count.setArg(3, p.bin_grid);
-    count.setArg(4, p.bin_counts);
+    set_args(count, 0, p.tri_setup, p.tri_bounds, p.frame, p.bin_grid, p.bin_counts);
     events.push_back(launch_chunks(p, count));
 
     cl::Kernel& chunks = p.scan_bin_chunks;
-    chunks.setArg(0, p.bin_grid);
-    chunks.setArg(1, p.bin_counts);
-    chunks.setArg(2, p.tile_totals);
+    set_args(chunks, 0, p.bin_grid, p.bin_counts, p.tile_totals);
     events.push_back(launch_1d(p, chunks, tiles, false));
 
     cl::Kernel& scan = p.scan_tiles;
     const size_t group = std::min<size_t>(256, p.kernel_group_limit(scan));
-    scan.setArg(0, p.bin_grid);
-    scan.setArg(1, p.tile_totals);
-    scan.setArg(2, p.tile_offsets);
-    scan.setArg(3, cl::Local(group * sizeof(cl_ulong)));
+    set_args(scan, 0, p.bin_grid, p.tile_totals, p.tile_offsets, cl::Local(group * sizeof(cl_ulong)));
     events.emplace_back();
     p.queue.enqueueNDRangeKernel(scan, cl::NullRange, cl::NDRange(group), cl::NDRange(group), nullptr,
                                  &events.back());
 
     cl::Kernel& scatter = p.scatter_bins;
-    scatter.setArg(0, p.tri_setup);
-    scatter.setArg(1, p.tri_bounds);
-    scatter.setArg(2, p.frame);
-    scatter.setArg(3, p.bin_grid);
-    scatter.setArg(4, p.bin_counts);
-    scatter.setArg(5, p.tile_offsets);
-    scatter.setArg(6, p.bins);
+    set_args(scatter, 0, p.tri_setup, p.tri_bounds, p.frame, p.bin_grid, p.bin_counts, p.tile_offsets,
+             p.bins);
     events.push_back(launch_chunks(p, scatter));
 
     cl::Kernel& raster = p.rasterize_tiles;
-    cl_uint next = set_surface_args(p, raster);
-    raster.setArg(next, p.bin_grid);
-    raster.setArg(next + 1, p.tile_offsets);
-    raster.setArg(next + 2, p.bins);
-    raster.setArg(next + 3, p.visibility);
+    set_args(raster, set_surface_args(p, raster), p.bin_grid, p.tile_offsets, p.bins, p.visibility);
     events.push_back(launch_1d(p, raster, tiles, true));
 
     if (p.device.int64_atomics) {
         cl::Kernel& small = p.rasterize_small_triangles;
-        next = set_surface_args(p, small);
-        small.setArg(next, p.tri_bounds);
-        small.setArg(next + 1, p.visibility);
+        set_args(small, set_surface_args(p, small), p.tri_bounds, p.visibility);
         events.push_back(launch_1d(p, small, p.params.triangle_count, false));
     }
 

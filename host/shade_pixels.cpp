@@ -8,16 +8,11 @@ namespace clr {
 std::vector<cl::Event> enqueue_shade_pixels(Pipeline& p) {
     ensure_color_buffer(p);
     cl::Kernel& k = p.shade_pixels;
-    cl_uint next = set_surface_args(p, k);
-    k.setArg(next, p.visibility);
-    k.setArg(next + 1, p.color);
+    set_args(k, set_surface_args(p, k), p.visibility, p.color);
     std::vector<cl::Event> events{launch_pixels(p, k)};
     if (p.params.blend_count > 0) {
         cl::Kernel& b = p.blend_pixels;
-        next = set_surface_args(p, b);
-        b.setArg(next, p.visibility);
-        b.setArg(next + 1, p.blend_list);
-        b.setArg(next + 2, p.color);
+        set_args(b, set_surface_args(p, b), p.visibility, p.blend_list, p.color);
         events.push_back(launch_1d(p, b, p.pixel_count(), false));
     }
     return events;
@@ -25,11 +20,7 @@ std::vector<cl::Event> enqueue_shade_pixels(Pipeline& p) {
 
 std::vector<cl::Event> enqueue_shade_pixels_srgb8(Pipeline& p) {
     cl::Kernel& k = p.shade_pixels_srgb8;
-    cl_uint next = set_surface_args(p, k);
-    k.setArg(next, p.visibility);
-    k.setArg(next + 1, p.srgb8_thresholds);
-    k.setArg(next + 2, p.srgb8_first_code);
-    k.setArg(next + 3, p.rgba8);
+    set_args(k, set_surface_args(p, k), p.visibility, p.srgb8_thresholds, p.srgb8_first_code, p.rgba8);
     return {launch_pixels(p, k)};
 }
 
