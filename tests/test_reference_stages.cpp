@@ -320,7 +320,14 @@ TEST_CASE("coverage: the visibility buffer and coverage counts match the oracle 
     CHECK(covered > size_t(w * h / 4));
     CHECK(overlapped > 1000);  // depth is really resolved
 
-    for (clr::CoveragePath path : {clr::CoveragePath::Atomic64, clr::CoveragePath::Atomic32}) {
+    // The binned path reads the compact boxes setup_triangles writes beside each record.
+    std::vector<cl_int4> bounds;
+    for (const TriSetup& s : setups) {
+        const bool drawn = !(s.flags & (CLR_TRI_CULLED | CLR_TRI_BLEND));
+        bounds.push_back(drawn ? cl_int4{{s.min_x, s.min_y, s.max_x, s.max_y}} : cl_int4{{1, 1, 0, 0}});
+    }
+    for (clr::CoveragePath path :
+         {clr::CoveragePath::Atomic64, clr::CoveragePath::Atomic32, clr::CoveragePath::Binned}) {
         StageRunner run;
         clr::Pipeline& p = run.p;
         if (path == clr::CoveragePath::Atomic64 && !p.device.int64_atomics) continue;
@@ -329,9 +336,16 @@ TEST_CASE("coverage: the visibility buffer and coverage counts match the oracle 
         p.materials = run.input(std::vector<MaterialRecord>{material_record(true)});
         clr::allocate_frame_buffers(p, 3, uint32_t(setups.size()), w, h, 1, false);
         p.queue.enqueueWriteBuffer(p.tri_setup, CL_TRUE, 0, setups.size() * sizeof(TriSetup), setups.data());
+        p.queue.enqueueWriteBuffer(p.tri_bounds, CL_TRUE, 0, bounds.size() * sizeof(cl_int4), bounds.data());
         p.params = frame_params(w, h, 3, uint32_t(setups.size()), 1);
         clr::write_frame_params(p);
-        clr::enqueue_coverage(p);
+        int runs = 0;
+        do {  // as Renderer::render: the binned path reruns once when its bins had to grow
+            clr::enqueue_coverage(p);
+            p.queue.finish();
+            ++runs;
+        } while (!clr::binned_coverage_complete(p));
+        CHECK(runs <= 2);
         std::vector<uint64_t> keys = run.read<uint64_t>(p.visibility, size_t(w) * h);
         clr::enqueue_coverage_count(p);
         std::vector<uint32_t> counts = run.read<uint32_t>(p.coverage, size_t(w) * h);
@@ -340,7 +354,9 @@ TEST_CASE("coverage: the visibility buffer and coverage counts match the oracle 
             key_diff += keys[i] != want_keys[i];
             count_diff += counts[i] != want_counts[i];
         }
-        INFO((path == clr::CoveragePath::Atomic64 ? "64-bit atomics" : "32-bit two-pass"));
+        INFO((path == clr::CoveragePath::Atomic64   ? "64-bit atomics"
+              : path == clr::CoveragePath::Atomic32 ? "32-bit two-pass"
+                                                    : "binned"));
         CHECK(key_diff == 0);    // tolerance: none, ids and depth bits alike
         CHECK(count_diff == 0);  // tolerance: none
     }
