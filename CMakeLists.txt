@@ -32,7 +32,7 @@ find_package(Threads REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
 
-# Kernels are embedded into the binary at build time (host/embedded_kernels.cpp is generated),
+# Kernels are embedded into the binary at build time (embedded_kernels.cpp is generated in the build tree),
 # so the CLI runs from any directory.
 set(KERNEL_FILES
   kernels/clraster_types.h
@@ -56,7 +56,8 @@ add_custom_command(
   DEPENDS ${KERNEL_PATHS} ${CMAKE_SOURCE_DIR}/scripts/embed_kernels.cmake
   COMMENT "Embedding OpenCL kernels" VERBATIM)
 
-file(GLOB LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/*.cpp)
+file(GLOB LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/*/*.cpp)
+list(FILTER LIB_SOURCES EXCLUDE REGEX "/host/cli/")
 add_library(clraster_lib STATIC ${LIB_SOURCES} ${EMBEDDED_KERNELS})
 target_include_directories(clraster_lib PUBLIC ${CMAKE_SOURCE_DIR}/host ${CMAKE_SOURCE_DIR}/kernels)
 target_compile_definitions(clraster_lib PUBLIC CLRASTER_VERSION="${PROJECT_VERSION}")

@@ -26,14 +26,14 @@
 #include <string>
 #include <vector>
 
-#include "camera.h"
-#include "error.h"
-#include "gltf_loader.h"
-#include "image_output.h"
-#include "renderer.h"
-#include "scene.h"
-#include "synthetic_scenes.h"
-#include "textures.h"
+#include "scene/camera.h"
+#include "common/error.h"
+#include "scene/gltf_loader.h"
+#include "output/image_output.h"
+#include "pipeline/renderer.h"
+#include "scene/scene.h"
+#include "scene/synthetic_scenes.h"
+#include "scene/textures.h"
 
 namespace {
 

@@ -1,9 +1,9 @@
 // libFuzzer target over the scene loader and the renderer's host-side validation: any input must
 // either load into a scene that validate_scene accepts or throw clr::Error with a one-line message
 // starting with the file's name — never crash, hang or read out of bounds (AddressSanitizer).
-#include "error.h"
-#include "gltf_loader.h"
-#include "renderer.h"
+#include "common/error.h"
+#include "scene/gltf_loader.h"
+#include "pipeline/renderer.h"
 
 #include <cstdint>
 #include <cstdlib>

@@ -98,7 +98,7 @@ typedef float clr_f32;
 #define CLR_TILE_SHIFT 3
 #define CLR_TILE_SIZE (1 << CLR_TILE_SHIFT)
 
-/* How triangles are binned this frame (host/rasterize_binned.cpp). */
+/* How triangles are binned this frame (host/pipeline/rasterize_binned.cpp). */
 typedef struct {
     clr_u32 tiles_x, tiles_y; /* ceil(width / CLR_TILE_SIZE), ceil(height / CLR_TILE_SIZE) */
     clr_u32 chunks;           /* triangle chunks, one work-item each in count_bins/scatter_bins */
@@ -204,7 +204,7 @@ typedef struct {
 #define CLR_FILTER_FROM_SAMPLER 0xFFFFFFFFu
 
 /* Everything per frame. Fields marked (runtime) are what a general program reads; a program
- * specialised for a scene has them as build options instead (host/specialization.cpp). */
+ * specialised for a scene has them as build options instead (host/pipeline/specialization.cpp). */
 typedef struct {
     clr_f32 view_proj[16]; /* world -> clip, column-major */
     clr_f32 eye[3];        /* world-space camera position (for V and H) */

@@ -4,7 +4,7 @@
  *     specular += I_i att_i max(0, n.b_i)^x     (only where n.l_i > 0, as CONVENTIONS.md)
  * and the colour is base * (ambient + diffuse) + ks * specular (+ emissive).
  *
- * Build options (host/specialization.cpp): CLR_LIGHT_COUNT fixes the number of lights (one light
+ * Build options (host/pipeline/specialization.cpp): CLR_LIGHT_COUNT fixes the number of lights (one light
  * runs no loop); CLR_DIRECTIONAL_LIGHTS_ONLY drops point and spot code; CLR_SPECULAR 0/1 fixes
  * Lambert-only or Blinn-Phong. Without them (the general program) FrameParams decides. */
 

@@ -65,7 +65,7 @@ void covered_span(const TriSetup* s, int py, int* lo_out, int* hi_out) {
  * pow: thresholds[k] (k = 1..255) is the smallest float whose code is k, and first_code[i] is the
  * code at the start of the i-th interval of floats sharing exponent and top 8 mantissa bits
  * (relative width 1/256, narrower than any gap between thresholds above 2^-13), so at most one
- * threshold lies inside an interval and one comparison settles it (host/frame_buffer.cpp builds
+ * threshold lies inside an interval and one comparison settles it (host/pipeline/frame_buffer.cpp builds
  * both tables in double). NaN and values below 2^-13 give 0, values >= 1 give 255. */
 uchar srgb8_from_linear(float c, __constant const float* thresholds, __constant const uchar* first_code) {
     if (!(c >= 1.0f)) {

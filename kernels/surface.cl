@@ -2,7 +2,7 @@
  * test in coverage: perspective-correct barycentrics with their screen derivatives, the material's
  * base colour (factor x texture x vertex colour), and the lit colour.
  *
- * Build options (host/specialization.cpp) compile in only what a scene needs:
+ * Build options (host/pipeline/specialization.cpp) compile in only what a scene needs:
  *   CLR_TEXTURES            texture slots are sampled
  *   CLR_USE_VERTEX_COLORS   COLOR_0 multiplies the base colour
  *   CLR_USE_EMISSIVE        emissive factor and texture are added

@@ -2,7 +2,7 @@
 # order, for the host to concatenate into one OpenCL program (clr::embedded_kernel_sources()).
 string(REPLACE "|" ";" INPUTS "${INPUTS}")
 set(body "// Generated from kernels/ by scripts/embed_kernels.cmake. Do not edit.\n")
-string(APPEND body "#include \"embedded_kernels.h\"\nnamespace clr {\n")
+string(APPEND body "#include \"pipeline/embedded_kernels.h\"\nnamespace clr {\n")
 string(APPEND body "const std::vector<EmbeddedKernel>& embedded_kernel_sources() {\n")
 string(APPEND body "    static const std::vector<EmbeddedKernel> sources = {\n")
 foreach(path ${INPUTS})

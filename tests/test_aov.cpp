@@ -1,4 +1,4 @@
-// Render passes (host/aov.h) against values worked out here from the geometry: a scene of flat
+// Render passes (host/output/aov.h) against values worked out here from the geometry: a scene of flat
 // quads at known places, each pixel's expected surface found by casting the pixel centre's ray
 // into every quad, never by asking the pipeline.
 #include <OpenImageIO/imageio.h>
@@ -12,7 +12,7 @@
 #include <memory>
 #include <optional>
 
-#include "aov.h"
+#include "output/aov.h"
 #include "test_support.h"
 
 using namespace test_support;

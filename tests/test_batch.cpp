@@ -1,4 +1,4 @@
-// Batch jobs (clraster batch, host/batch_job.h): every bad input is refused before anything is
+// Batch jobs (clraster batch, host/batch/batch_job.h): every bad input is refused before anything is
 // rendered, with one line per problem naming the job file and the key; run-time failures stop
 // only their own frames; a 100+ frame job over three scenes completes with a full report;
 // shards cover a job exactly once and --resume skips what exists.
@@ -15,11 +15,11 @@
 #include <string>
 #include <vector>
 
-#include "batch_job.h"
-#include "camera.h"
-#include "error.h"
-#include "gltf_loader.h"
-#include "json.h"
+#include "batch/batch_job.h"
+#include "scene/camera.h"
+#include "common/error.h"
+#include "scene/gltf_loader.h"
+#include "common/json.h"
 
 namespace fs = std::filesystem;
 using Catch::Matchers::Contains;

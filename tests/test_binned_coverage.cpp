@@ -6,8 +6,8 @@
 #include <random>
 #include <set>
 
-#include "gltf_loader.h"
-#include "synthetic_scenes.h"
+#include "scene/gltf_loader.h"
+#include "scene/synthetic_scenes.h"
 #include "test_support.h"
 
 using namespace test_support;

@@ -9,7 +9,7 @@
 #include <fstream>
 #include <iterator>
 
-#include "synthetic_scenes.h"
+#include "scene/synthetic_scenes.h"
 #include "test_support.h"
 
 using namespace test_support;

@@ -17,11 +17,11 @@
 #include <string>
 #include <vector>
 
-#include "error.h"
-#include "opencl_device.h"
-#include "pipeline.h"
-#include "renderer.h"
-#include "synthetic_scenes.h"
+#include "common/error.h"
+#include "pipeline/opencl_device.h"
+#include "pipeline/pipeline.h"
+#include "pipeline/renderer.h"
+#include "scene/synthetic_scenes.h"
 #include "test_support.h"
 
 using namespace test_support;

@@ -1,5 +1,5 @@
 // The numerically hard cases of issue 3, each against the double-precision oracle
-// (host/reference_renderer.h): every scene of the repository, shared edges, fill-rule corner
+// (host/oracle/reference_renderer.h): every scene of the repository, shared edges, fill-rule corner
 // cases, slivers, huge and near-plane-crossing triangles, depth precision and ties, degenerate
 // input and shading extremes. Geometry is generated here with fixed seeds.
 #include <catch2/catch.hpp>
@@ -8,8 +8,8 @@
 #include <memory>
 #include <random>
 
-#include "gltf_loader.h"
-#include "synthetic_scenes.h"
+#include "scene/gltf_loader.h"
+#include "scene/synthetic_scenes.h"
 #include "test_support.h"
 
 using namespace test_support;

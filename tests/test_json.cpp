@@ -1,11 +1,11 @@
-// The JSON reader and writer of job files and reports (host/json.h): every value type, the exact
+// The JSON reader and writer of job files and reports (host/common/json.h): every value type, the exact
 // position of every syntax error, the strictness that keeps typos from passing, round trips.
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <limits>
 #include <string>
 
-#include "json.h"
+#include "common/json.h"
 
 using clr::json::parse;
 using clr::json::ParseError;

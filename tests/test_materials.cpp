@@ -10,7 +10,7 @@
 #include <glm/gtc/matrix_transform.hpp>
 #include <sstream>
 
-#include "gltf_loader.h"
+#include "scene/gltf_loader.h"
 #include "test_support.h"
 
 using namespace test_support;

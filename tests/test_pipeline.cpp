@@ -6,7 +6,7 @@
 #include <cstring>
 #include <glm/gtc/matrix_transform.hpp>
 
-#include "synthetic_scenes.h"
+#include "scene/synthetic_scenes.h"
 #include "test_support.h"
 
 using namespace test_support;

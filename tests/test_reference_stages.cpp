@@ -1,5 +1,5 @@
 // Kernel-level tests: each stage runs alone on the device with inputs prepared here, and its output
-// buffer is compared with the oracle's (host/reference_renderer.h) for the same inputs.
+// buffer is compared with the oracle's (host/oracle/reference_renderer.h) for the same inputs.
 #include <catch2/catch.hpp>
 #include <glm/gtc/matrix_transform.hpp>
 #include <random>

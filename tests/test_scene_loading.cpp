@@ -13,11 +13,11 @@
 #include <string>
 #include <vector>
 
-#include "camera.h"
-#include "error.h"
-#include "gltf_loader.h"
-#include "scene.h"
-#include "synthetic_scenes.h"
+#include "scene/camera.h"
+#include "common/error.h"
+#include "scene/gltf_loader.h"
+#include "scene/scene.h"
+#include "scene/synthetic_scenes.h"
 
 namespace fs = std::filesystem;
 using Catch::Matchers::Contains;

@@ -10,8 +10,8 @@
 #include <glm/gtc/matrix_transform.hpp>
 #include <sstream>
 
-#include "gltf_loader.h"
-#include "synthetic_scenes.h"
+#include "scene/gltf_loader.h"
+#include "scene/synthetic_scenes.h"
 #include "test_support.h"
 
 using namespace test_support;

@@ -17,8 +17,8 @@
 #include <string>
 #include <vector>
 
-#include "batch_job.h"
-#include "gltf_loader.h"
+#include "batch/batch_job.h"
+#include "scene/gltf_loader.h"
 #include "test_support.h"
 
 using namespace test_support;

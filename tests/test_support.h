@@ -18,12 +18,12 @@
 #include <string>
 #include <vector>
 
-#include "camera.h"
-#include "opencl_device.h"
-#include "pipeline.h"
-#include "reference_renderer.h"
-#include "renderer.h"
-#include "scene.h"
+#include "scene/camera.h"
+#include "pipeline/opencl_device.h"
+#include "pipeline/pipeline.h"
+#include "oracle/reference_renderer.h"
+#include "pipeline/renderer.h"
+#include "scene/scene.h"
 
 namespace test_support {
 

@@ -13,10 +13,10 @@
 #include <random>
 #include <sstream>
 
-#include "specialization.h"
-#include "synthetic_scenes.h"
+#include "pipeline/specialization.h"
+#include "scene/synthetic_scenes.h"
 #include "test_support.h"
-#include "textures.h"
+#include "scene/textures.h"
 
 using namespace test_support;
 
@@ -395,7 +395,7 @@ TEST_CASE("a --filter override replaces every sampler's filters, compiled in or 
         settings.filter = o.choice;
         ref.min_filter = o.min_filter;
         ref.mag_filter = o.mag_filter;
-        // Specialised: the override is a build option (host/specialization.cpp).
+        // Specialised: the override is a build option (host/pipeline/specialization.cpp).
         clr::SceneFeatures features;
         features.textures = true;
         KernelSampler specialised(clr::program_options(features, settings));

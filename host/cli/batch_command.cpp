@@ -1,4 +1,4 @@
-// batch_command.cpp: clraster batch JOB.json: every frame of a job file (host/batch_job.h), with a
+// batch_command.cpp: clraster batch JOB.json: every frame of a job file (host/batch/batch_job.h), with a
 // progress bar on a terminal (one line per frame otherwise), a summary and --report.
 #include <unistd.h>
 
@@ -10,10 +10,10 @@
 #include <string>
 #include <vector>
 
-#include "batch_job.h"
-#include "cli_common.h"
-#include "error.h"
-#include "json.h"
+#include "batch/batch_job.h"
+#include "cli/cli_common.h"
+#include "common/error.h"
+#include "common/json.h"
 
 namespace cli {
 

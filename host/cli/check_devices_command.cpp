@@ -10,13 +10,13 @@
 #include <string>
 #include <vector>
 
-#include "camera.h"
-#include "cli_common.h"
-#include "error.h"
-#include "gltf_loader.h"
-#include "opencl_device.h"
-#include "renderer.h"
-#include "synthetic_scenes.h"
+#include "scene/camera.h"
+#include "cli/cli_common.h"
+#include "common/error.h"
+#include "scene/gltf_loader.h"
+#include "pipeline/opencl_device.h"
+#include "pipeline/renderer.h"
+#include "scene/synthetic_scenes.h"
 
 namespace cli {
 
@@ -319,7 +319,7 @@ int command_check_devices(int argc, char** argv) {
         throw Error("give either --devices or --device, not both");
     std::string device_list =
         args.options.count("--devices") ? args.options["--devices"] : args.options["--device"];
-    // An empty cache directory turns clraster's program cache off (host/opencl_device.cpp), and
+    // An empty cache directory turns clraster's program cache off (host/pipeline/opencl_device.cpp), and
     // PoCL keeps a kernel cache of its own; both are read when OpenCL is first used, below.
     if (no_cache) {
         setenv("CLRASTER_CACHE_DIR", "", 1);

@@ -1,16 +1,16 @@
 // cli_common.cpp: option parsing and scene loading for the clraster commands.
-#include "cli_common.h"
+#include "cli/cli_common.h"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <iostream>
 
-#include "camera.h"
-#include "error.h"
-#include "gltf_loader.h"
-#include "image_output.h"
-#include "synthetic_scenes.h"
+#include "scene/camera.h"
+#include "common/error.h"
+#include "scene/gltf_loader.h"
+#include "output/image_output.h"
+#include "scene/synthetic_scenes.h"
 
 namespace cli {
 

@@ -5,8 +5,8 @@
 #include <string>
 #include <vector>
 
-#include "renderer.h"
-#include "scene.h"
+#include "pipeline/renderer.h"
+#include "scene/scene.h"
 
 namespace cli {
 

@@ -10,12 +10,12 @@
 #include <string>
 #include <vector>
 
-#include "camera.h"
-#include "cli_common.h"
-#include "error.h"
-#include "image_output.h"
-#include "opencl_device.h"
-#include "renderer.h"
+#include "scene/camera.h"
+#include "cli/cli_common.h"
+#include "common/error.h"
+#include "output/image_output.h"
+#include "pipeline/opencl_device.h"
+#include "pipeline/renderer.h"
 
 namespace cli {
 

@@ -2,9 +2,9 @@
 #include <iostream>
 #include <string>
 
-#include "cli_common.h"
-#include "error.h"
-#include "opencl_device.h"
+#include "cli/cli_common.h"
+#include "common/error.h"
+#include "pipeline/opencl_device.h"
 
 namespace {
 

@@ -1,5 +1,5 @@
 // reference_command.cpp: the hidden command `clraster reference-render SCENE -o OUT`: renders a
-// scene with the double-precision oracle (host/reference_renderer.h) instead of the pipeline, for
+// scene with the double-precision oracle (host/oracle/reference_renderer.h) instead of the pipeline, for
 // scripts/accuracy-report and scripts/speed-vs-error. Same camera, lights and size options as
 // `render`; --samples N renders the oracle at k W x k H (N = k x k) and box-filters on the host.
 #include <cstdio>
@@ -8,11 +8,11 @@
 #include <string>
 #include <vector>
 
-#include "camera.h"
-#include "cli_common.h"
-#include "error.h"
-#include "image_output.h"
-#include "reference_renderer.h"
+#include "scene/camera.h"
+#include "cli/cli_common.h"
+#include "common/error.h"
+#include "output/image_output.h"
+#include "oracle/reference_renderer.h"
 
 namespace cli {
 

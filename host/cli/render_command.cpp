@@ -7,13 +7,13 @@
 #include <string>
 #include <vector>
 
-#include "aov.h"
-#include "camera.h"
-#include "cli_common.h"
-#include "error.h"
-#include "image_output.h"
-#include "opencl_device.h"
-#include "renderer.h"
+#include "output/aov.h"
+#include "scene/camera.h"
+#include "cli/cli_common.h"
+#include "common/error.h"
+#include "output/image_output.h"
+#include "pipeline/opencl_device.h"
+#include "pipeline/renderer.h"
 
 namespace cli {
 

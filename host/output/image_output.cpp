@@ -1,0 +1,107 @@
+// image_output.cpp: OpenImageIO output with write-then-rename.
+#include "output/image_output.h"
+
+#include <OpenImageIO/imageio.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <filesystem>
+
+#include "common/error.h"
+
+namespace clr {
+
+namespace fs = std::filesystem;
+
+static std::string extension_of(const std::string& path) {
+    std::string ext = fs::path(path).extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+    return ext;
+}
+
+ImageEncoding encoding_for_path(const std::string& path) {
+    std::string ext = extension_of(path);
+    if (ext == ".exr") return ImageEncoding::LinearFloat;
+    if (ext == ".png" || ext == ".jpg" || ext == ".jpeg" || ext == ".tif" || ext == ".tiff" ||
+        ext == ".bmp" || ext == ".tga")
+        return ImageEncoding::Srgb8;
+    throw Error(path + ": unsupported output format '" + ext +
+                "' (use .png, .jpg, .tif, .bmp, .tga or .exr)");
+}
+
+void check_output_path(const std::string& path) {
+    encoding_for_path(path);
+    fs::path dir = fs::path(path).parent_path();
+    if (dir.empty()) dir = ".";
+    std::error_code ec;
+    if (!fs::is_directory(dir, ec)) throw Error(path + ": directory '" + dir.string() + "' does not exist");
+    if (access(dir.c_str(), W_OK) != 0)
+        throw Error(path + ": directory '" + dir.string() + "' is not writable");
+    if (fs::is_directory(path, ec)) throw Error(path + ": is a directory");
+}
+
+// Writes `pixels` (laid out as buffer_type says) under `spec` to a temporary file beside `path`
+// and renames it into place.
+static void write_with_spec(const std::string& path, const OIIO::ImageSpec& spec, OIIO::TypeDesc buffer_type,
+                            const void* pixels) {
+    check_output_path(path);
+    fs::path final_path(path);
+    // Same extension, so OpenImageIO picks the same format; a dot name, so it is not mistaken for
+    // a finished image.
+    fs::path tmp = final_path.parent_path() / ("." + final_path.stem().string() + ".tmp" +
+                                               std::to_string(getpid()) + final_path.extension().string());
+    auto out = OIIO::ImageOutput::create(tmp.string());
+    if (!out) throw Error(path + ": cannot create an image writer: " + OIIO::geterror());
+    bool ok = out->open(tmp.string(), spec) && out->write_image(buffer_type, pixels) && out->close();
+    std::error_code ec;
+    if (!ok) {
+        std::string message = out->geterror();
+        fs::remove(tmp, ec);
+        throw Error(path + ": writing failed: " + message);
+    }
+    fs::rename(tmp, final_path, ec);
+    if (ec) {
+        fs::remove(tmp, ec);
+        throw Error(path + ": cannot rename the finished image into place");
+    }
+}
+
+static void write_image(const std::string& path, int width, int height, int channels, OIIO::TypeDesc type,
+                        const void* pixels) {
+    OIIO::ImageSpec spec(width, height, channels, type);
+    // Colour images are 8-bit sRGB; 16-bit and float images are data passes or linear light.
+    if (type == OIIO::TypeDesc::UINT8) spec.attribute("oiio:ColorSpace", "sRGB");
+    write_with_spec(path, spec, type, pixels);
+}
+
+void write_image_channels(const std::string& path, int width, int height,
+                          const std::vector<ImageChannel>& channels) {
+    const size_t pixels = size_t(width) * size_t(height), n = channels.size();
+    OIIO::ImageSpec spec(width, height, int(n), OIIO::TypeDesc::FLOAT);
+    spec.channelnames.clear();
+    spec.channelformats.clear();
+    spec.alpha_channel = -1;
+    std::vector<uint32_t> interleaved(pixels * n);
+    for (size_t c = 0; c < n; ++c) {
+        spec.channelnames.push_back(channels[c].name);
+        spec.channelformats.push_back(channels[c].is_uint ? OIIO::TypeDesc::UINT : OIIO::TypeDesc::FLOAT);
+        if (channels[c].name == "A") spec.alpha_channel = int(c);
+        for (size_t i = 0; i < pixels; ++i) interleaved[i * n + c] = channels[c].bits[i];
+    }
+    // TypeUnknown: the buffer holds each channel in its own format (all 4 bytes wide here).
+    write_with_spec(path, spec, OIIO::TypeUnknown, interleaved.data());
+}
+
+void write_image_u8(const std::string& path, int width, int height, int channels, const uint8_t* pixels) {
+    write_image(path, width, height, channels, OIIO::TypeDesc::UINT8, pixels);
+}
+
+void write_image_u16(const std::string& path, int width, int height, int channels, const uint16_t* pixels) {
+    write_image(path, width, height, channels, OIIO::TypeDesc::UINT16, pixels);
+}
+
+void write_image_float(const std::string& path, int width, int height, int channels, const float* pixels) {
+    write_image(path, width, height, channels, OIIO::TypeDesc::FLOAT, pixels);
+}
+
+}  // namespace clr

@@ -1,0 +1,75 @@
+// frame_buffer.cpp: launches kernels/frame_buffer.cl (linear colour -> 8-bit sRGB, and the
+// supersampling resolve).
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <vector>
+
+#include "pipeline/pipeline.h"
+
+namespace clr {
+
+std::vector<float> srgb8_thresholds() {
+    // 257 entries: t[256] = +inf ends the search at 255.
+    std::vector<float> t(257, 0.0f);
+    t[256] = std::numeric_limits<float>::infinity();
+    for (int k = 1; k < 256; ++k) {
+        // The linear value where 255 * srgb(c) reaches k - 0.5, inverted in double...
+        double e = (k - 0.5) / 255.0;
+        double linear = e <= 0.04045 ? e / 12.92 : std::pow((e + 0.055) / 1.055, 2.4);
+        // ...then the smallest float at or above it, so `c >= t[k]` is exact for every float c.
+        float f = float(linear);
+        if (double(f) < linear) f = std::nextafter(f, 2.0f);
+        t[size_t(k)] = f;
+    }
+    return t;
+}
+
+std::vector<uint8_t> srgb8_first_codes(const std::vector<float>& thresholds) {
+    std::vector<uint8_t> first(CLR_SRGB8_INTERVALS);
+    for (uint32_t i = 0; i < CLR_SRGB8_INTERVALS; ++i) {
+        uint32_t bits = CLR_SRGB8_FIRST_BITS + (i << 15);
+        float c;
+        std::memcpy(&c, &bits, 4);
+        int code = 0;
+        while (code < 255 && thresholds[size_t(code + 1)] <= c) ++code;
+        first[i] = uint8_t(code);
+    }
+    return first;
+}
+
+std::vector<float> srgb_decode_table() {
+    std::vector<float> t(256);
+    for (int b = 0; b < 256; ++b) {
+        double e = b / 255.0;
+        t[size_t(b)] = float(e <= 0.04045 ? e / 12.92 : std::pow((e + 0.055) / 1.055, 2.4));
+    }
+    return t;
+}
+
+std::vector<cl::Event> enqueue_encode_srgb8(Pipeline& p) {
+    cl::Kernel& k = p.encode_srgb8;
+    set_args(k, 0, p.color, p.frame, p.srgb8_thresholds, p.srgb8_first_code, p.rgba8);
+    return {launch_pixels(p, k)};
+}
+
+// The resolve kernels run over the output pixels: the sample grid's size divided by k.
+static cl::Event launch_resolve(Pipeline& p, cl::Kernel& k) {
+    const int per_axis = p.samples_per_axis;
+    return launch_pixels(p, k, size_t(p.params.width / per_axis), size_t(p.params.height / per_axis));
+}
+
+std::vector<cl::Event> enqueue_resolve_samples(Pipeline& p) {
+    cl::Kernel& k = p.resolve_samples;
+    set_args(k, 0, p.color, p.frame, cl_int(p.samples_per_axis), p.resolved);
+    return {launch_resolve(p, k)};
+}
+
+std::vector<cl::Event> enqueue_resolve_samples_srgb8(Pipeline& p) {
+    cl::Kernel& k = p.resolve_samples_srgb8;
+    set_args(k, 0, p.color, p.frame, cl_int(p.samples_per_axis), p.srgb8_thresholds, p.srgb8_first_code,
+             p.rgba8);
+    return {launch_resolve(p, k)};
+}
+
+}  // namespace clr

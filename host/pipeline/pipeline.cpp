@@ -1,0 +1,245 @@
+// pipeline.cpp: context, program, buffers and launch geometry shared by every stage.
+#include "pipeline/pipeline.h"
+
+#include <algorithm>
+#include <cstring>
+
+#include "common/error.h"
+
+namespace clr {
+
+void create_pipeline(Pipeline& p, const DeviceInfo& device) {
+    p.device = device;
+    try {
+        p.context = cl::Context(device.device);
+        p.queue = cl::CommandQueue(p.context, device.device, CL_QUEUE_PROFILING_ENABLE);
+    } catch (const cl::Error& e) {
+        throw Error(describe_cl_error(e, device));
+    }
+    p.coverage_path = device.int64_atomics ? CoveragePath::Atomic64 : CoveragePath::Atomic32;
+    p.frame = make_buffer(p, CL_MEM_READ_ONLY, sizeof(FrameParams), "frame parameters");
+    std::vector<float> decode = srgb_decode_table(), thresholds = srgb8_thresholds();
+    p.srgb_decode = make_buffer(p, CL_MEM_READ_ONLY, decode.size() * 4, "sRGB decode table", decode.data());
+    std::vector<uint8_t> first_codes = srgb8_first_codes(thresholds);
+    p.srgb8_thresholds =
+        make_buffer(p, CL_MEM_READ_ONLY, thresholds.size() * 4, "sRGB table", thresholds.data());
+    p.srgb8_first_code =
+        make_buffer(p, CL_MEM_READ_ONLY, first_codes.size(), "sRGB table", first_codes.data());
+    for (cl::Buffer* placeholder :
+         {&p.texcoords, &p.colors, &p.textures, &p.texels, &p.blend_list, &p.vtx_light})
+        *placeholder = make_buffer(p, CL_MEM_READ_ONLY, 16, "placeholder");
+}
+
+double build_kernels(Pipeline& p, const std::string& options, bool* from_cache) {
+    if (p.program() && options == p.build_options) {
+        if (from_cache) *from_cache = true;
+        return 0.0;
+    }
+    const DeviceInfo& device = p.device;
+    BuiltProgram built;
+    auto known = p.programs_by_options.find(options);
+    if (known != p.programs_by_options.end()) {
+        built.program = known->second;
+        built.from_cache = true;
+    } else {
+        built = build_program(p.context, device, options);
+        p.programs_by_options.emplace(options, built.program);
+    }
+    p.program = built.program;
+    p.build_options = options;
+    if (from_cache) *from_cache = built.from_cache;
+    try {
+        p.vertex_transform = cl::Kernel(p.program, "vertex_transform");
+        p.project_vertices = cl::Kernel(p.program, "project_vertices");
+        p.setup_triangles = cl::Kernel(p.program, "setup_triangles");
+        if (device.int64_atomics) p.rasterize_atomic = cl::Kernel(p.program, "rasterize_atomic");
+        p.rasterize_depth32 = cl::Kernel(p.program, "rasterize_depth32");
+        p.rasterize_id32 = cl::Kernel(p.program, "rasterize_id32");
+        p.pack_visibility = cl::Kernel(p.program, "pack_visibility");
+        p.count_coverage = cl::Kernel(p.program, "count_coverage");
+        p.shade_pixels = cl::Kernel(p.program, "shade_pixels");
+        p.shade_pixels_srgb8 = cl::Kernel(p.program, "shade_pixels_srgb8");
+        p.blend_pixels = cl::Kernel(p.program, "blend_pixels");
+        p.sample_texture_points = cl::Kernel(p.program, "sample_texture_points");
+        p.encode_srgb8 = cl::Kernel(p.program, "encode_srgb8");
+        p.resolve_samples = cl::Kernel(p.program, "resolve_samples");
+        p.resolve_samples_srgb8 = cl::Kernel(p.program, "resolve_samples_srgb8");
+        p.count_bins = cl::Kernel(p.program, "count_bins");
+        p.scan_bin_chunks = cl::Kernel(p.program, "scan_bin_chunks");
+        p.scan_tiles = cl::Kernel(p.program, "scan_tiles");
+        p.scatter_bins = cl::Kernel(p.program, "scatter_bins");
+        p.rasterize_tiles = cl::Kernel(p.program, "rasterize_tiles");
+        if (device.int64_atomics) p.rasterize_small_triangles = cl::Kernel(p.program, "rasterize_small_triangles");
+        p.group_limits.clear();  // new kernel objects
+    } catch (const cl::Error& e) {
+        throw Error(describe_cl_error(e, device));
+    }
+    return built.build_ms;
+}
+
+static std::string mib(uint64_t bytes) {
+    return std::to_string((bytes + (1u << 20) - 1) >> 20) + " MiB";
+}
+
+uint64_t Pipeline::device_bytes() const {
+    uint64_t total = 0;
+    for (const cl::Buffer* b :
+         {&positions, &normals, &texcoords, &colors, &indices, &draws, &materials, &textures, &texels, &frame,
+          &lights, &blend_list, &srgb_decode, &srgb8_thresholds, &srgb8_first_code, &clip_pos, &world_pos,
+          &world_nrm, &vtx_light, &window_pos, &tri_setup, &tri_bounds, &visibility, &depth32, &ids32, &coverage,
+          &color, &rgba8, &resolved, &bin_grid, &bin_counts, &tile_totals, &tile_offsets, &bins})
+        if ((*b)()) total += b->getInfo<CL_MEM_SIZE>();
+    return total;
+}
+
+cl::Buffer make_buffer(Pipeline& p, cl_mem_flags flags, size_t bytes, const char* what, const void* host) {
+    const size_t host_bytes = bytes;
+    bytes = std::max<size_t>(bytes, 16);
+    if (bytes > p.device.max_alloc_bytes)
+        throw Error(std::string(what) + ": needs " + mib(bytes) + " in one buffer, but " +
+                    p.device.device_name + " allows at most " + mib(p.device.max_alloc_bytes));
+    // A buffer padded to 16 bytes copies from a padded copy, never past the caller's data.
+    std::vector<unsigned char> padded;
+    if (host && host_bytes < bytes) {
+        padded.assign(bytes, 0);
+        std::memcpy(padded.data(), host, host_bytes);
+        host = padded.data();
+    }
+    try {
+        if (host) return cl::Buffer(p.context, flags | CL_MEM_COPY_HOST_PTR, bytes, const_cast<void*>(host));
+        return cl::Buffer(p.context, flags, bytes);
+    } catch (const cl::Error& e) {
+        throw Error(std::string(what) + ": " + describe_cl_error(e, p.device));
+    }
+}
+
+void allocate_frame_buffers(Pipeline& p, uint32_t vertex_count, uint32_t triangle_count, int width,
+                            int height, uint32_t light_count, bool vertex_lighting, int samples_per_axis) {
+    if (vertex_count > p.vertex_capacity) {
+        p.clip_pos = make_buffer(p, CL_MEM_READ_WRITE, size_t(vertex_count) * 16, "clip-space vertices");
+        p.world_pos = make_buffer(p, CL_MEM_READ_WRITE, size_t(vertex_count) * 12, "world-space vertices");
+        p.world_nrm = make_buffer(p, CL_MEM_READ_WRITE, size_t(vertex_count) * 12, "world-space normals");
+        p.window_pos = make_buffer(p, CL_MEM_READ_WRITE, size_t(vertex_count) * sizeof(WindowVertex),
+                                   "window-space vertices");
+        p.vertex_capacity = vertex_count;
+        p.vertex_lighting_allocated = false;
+    }
+    if (vertex_lighting && !p.vertex_lighting_allocated) {
+        p.vtx_light =
+            make_buffer(p, CL_MEM_READ_WRITE, size_t(p.vertex_capacity) * 48, "per-vertex lighting");
+        p.vertex_lighting_allocated = true;
+    }
+    if (triangle_count > p.triangle_capacity) {
+        p.tri_setup =
+            make_buffer(p, CL_MEM_READ_WRITE, size_t(triangle_count) * sizeof(TriSetup), "triangle setup");
+        p.tri_bounds = make_buffer(p, CL_MEM_READ_WRITE, size_t(triangle_count) * 16, "triangle bounds");
+        p.triangle_capacity = triangle_count;
+    }
+    if (light_count > p.light_capacity || !p.lights()) {
+        p.lights = make_buffer(p, CL_MEM_READ_ONLY, std::max<size_t>(light_count, 1) * sizeof(LightRecord),
+                               "lights");
+        p.light_capacity = std::max<uint32_t>(light_count, 1);
+    }
+    const int k = samples_per_axis;
+    if (width * k != p.pixel_width || height * k != p.pixel_height || k != p.samples_per_axis) {
+        size_t outputs = size_t(width) * size_t(height), pixels = outputs * size_t(k) * size_t(k);
+        p.visibility = make_buffer(p, CL_MEM_READ_WRITE, pixels * 8, "visibility buffer");
+        p.color = cl::Buffer();  // ensure_color_buffer: only frames that need linear colour
+        p.rgba8 = make_buffer(p, CL_MEM_WRITE_ONLY, outputs * 4, "8-bit colour buffer");
+        p.resolved =
+            k > 1 ? make_buffer(p, CL_MEM_READ_WRITE, outputs * 16, "resolved colour buffer") : cl::Buffer();
+        // Allocated on first use: the 32-bit fallback's buffers and the coverage-count AOV.
+        p.depth32 = p.ids32 = p.coverage = cl::Buffer();
+        p.pixel_width = width * k;
+        p.pixel_height = height * k;
+        p.samples_per_axis = k;
+    }
+}
+
+Pipeline::GroupLimits Pipeline::kernel_limits(const cl::Kernel& kernel) {
+    auto found = group_limits.find(kernel());
+    if (found != group_limits.end()) return found->second;
+    GroupLimits g;
+    g.limit = std::min(kernel.getWorkGroupInfo<CL_KERNEL_WORK_GROUP_SIZE>(device.device),
+                       std::max<size_t>(device.max_work_item_size, 1));
+    g.multiple = std::max<size_t>(
+        1, std::min(kernel.getWorkGroupInfo<CL_KERNEL_PREFERRED_WORK_GROUP_SIZE_MULTIPLE>(device.device),
+                    g.limit));
+    group_limits.emplace(kernel(), g);
+    return g;
+}
+
+void ensure_color_buffer(Pipeline& p) {
+    if (!p.color()) p.color = make_buffer(p, CL_MEM_READ_WRITE, p.pixel_count() * 16, "colour buffer");
+}
+
+cl::Event launch_1d(Pipeline& p, cl::Kernel& kernel, size_t items, bool per_item_heavy,
+                    const std::vector<cl::Event>* wait) {
+    const auto [multiple, limit] = p.kernel_limits(kernel);
+    // Pixel kernels: groups of about 256 vectorise well. Triangle kernels do unequal work per
+    // item: groups of one preferred multiple spread it over the compute units.
+    size_t local =
+        per_item_heavy ? multiple : std::max(multiple, (std::min<size_t>(256, limit) / multiple) * multiple);
+    size_t global = std::max<size_t>(1, (items + local - 1) / local) * local;
+    cl::Event event;
+    p.queue.enqueueNDRangeKernel(kernel, cl::NullRange, cl::NDRange(global), cl::NDRange(local), wait,
+                                 &event);
+    return event;
+}
+
+cl::Event launch_pixels(Pipeline& p, cl::Kernel& kernel) {
+    return launch_pixels(p, kernel, size_t(p.params.width), size_t(p.params.height));
+}
+
+cl::Event launch_pixels(Pipeline& p, cl::Kernel& kernel, size_t w, size_t h) {
+    const auto [multiple, limit] = p.kernel_limits(kernel);
+    // Rows of pixels as work-groups of about 256 along x (the vectorised dimension), one row high.
+    size_t local_x = std::max(multiple, (std::min<size_t>(256, limit) / multiple) * multiple);
+    size_t global_x = (w + local_x - 1) / local_x * local_x;
+    cl::Event event;
+    p.queue.enqueueNDRangeKernel(kernel, cl::NullRange, cl::NDRange(global_x, h), cl::NDRange(local_x, 1),
+                                 nullptr, &event);
+    return event;
+}
+
+cl_uint set_surface_args(Pipeline& p, cl::Kernel& k, cl_uint i) {
+    for (const cl::Buffer* b :
+         {&p.tri_setup, &p.draws, &p.materials, &p.clip_pos, &p.world_pos, &p.world_nrm, &p.vtx_light,
+          &p.texcoords, &p.colors, &p.textures, &p.texels, &p.srgb_decode, &p.lights, &p.frame})
+        k.setArg(i++, *b);
+    return i;
+}
+
+void write_frame_params(Pipeline& p) {
+    p.queue.enqueueWriteBuffer(p.frame, CL_FALSE, 0, sizeof(FrameParams), &p.params);
+}
+
+double event_ms(const cl::Event& e) {
+    try {
+        cl_ulong start = e.getProfilingInfo<CL_PROFILING_COMMAND_START>();
+        cl_ulong end = e.getProfilingInfo<CL_PROFILING_COMMAND_END>();
+        return end > start ? double(end - start) * 1e-6 : 0.0;
+    } catch (const cl::Error&) {
+        return 0.0;
+    }
+}
+
+double events_span_ms(const std::vector<cl::Event>& events) {
+    double total = 0.0;
+    for (const cl::Event& e : events) total += event_ms(e);
+    return total;
+}
+
+}  // namespace clr
+
+// The layouts in clraster_types.h are shared with the kernels: these sizes are what OpenCL C
+// gives the same structs (no padding anywhere).
+static_assert(sizeof(DrawRecord) == 144, "DrawRecord layout");
+static_assert(sizeof(MaterialRecord) == 88, "MaterialRecord layout");
+static_assert(sizeof(TextureSlot) == 8, "TextureSlot layout");
+static_assert(sizeof(TextureRecord) == 96, "TextureRecord layout");
+static_assert(sizeof(LightRecord) == 64, "LightRecord layout");
+static_assert(sizeof(FrameParams) == 160, "FrameParams layout");
+static_assert(sizeof(TriSetup) == 112, "TriSetup layout");
+static_assert(sizeof(BinGrid) == 32, "BinGrid layout");
+static_assert(sizeof(WindowVertex) == 16, "WindowVertex layout");

@@ -1,0 +1,162 @@
+// pipeline.h: the device-side state of the pipeline (every buffer of clraster_types.h's table and
+// every kernel) and the host functions that launch each stage. Each stage's launcher lives beside
+// its kernel's name: host/pipeline/vertex_transform.cpp drives kernels/vertex_transform.cl, and so on.
+// Tests run single stages through these functions on buffers they fill themselves.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "clraster_types.h"
+#include "pipeline/opencl_device.h"
+
+namespace clr {
+
+// Coverage paths with the same visibility buffer: one 64-bit atomic min per fragment (the GPU
+// design), two passes of 32-bit atomics for devices without cl_khr_int64_extended_atomics, or
+// triangles binned to tiles and each tile resolved privately (the CPU design).
+enum class CoveragePath { Atomic64, Atomic32, Binned };
+
+struct Pipeline {
+    DeviceInfo device;
+    cl::Context context;
+    cl::CommandQueue queue;  // in order, with profiling
+    cl::Program program;
+    std::string build_options;
+    // Every program this pipeline has built, by options: a batch that alternates between scenes
+    // of different specialisations builds (or loads from the disk cache) each one only once.
+    std::map<std::string, cl::Program> programs_by_options;
+
+    cl::Kernel vertex_transform, project_vertices, setup_triangles, rasterize_atomic, rasterize_depth32,
+        rasterize_id32, pack_visibility, count_coverage, shade_pixels, shade_pixels_srgb8, blend_pixels,
+        encode_srgb8, sample_texture_points, count_bins, scan_bin_chunks, scan_tiles, scatter_bins,
+        rasterize_tiles, rasterize_small_triangles;
+
+    // Scene data (uploaded once per scene); unused ones are 16-byte placeholders.
+    cl::Buffer positions, normals, texcoords, colors, indices, draws, materials, textures, texels;
+    // Per-frame inputs.
+    cl::Buffer frame, lights, blend_list;
+    // Written once per pipeline: byte -> linear (textures) and linear -> byte (output) tables.
+    cl::Buffer srgb_decode, srgb8_thresholds, srgb8_first_code;
+    // Stage outputs.
+    cl::Buffer clip_pos, world_pos, world_nrm, vtx_light, window_pos, tri_setup, tri_bounds, visibility,
+        depth32, ids32, coverage, color, rgba8;
+    // Supersampling (samples_per_axis k > 1): visibility and color hold the k x k sample grid
+    // (params.width = k x the output width); rgba8 and `resolved` (linear, allocated only when
+    // k > 1) hold the output size. The resolve kernels are in kernels/frame_buffer.cl.
+    cl::Buffer resolved;
+    cl::Kernel resolve_samples, resolve_samples_srgb8;
+    // The binned coverage path (kernels/rasterize_binned.cl), allocated on first use.
+    cl::Buffer bin_grid, bin_counts, tile_totals, tile_offsets, bins;
+    BinGrid bin_grid_params{};  // the host copy of `bin_grid`
+    size_t bin_count_capacity = 0;
+    uint32_t tile_capacity = 0, bins_allocated = 0, bins_wanted = 0;  // bins_wanted: after an overflow
+    cl_uint bin_entries = 0;  // the last frame's bin entries, read back with the frame
+
+    FrameParams params{};  // the host copy of `frame`
+    CoveragePath coverage_path = CoveragePath::Atomic64;
+    uint32_t vertex_capacity = 0, triangle_capacity = 0, light_capacity = 0, blend_capacity = 0;
+    bool vertex_lighting_allocated = false;
+    int pixel_width = 0, pixel_height = 0;  // size the frame buffers were allocated for
+    int samples_per_axis = 1;               // ... and their k (output size = pixel size / k)
+
+    size_t pixel_count() const { return size_t(params.width) * size_t(params.height); }  // samples
+    size_t output_pixel_count() const { return pixel_count() / size_t(samples_per_axis * samples_per_axis); }
+
+    // Bytes of every buffer this pipeline holds now (queried from OpenCL, so nothing is missed).
+    uint64_t device_bytes() const;
+
+    // The kernel's preferred work-group multiple and its work-group size limit on this device,
+    // queried once per kernel.
+    struct GroupLimits {
+        size_t multiple = 1, limit = 1;
+    };
+    std::map<cl_kernel, GroupLimits> group_limits;
+    GroupLimits kernel_limits(const cl::Kernel& kernel);
+    size_t kernel_group_limit(const cl::Kernel& kernel) { return kernel_limits(kernel).limit; }
+};
+
+// Creates the context and the in-order profiling queue for one device.
+void create_pipeline(Pipeline& p, const DeviceInfo& device);
+
+// Builds the program with `options` (the scene's specialisation) and creates its kernels, unless
+// the program already built has exactly these options. A program built earlier by this pipeline
+// is reused from programs_by_options (*from_cache = true). Returns the build time (0 when kept).
+double build_kernels(Pipeline& p, const std::string& options, bool* from_cache = nullptr);
+
+// Allocates (or keeps, when large enough) the per-vertex, per-triangle and per-pixel buffers;
+// vtx_light only for flat and Gouraud shading. Checks each against the device's allocation limit
+// first and throws clr::Error naming it. width x height is the output size; with samples_per_axis
+// k > 1 the per-sample buffers are k width x k height.
+void allocate_frame_buffers(Pipeline& p, uint32_t vertex_count, uint32_t triangle_count, int width,
+                            int height, uint32_t light_count, bool vertex_lighting, int samples_per_axis = 1);
+
+// The linear colour buffer (16 bytes per sample), allocated the first time a frame needs it:
+// blending, supersampling or a float readback; frames shaded straight to 8 bits never do.
+void ensure_color_buffer(Pipeline& p);
+
+// Sets kernel arguments first, first + 1, ... to `args`, in the kernel's parameter order; returns
+// the index after the last.
+template <typename... Args>
+cl_uint set_args(cl::Kernel& kernel, cl_uint first, const Args&... args) {
+    (kernel.setArg(first++, args), ...);
+    return first;
+}
+
+// Sets the SURFACE_PARAMS block (kernels/surface.cl) as arguments first..first+13 of a kernel;
+// returns the index of the next argument.
+cl_uint set_surface_args(Pipeline& p, cl::Kernel& kernel, cl_uint first = 0);
+
+// A buffer of at least `bytes` (OpenCL forbids empty buffers), checked against the device limit.
+cl::Buffer make_buffer(Pipeline& p, cl_mem_flags flags, size_t bytes, const char* what,
+                       const void* host = nullptr);
+
+// Global size rounded up to a work-group size chosen from the device's preferred multiple and
+// the kernel's limit; `per_item_heavy` keeps groups small for kernels whose items do a lot of work.
+cl::Event launch_1d(Pipeline& p, cl::Kernel& kernel, size_t items, bool per_item_heavy,
+                    const std::vector<cl::Event>* wait = nullptr);
+
+// A 2D launch over the frame's pixels: get_global_id(0) = x, get_global_id(1) = y (window rows),
+// so pixel kernels never divide to find their coordinates.
+cl::Event launch_pixels(Pipeline& p, cl::Kernel& kernel);
+// The same over a width x height grid (the resolve kernels run at output size).
+cl::Event launch_pixels(Pipeline& p, cl::Kernel& kernel, size_t width, size_t height);
+
+// Stage launchers; each returns the events of the commands it enqueued, in order.
+std::vector<cl::Event> enqueue_vertex_transform(Pipeline& p);
+std::vector<cl::Event> enqueue_setup_triangles(Pipeline& p);
+std::vector<cl::Event> enqueue_coverage(Pipeline& p);        // clear + rasterize into `visibility`
+std::vector<cl::Event> enqueue_coverage_count(Pipeline& p);  // clear + count into `coverage`
+// The binned path (enqueue_coverage calls it for CoveragePath::Binned). Bins grow only on
+// overflow: after the frame's commands finish, binned_coverage_complete returns false when the
+// bins were too small, having grown them, and the frame's coverage must be enqueued again.
+void prepare_binned_coverage(Pipeline& p);
+std::vector<cl::Event> enqueue_binned_coverage(Pipeline& p);
+bool binned_coverage_complete(Pipeline& p);
+std::vector<cl::Event> enqueue_shade_pixels(Pipeline& p);  // shade into `color`, then blend (if any)
+// Shade and encode into `rgba8` in one pass (frames without blending).
+std::vector<cl::Event> enqueue_shade_pixels_srgb8(Pipeline& p);
+std::vector<cl::Event> enqueue_encode_srgb8(Pipeline& p);
+// Supersampling: the box filter of each output pixel's k x k samples of `color`, into `resolved`
+// (linear) or, fused with the encode, into `rgba8`.
+std::vector<cl::Event> enqueue_resolve_samples(Pipeline& p);
+std::vector<cl::Event> enqueue_resolve_samples_srgb8(Pipeline& p);
+
+// thresholds[k]: the smallest float whose exact sRGB encoding rounds to code k (k = 1..255;
+// thresholds[256] = +inf).
+std::vector<float> srgb8_thresholds();
+// The code at the start of each interval of kernels/raster_common.cl's srgb8_from_linear.
+std::vector<uint8_t> srgb8_first_codes(const std::vector<float>& thresholds);
+// decode[b]: the linear value of sRGB byte b, rounded from double.
+std::vector<float> srgb_decode_table();
+
+// Uploads p.params to the `frame` buffer.
+void write_frame_params(Pipeline& p);
+
+// Milliseconds between an event's start and end (profiling), 0 if unavailable.
+double event_ms(const cl::Event& e);
+double events_span_ms(const std::vector<cl::Event>& events);
+
+}  // namespace clr

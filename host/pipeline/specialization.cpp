@@ -1,0 +1,53 @@
+// specialization.cpp: scene features -> OpenCL build options.
+#include "pipeline/specialization.h"
+
+#include "clraster_types.h"
+
+namespace clr {
+
+void filter_codes(const RenderSettings& settings, uint32_t* min_filter, uint32_t* mag_filter) {
+    FilterChoice filter = settings.filter;
+    if (filter == FilterChoice::Sampler && settings.light == LightMode::Headlight) filter = FilterChoice::Trilinear;
+    switch (filter) {
+        case FilterChoice::Nearest:
+            *min_filter = *mag_filter = CLR_FILTER_NEAREST;
+            break;
+        case FilterChoice::Bilinear:
+            *min_filter = *mag_filter = CLR_FILTER_LINEAR;
+            break;
+        case FilterChoice::Trilinear:
+            *min_filter = CLR_FILTER_LINEAR_MIPMAP_LINEAR;
+            *mag_filter = CLR_FILTER_LINEAR;
+            break;
+        default:
+            *min_filter = *mag_filter = CLR_FILTER_FROM_SAMPLER;
+    }
+}
+
+static uint32_t shading_code(ShadingMode mode) {
+    return mode == ShadingMode::Flat ? CLR_SHADING_FLAT : mode == ShadingMode::Gouraud ? CLR_SHADING_GOURAUD
+                                                                                       : CLR_SHADING_PHONG;
+}
+
+std::string program_options(const SceneFeatures& f, const RenderSettings& settings) {
+    if (settings.general_kernels)
+        return "-DCLR_GENERAL -DCLR_TEXTURES -DCLR_USE_VERTEX_COLORS -DCLR_USE_EMISSIVE";
+    std::string o = "-DCLR_SHADING_MODE=" + std::to_string(shading_code(settings.shading));
+    o += " -DCLR_SPECULAR=" + std::string(settings.specular ? "1" : "0");
+    o += " -DCLR_LIGHT_COUNT=" + std::to_string(f.light_count);
+    if (f.directional_lights_only) o += " -DCLR_DIRECTIONAL_LIGHTS_ONLY";
+    if (f.textures) {
+        o += " -DCLR_TEXTURES";
+        uint32_t min_filter, mag_filter;
+        filter_codes(settings, &min_filter, &mag_filter);
+        if (min_filter != CLR_FILTER_FROM_SAMPLER)
+            o += " -DCLR_FILTER_MIN=" + std::to_string(min_filter) + " -DCLR_FILTER_MAG=" + std::to_string(mag_filter);
+    }
+    if (f.vertex_colors) o += " -DCLR_USE_VERTEX_COLORS";
+    if (f.emissive) o += " -DCLR_USE_EMISSIVE";
+    if (f.unlit) o += " -DCLR_UNLIT";
+    if (f.blend) o += " -DCLR_BLEND";
+    return o;
+}
+
+}  // namespace clr

@@ -1,0 +1,32 @@
+// specialization.h: the OpenCL build options that specialise the kernels for one scene and one
+// set of render settings, so a scene compiles in only what it needs (no texture code without
+// textures, no light loop for one light, no per-vertex lighting for Phong). Programs are cached
+// by their options (opencl_device.cpp).
+#pragma once
+
+#include "pipeline/renderer.h"
+#include "scene/scene.h"
+
+#include <string>
+
+namespace clr {
+
+// What the scene, as rendered with these settings, uses.
+struct SceneFeatures {
+    bool textures = false;       // some material slot samples a texture
+    bool vertex_colors = false;  // COLOR_0, with scene lighting
+    bool emissive = false;       // an emissive factor, with scene lighting
+    bool unlit = false;          // KHR_materials_unlit, with scene lighting
+    bool blend = false;          // alpha BLEND, with scene lighting
+    uint32_t light_count = 1;
+    bool directional_lights_only = true;
+};
+
+// The build options: "-DCLR_GENERAL ..." (every feature compiled in, FrameParams decides at run
+// time) when settings.general_kernels, else the specialisation for `features`.
+std::string program_options(const SceneFeatures& features, const RenderSettings& settings);
+
+// CLR_FILTER_* codes for the --filter choice (min, mag); CLR_FILTER_FROM_SAMPLER for Sampler.
+void filter_codes(const RenderSettings& settings, uint32_t* min_filter, uint32_t* mag_filter);
+
+}  // namespace clr

@@ -1,0 +1,212 @@
+// synthetic_scenes.cpp: the benchmark scenes of CONVENTIONS.md ("Synthetic scenes"), built exactly
+// as specified so that images and triangle counts match the reference.
+#include "scene/synthetic_scenes.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "common/error.h"
+
+namespace clr {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+// Beyond these the scenes no longer fit a benchmark run's memory (sphere vertices and indices,
+// one draw per quad).
+constexpr uint64_t kMaxSphereTriangles = 100000000;
+constexpr uint64_t kMaxQuadLayers = 1000000;
+
+[[noreturn]] void fail(const std::string& spec, const std::string& problem) {
+    throw Error("synthetic scene '" + spec + "': " + problem);
+}
+
+// A decimal count without sign or spaces, 1..max_value.
+uint64_t parse_count(const std::string& spec, const std::string& text, uint64_t max_value) {
+    if (text.empty()) fail(spec, "missing count after ':'");
+    uint64_t value = 0;
+    for (char ch : text) {
+        if (ch < '0' || ch > '9') fail(spec, "'" + text + "' is not a positive integer");
+        value = value * 10 + static_cast<uint64_t>(ch - '0');
+        if (value > max_value)
+            fail(spec, "count " + text + " exceeds the limit of " + std::to_string(max_value));
+    }
+    if (value == 0) fail(spec, "count must be at least 1");
+    return value;
+}
+
+std::vector<std::string> split(const std::string& text, char separator) {
+    std::vector<std::string> parts;
+    size_t start = 0;
+    for (;;) {
+        const size_t end = text.find(separator, start);
+        parts.push_back(text.substr(start, end == std::string::npos ? std::string::npos : end - start));
+        if (end == std::string::npos) break;
+        start = end + 1;
+    }
+    return parts;
+}
+
+// hsv(h, s, v) = v * mix(1, clamp(|fract(h + (1, 2/3, 1/3)) * 6 - 3| - 1, 0, 1), s)
+glm::vec3 hsv_to_rgb(double h, double s, double v) {
+    const double offsets[3] = {1.0, 2.0 / 3.0, 1.0 / 3.0};
+    glm::vec3 rgb;
+    for (int c = 0; c < 3; ++c) {
+        const double shifted = h + offsets[c];
+        const double fraction = shifted - std::floor(shifted);
+        const double hue = std::min(std::max(std::fabs(fraction * 6.0 - 3.0) - 1.0, 0.0), 1.0);
+        rgb[c] = static_cast<float>(v * (1.0 + (hue - 1.0) * s));
+    }
+    return rgb;
+}
+
+void make_sphere(Scene& scene, uint64_t requested_triangles, bool textured) {
+    const double n = static_cast<double>(requested_triangles);
+    const uint32_t stacks =
+        static_cast<uint32_t>(std::max(2.0, std::round((1.0 + std::sqrt(1.0 + n)) / 2.0)));
+    const uint32_t slices = 2 * stacks;
+    const uint32_t row = slices + 1;  // the seam column j = slices duplicates j = 0
+
+    Mesh mesh;
+    mesh.name = "sphere";
+    const size_t vertex_total = static_cast<size_t>(stacks + 1) * row;
+    mesh.positions.reserve(vertex_total);
+    mesh.normals.reserve(vertex_total);
+    if (textured) mesh.texcoords.reserve(vertex_total);
+    for (uint32_t i = 0; i <= stacks; ++i) {
+        const double phi = kPi * i / stacks;
+        for (uint32_t j = 0; j <= slices; ++j) {
+            const double theta = 2.0 * kPi * j / slices;
+            const glm::vec3 p(static_cast<float>(std::sin(phi) * std::cos(theta)),
+                              static_cast<float>(std::cos(phi)),
+                              static_cast<float>(-std::sin(phi) * std::sin(theta)));
+            mesh.positions.push_back(p);
+            mesh.normals.push_back(p);
+            if (textured) {
+                mesh.texcoords.emplace_back(static_cast<float>(static_cast<double>(j) / slices),
+                                            static_cast<float>(static_cast<double>(i) / stacks));
+            }
+        }
+    }
+    mesh.indices.reserve(static_cast<size_t>(4) * stacks * (stacks - 1) * 3);
+    for (uint32_t i = 0; i < stacks; ++i) {
+        for (uint32_t j = 0; j < slices; ++j) {
+            const uint32_t a = i * row + j, b = (i + 1) * row + j, c = (i + 1) * row + j + 1,
+                           d = i * row + j + 1;
+            if (i != stacks - 1) mesh.indices.insert(mesh.indices.end(), {a, b, c});
+            if (i != 0) mesh.indices.insert(mesh.indices.end(), {a, c, d});
+        }
+    }
+
+    Material material;
+    material.name = "sphere";
+    material.roughness = 0.4f;
+    if (textured) {
+        material.base_color = glm::vec4(1.0f);
+        material.base_color_texture = 0;
+        scene.textures.push_back(make_checker_texture());
+    } else {
+        material.base_color = glm::vec4(0.8f, 0.35f, 0.2f, 1.0f);
+    }
+    mesh.material = 0;
+    scene.materials.push_back(material);
+    scene.meshes.push_back(std::move(mesh));
+    scene.draws.push_back(Draw{0, glm::mat4(1.0f)});
+}
+
+void make_quads(Scene& scene, uint32_t layers, bool textured, int width, int height) {
+    const double tan_half_fovy = std::tan(22.5 * kPi / 180.0);
+    if (textured) {
+        Material material;
+        material.name = "quad";
+        material.roughness = 0.5f;
+        material.base_color_texture = 0;
+        scene.materials.push_back(material);
+        scene.textures.push_back(make_checker_texture());
+    }
+    for (uint32_t k = 0; k < layers; ++k) {
+        const double hy = 1.25 * (1.0 + k) * tan_half_fovy;
+        const float y = static_cast<float>(hy), x = static_cast<float>(hy * width / height);
+        const float z = -static_cast<float>(1.0 + k);
+        Mesh mesh;
+        mesh.name = "quad " + std::to_string(k);
+        mesh.positions = {{-x, -y, z}, {x, -y, z}, {x, y, z}, {-x, y, z}};
+        mesh.normals.assign(4, glm::vec3(0.0f, 0.0f, 1.0f));
+        if (textured) mesh.texcoords = {{0.0f, 0.0f}, {1.0f, 0.0f}, {1.0f, 1.0f}, {0.0f, 1.0f}};
+        mesh.indices = {0, 1, 2, 0, 2, 3};
+        if (textured) {
+            mesh.material = 0;
+        } else {
+            Material material;
+            material.name = mesh.name;
+            material.roughness = 0.5f;
+            material.base_color = glm::vec4(hsv_to_rgb(static_cast<double>(k) / layers, 0.6, 0.9), 1.0f);
+            mesh.material = static_cast<int>(scene.materials.size());
+            scene.materials.push_back(material);
+        }
+        scene.meshes.push_back(std::move(mesh));
+    }
+    // Far to near, so every layer passes the depth test everywhere.
+    for (uint32_t k = layers; k-- > 0;) scene.draws.push_back(Draw{static_cast<int>(k), glm::mat4(1.0f)});
+
+    scene.has_fixed_camera = true;
+    scene.fixed_eye = glm::vec3(0.0f);
+    scene.fixed_target = glm::vec3(0.0f, 0.0f, -1.0f);
+    scene.fixed_up = glm::vec3(0.0f, 1.0f, 0.0f);
+    scene.fixed_yfov = static_cast<float>(45.0 * kPi / 180.0);
+    scene.fixed_near = 0.5f;
+    scene.fixed_far = static_cast<float>(layers) + 1.0f;
+}
+
+}  // namespace
+
+Texture make_checker_texture() {
+    Texture texture;
+    texture.name = "checker";
+    texture.width = 512;
+    texture.height = 256;
+    texture.rgba.resize(static_cast<size_t>(texture.width) * texture.height * 4);
+    for (int y = 0; y < texture.height; ++y) {
+        for (int x = 0; x < texture.width; ++x) {
+            const bool odd = ((x / 32) + (y / 32)) % 2 == 1;
+            uint8_t* texel = &texture.rgba[(static_cast<size_t>(y) * texture.width + x) * 4];
+            texel[0] = odd ? 40 : 235;
+            texel[1] = odd ? 90 : 235;
+            texel[2] = odd ? 200 : 235;
+            texel[3] = 255;
+        }
+    }
+    texture.wrap_s = WrapMode::Repeat;
+    texture.wrap_t = WrapMode::Repeat;
+    return texture;
+}
+
+Scene make_synthetic_scene(const std::string& spec, int width, int height) {
+    const std::vector<std::string> parts = split(spec, ':');
+    if (parts.size() < 2 || parts.size() > 3 || (parts[0] != "sphere" && parts[0] != "quads")) {
+        fail(spec, "expected sphere:N, sphere:N:tex, quads:L or quads:L:tex");
+    }
+    bool textured = false;
+    if (parts.size() == 3) {
+        if (parts[2] != "tex") fail(spec, "unknown option '" + parts[2] + "' (expected 'tex')");
+        textured = true;
+    }
+    Scene scene;
+    scene.source = spec;
+    if (parts[0] == "sphere") {
+        make_sphere(scene, parse_count(spec, parts[1], kMaxSphereTriangles), textured);
+    } else {
+        const uint64_t layers = parse_count(spec, parts[1], kMaxQuadLayers);
+        if (width <= 0 || height <= 0) {
+            fail(spec, "the viewport " + std::to_string(width) + " x " + std::to_string(height) +
+                           " must have a positive size");
+        }
+        make_quads(scene, static_cast<uint32_t>(layers), textured, width, height);
+    }
+    return scene;
+}
+
+}  // namespace clr

@@ -1,0 +1,17 @@
+// synthetic_scenes.h: the benchmark scenes of CONVENTIONS.md ("Synthetic scenes").
+#pragma once
+
+#include "scene/scene.h"
+
+#include <string>
+
+namespace clr {
+
+// spec: "sphere:N", "sphere:N:tex", "quads:L", "quads:L:tex". quads depend on the viewport's
+// aspect ratio, hence width and height. Throws clr::Error for a malformed spec.
+Scene make_synthetic_scene(const std::string& spec, int width, int height);
+
+// The 512 x 256 checker texture of the ":tex" variants.
+Texture make_checker_texture();
+
+}  // namespace clr

@@ -1,0 +1,108 @@
+// textures.cpp: mip chains and the texture descriptor table.
+#include "scene/textures.h"
+
+#include "common/error.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace clr {
+
+namespace {
+
+double srgb_to_linear(double e) { return e <= 0.04045 ? e / 12.92 : std::pow((e + 0.055) / 1.055, 2.4); }
+
+uint8_t linear_to_srgb8(double c) {
+    c = std::clamp(c, 0.0, 1.0);
+    double e = c <= 0.0031308 ? 12.92 * c : 1.055 * std::pow(c, 1.0 / 2.4) - 0.055;
+    return uint8_t(std::floor(e * 255.0 + 0.5));
+}
+
+uint32_t wrap_code(WrapMode w) {
+    switch (w) {
+        case WrapMode::ClampToEdge: return CLR_WRAP_CLAMP;
+        case WrapMode::MirroredRepeat: return CLR_WRAP_MIRROR;
+        default: return CLR_WRAP_REPEAT;
+    }
+}
+
+uint32_t filter_code(Filter f) {
+    switch (f) {
+        case Filter::Nearest: return CLR_FILTER_NEAREST;
+        case Filter::Linear: return CLR_FILTER_LINEAR;
+        case Filter::NearestMipmapNearest: return CLR_FILTER_NEAREST_MIPMAP_NEAREST;
+        case Filter::LinearMipmapNearest: return CLR_FILTER_LINEAR_MIPMAP_NEAREST;
+        case Filter::NearestMipmapLinear: return CLR_FILTER_NEAREST_MIPMAP_LINEAR;
+        default: return CLR_FILTER_LINEAR_MIPMAP_LINEAR;
+    }
+}
+
+}  // namespace
+
+std::vector<MipLevel> build_mip_chain(const Texture& texture, bool srgb) {
+    if (texture.width < 1 || texture.height < 1 || texture.rgba.size() != size_t(texture.width) * texture.height * 4)
+        throw Error("texture '" + texture.name + "': " + std::to_string(texture.width) + "x" +
+                    std::to_string(texture.height) + " does not match its " + std::to_string(texture.rgba.size()) +
+                    " bytes");
+    double decode[256];
+    for (int b = 0; b < 256; ++b) decode[b] = srgb_to_linear(b / 255.0);
+    std::vector<MipLevel> levels(1);
+    levels[0] = {texture.width, texture.height, texture.rgba};
+    while (levels.back().width > 1 || levels.back().height > 1) {
+        const MipLevel& src = levels.back();
+        MipLevel dst;
+        dst.width = std::max(1, src.width / 2);
+        dst.height = std::max(1, src.height / 2);
+        dst.rgba.resize(size_t(dst.width) * dst.height * 4);
+        for (int y = 0; y < dst.height; ++y)
+            for (int x = 0; x < dst.width; ++x) {
+                const uint8_t* t[4];
+                for (int j = 0; j < 2; ++j)
+                    for (int i = 0; i < 2; ++i) {
+                        int sx = std::min(2 * x + i, src.width - 1), sy = std::min(2 * y + j, src.height - 1);
+                        t[j * 2 + i] = &src.rgba[(size_t(sy) * src.width + sx) * 4];
+                    }
+                uint8_t* out = &dst.rgba[(size_t(y) * dst.width + x) * 4];
+                for (int c = 0; c < 4; ++c) {
+                    if (srgb && c < 3) {
+                        double mean = (decode[t[0][c]] + decode[t[1][c]] + decode[t[2][c]] + decode[t[3][c]]) / 4.0;
+                        out[c] = linear_to_srgb8(mean);
+                    } else {
+                        out[c] = uint8_t((t[0][c] + t[1][c] + t[2][c] + t[3][c] + 2) / 4);
+                    }
+                }
+            }
+        levels.push_back(std::move(dst));
+    }
+    return levels;
+}
+
+TextureUpload build_texture_upload(const Scene& scene, const std::vector<std::pair<int, bool>>& uses) {
+    TextureUpload upload;
+    for (const auto& [index, srgb] : uses) {
+        const Texture& texture = scene.textures.at(size_t(index));
+        std::vector<MipLevel> levels = build_mip_chain(texture, srgb);
+        if (levels.size() > CLR_MAX_MIP_LEVELS)
+            throw Error(scene.source + ": texture '" + texture.name + "' is " + std::to_string(texture.width) + "x" +
+                        std::to_string(texture.height) + ", larger than the 32768 texels a side supported");
+        TextureRecord r{};
+        r.width = texture.width;
+        r.height = texture.height;
+        r.levels = uint32_t(levels.size());
+        r.wrap_s = wrap_code(texture.wrap_s);
+        r.wrap_t = wrap_code(texture.wrap_t);
+        r.min_filter = filter_code(texture.min_filter);
+        r.mag_filter = texture.mag_filter == Filter::Nearest ? CLR_FILTER_NEAREST : CLR_FILTER_LINEAR;
+        r.srgb = srgb ? 1u : 0u;
+        for (size_t l = 0; l < levels.size(); ++l) {
+            if (upload.texels.size() / 4 + levels[l].rgba.size() / 4 > 0xFFFFFFFFull)
+                throw Error(scene.source + ": the scene's textures exceed 2^32 texels");
+            r.level_offset[l] = uint32_t(upload.texels.size() / 4);
+            upload.texels.insert(upload.texels.end(), levels[l].rgba.begin(), levels[l].rgba.end());
+        }
+        upload.records.push_back(r);
+    }
+    return upload;
+}
+
+}  // namespace clr

@@ -1,0 +1,35 @@
+// textures.h: every texture of a scene in one device buffer: mip chains built on the host and a
+// descriptor table (TextureRecord) the kernels index, so a scene with hundreds of textures needs
+// no per-texture kernel argument.
+#pragma once
+
+#include "clraster_types.h"
+#include "scene/scene.h"
+
+#include <cstdint>
+#include <vector>
+
+namespace clr {
+
+// One mip level of RGBA8 texels, rows top first.
+struct MipLevel {
+    int width = 0, height = 0;
+    std::vector<uint8_t> rgba;
+};
+
+// The full chain (CONVENTIONS.md "Textures"): level k+1 is max(1, floor(w/2)) x max(1, floor(h/2));
+// each texel averages the four level-k texels (2x+i, 2y+j) with coordinates clamped to the last
+// row/column. srgb: RGB averaged in linear light (exact decode, mean, exact encode, rounded);
+// alpha (and all channels of linear textures) averaged as integers, (a0+a1+a2+a3+2)/4.
+std::vector<MipLevel> build_mip_chain(const Texture& texture, bool srgb);
+
+struct TextureUpload {
+    std::vector<TextureRecord> records;
+    std::vector<uint8_t> texels;  // RGBA8 of every level of every record, end to end
+};
+
+// One record per (texture, colour space) pair that materials use: uses[i] = {texture index, srgb}.
+// Returns the records in the order of `uses`.
+TextureUpload build_texture_upload(const Scene& scene, const std::vector<std::pair<int, bool>>& uses);
+
+}  // namespace clr
