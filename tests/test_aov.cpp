@@ -115,20 +115,6 @@ Expected expect_at(const std::vector<Quad>& quads, const clr::View& view, int w,
     return e;
 }
 
-struct TempDir {
-    fs::path path;
-    TempDir() {
-        static int counter = 0;
-        path = fs::temp_directory_path() /
-               ("clraster_aov_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
-        fs::create_directories(path);
-    }
-    ~TempDir() {
-        std::error_code ignored;
-        fs::remove_all(path, ignored);
-    }
-};
-
 // One channel of an image file as 32-bit values (float bits or uint), image rows.
 std::vector<uint32_t> read_channel(const std::string& path, const std::string& name, OIIO::TypeDesc type) {
     auto in = OIIO::ImageInput::open(path);

@@ -22,6 +22,7 @@
 #include "common/json.h"
 
 namespace fs = std::filesystem;
+using test_support::TempDir;
 using Catch::Matchers::Contains;
 using clr::batch::CameraSpec;
 
@@ -48,22 +49,6 @@ void write_text(const fs::path& p, const std::string& text) {
 }
 
 // A directory for one test's jobs and outputs, removed afterwards.
-struct TempDir {
-    fs::path path;
-    TempDir() {
-        static int counter = 0;
-        path = fs::temp_directory_path() /
-               ("clraster_batch_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
-        fs::remove_all(path);
-        fs::create_directories(path);
-    }
-    ~TempDir() {
-        std::error_code ignored;
-        fs::remove_all(path, ignored);
-    }
-    fs::path operator/(const std::string& name) const { return path / name; }
-};
-
 
 std::string quoted(const fs::path& p) {
     return "'" + p.string() + "'";

@@ -7,6 +7,7 @@
 #include <glm/gtc/matrix_transform.hpp>
 
 #include "scene/synthetic_scenes.h"
+#include "common/srgb.h"
 #include "test_support.h"
 
 using namespace test_support;
@@ -220,9 +221,7 @@ TEST_CASE("a lit sphere matches the Blinn-Phong formula at sampled pixels", "[pi
 // round(255 * srgb(c)) for the exact curve, in double.
 static int exact_code(double c) {
     if (!(c > 0.0)) return 0;  // NaN, zero and negatives
-    c = std::min(c, 1.0);
-    double e = c <= 0.0031308 ? 12.92 * c : 1.055 * std::pow(c, 1 / 2.4) - 0.055;
-    return int(std::floor(e * 255 + 0.5));
+    return int(std::floor(clr::srgb_encode(c) * 255 + 0.5));
 }
 
 TEST_CASE("encode_srgb8 gives the exact rounding of the exact sRGB curve", "[pipeline][output]") {

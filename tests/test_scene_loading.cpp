@@ -14,12 +14,14 @@
 #include <vector>
 
 #include "scene/camera.h"
+#include "test_support.h"
 #include "common/error.h"
 #include "scene/gltf_loader.h"
 #include "scene/scene.h"
 #include "scene/synthetic_scenes.h"
 
 namespace fs = std::filesystem;
+using test_support::TempDir;
 using Catch::Matchers::Contains;
 using Catch::Matchers::StartsWith;
 
@@ -33,21 +35,6 @@ bool shared_scenes_present() {
 }
 
 // A directory that is removed with everything in it when the test ends.
-struct TempDir {
-    fs::path path;
-    TempDir() {
-        static int counter = 0;
-        path = fs::temp_directory_path() /
-               ("clraster_scene_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
-        fs::create_directories(path);
-    }
-    ~TempDir() {
-        std::error_code ignored;
-        fs::remove_all(path, ignored);
-    }
-    std::string file(const std::string& name) const { return (path / name).string(); }
-};
-
 void write_file(const std::string& path, const std::vector<uint8_t>& bytes) {
     std::ofstream out(path, std::ios::binary);
     out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));

@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cctype>
 #include <cmath>
 #include <cstdint>
@@ -21,6 +22,7 @@
 #include "scene/camera.h"
 #include "pipeline/opencl_device.h"
 #include "pipeline/pipeline.h"
+#include "common/srgb.h"
 #include "oracle/reference_renderer.h"
 #include "pipeline/renderer.h"
 #include "scene/scene.h"
@@ -282,22 +284,33 @@ inline OracleComparison render_and_compare(const clr::Scene& scene, const clr::V
 
 // ---- helpers of the texture, material and shading tests ----------------------------------------
 
+// A fresh folder under the system's temporary directory, removed with everything in it at the end
+// of the scope.
+struct TempDir {
+    std::filesystem::path path;
+    TempDir() {
+        static std::atomic<int> counter{0};
+        path = std::filesystem::temp_directory_path() /
+               ("clraster_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
+        std::filesystem::remove_all(path);
+        std::filesystem::create_directories(path);
+    }
+    ~TempDir() {
+        std::error_code ignored;
+        std::filesystem::remove_all(path, ignored);
+    }
+    TempDir(const TempDir&) = delete;
+    TempDir& operator=(const TempDir&) = delete;
+    std::filesystem::path operator/(const std::string& name) const { return path / name; }
+    std::string file(const std::string& name) const { return (path / name).string(); }
+};
+
 // The shared glTF collection (../shared/scenes), absent on some machines: tests skip without it.
 inline std::string shared_scene_path(const std::string& relative) {
     return std::string(CLRASTER_SOURCE_DIR "/../shared/scenes/") + relative;
 }
 
-// The exact sRGB curves of CONVENTIONS.md, in double.
-inline double srgb_to_linear_exact(double e) {
-    return e <= 0.04045 ? e / 12.92 : std::pow((e + 0.055) / 1.055, 2.4);
-}
-inline double linear_to_srgb_exact(double c) {
-    c = std::clamp(c, 0.0, 1.0);
-    return c <= 0.0031308 ? 12.92 * c : 1.055 * std::pow(c, 1.0 / 2.4) - 0.055;
-}
-inline double srgb_byte_to_linear(int byte) {
-    return srgb_to_linear_exact(byte / 255.0);
-}
+inline double srgb_byte_to_linear(int byte) { return clr::srgb_decode(byte / 255.0); }
 
 // Linear RGBA of window pixel (px, py) (GL orientation, row 0 at the bottom) of a rendered image.
 inline const float* linear_at(const Rendered& r, int width, int height, int px, int py) {

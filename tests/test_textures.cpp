@@ -61,7 +61,7 @@ std::vector<ReferenceLevel> reference_mip_chain(int width, int height, const std
                     if (srgb && c < 3) {
                         double light = 0.0;
                         for (const uint8_t* t : taps) light += srgb_byte_to_linear(t[c]);
-                        double encoded = linear_to_srgb_exact(light / 4.0);
+                        double encoded = clr::srgb_encode(light / 4.0);
                         tie = std::min(tie, distance_from_rounding_boundary(encoded));
                         level.rgba.push_back(uint8_t(std::floor(encoded * 255.0 + 0.5)));
                     } else {

@@ -12,6 +12,7 @@
 
 #include "batch/batch_job.h"
 #include "cli/cli_common.h"
+#include "common/atomic_file.h"
 #include "common/error.h"
 #include "common/json.h"
 
@@ -199,24 +200,7 @@ void check_report_path(const std::string& path) {
 
 // Write then rename, like the images: a reader never sees half a report.
 void write_report(const std::string& path, const std::string& text) {
-    fs::path final_path(path);
-    fs::path tmp =
-        final_path.parent_path() / ("." + final_path.filename().string() + ".tmp" + std::to_string(getpid()));
-    std::error_code ec;
-    {
-        std::ofstream out(tmp, std::ios::binary);
-        out << text;
-        out.close();
-        if (!out) {
-            fs::remove(tmp, ec);
-            throw Error("--report " + path + ": writing failed");
-        }
-    }
-    fs::rename(tmp, final_path, ec);
-    if (ec) {
-        fs::remove(tmp, ec);
-        throw Error("--report " + path + ": cannot rename the finished report into place");
-    }
+    clr::write_text_atomically(path, text, "--report ");
 }
 
 }  // namespace

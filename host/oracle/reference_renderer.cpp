@@ -1,6 +1,7 @@
 // reference_renderer.cpp: the oracle (see reference_renderer.h for what it promises). Plain loops
 // over triangles and pixels; nothing here is shared with the kernels.
 #include "oracle/reference_renderer.h"
+#include "common/srgb.h"
 
 #include <algorithm>
 #include <cmath>
@@ -689,14 +690,6 @@ std::vector<uint32_t> reference_count_coverage(const std::vector<TriSetup>& setu
 
 namespace {
 
-double srgb_to_linear(double e) {
-    return e <= 0.04045 ? e / 12.92 : std::pow((e + 0.055) / 1.055, 2.4);
-}
-
-double srgb_encode(double c) {
-    c = std::clamp(c, 0.0, 1.0);
-    return c <= 0.0031308 ? 12.92 * c : 1.055 * std::pow(c, 1.0 / 2.4) - 0.055;
-}
 
 int wrap_texel(int i, int n, uint32_t mode) {
     if (mode == CLR_WRAP_CLAMP) return std::clamp(i, 0, n - 1);
@@ -715,7 +708,7 @@ double reduce_coordinate(double u, uint32_t mode) {
 glm::dvec4 fetch(const ReferenceTexture& tex, const ReferenceTexture::Level& level, int x, int y) {
     const uint8_t* t = &level.rgba[(size_t(y) * size_t(level.width) + size_t(x)) * 4];
     if (tex.srgb)
-        return {srgb_to_linear(t[0] / 255.0), srgb_to_linear(t[1] / 255.0), srgb_to_linear(t[2] / 255.0),
+        return {srgb_decode(t[0] / 255.0), srgb_decode(t[1] / 255.0), srgb_decode(t[2] / 255.0),
                 t[3] / 255.0};
     return glm::dvec4(t[0], t[1], t[2], t[3]) / 255.0;
 }
@@ -875,7 +868,7 @@ ReferenceTexture reference_texture(const Texture& texture, bool srgb) {
                     uint8_t out;
                     if (srgb && c < 3) {
                         double mean = 0.0;
-                        for (int b : bytes) mean += srgb_to_linear(b / 255.0) / 4.0;
+                        for (int b : bytes) mean += srgb_decode(b / 255.0) / 4.0;
                         out = uint8_t(std::floor(srgb_encode(mean) * 255.0 + 0.5));
                     } else {
                         out = uint8_t((bytes[0] + bytes[1] + bytes[2] + bytes[3] + 2) / 4);
@@ -1128,7 +1121,7 @@ uint8_t reference_srgb8(double linear) {
 }
 
 double reference_background() {
-    return srgb_to_linear(26.0 / 255.0);
+    return srgb_decode(26.0 / 255.0);
 }
 
 // ---------------------------------------------------------------------------------------------

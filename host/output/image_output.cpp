@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <filesystem>
 
+#include "common/atomic_file.h"
 #include "common/error.h"
 
 namespace clr {
@@ -45,25 +46,12 @@ void check_output_path(const std::string& path) {
 static void write_with_spec(const std::string& path, const OIIO::ImageSpec& spec, OIIO::TypeDesc buffer_type,
                             const void* pixels) {
     check_output_path(path);
-    fs::path final_path(path);
-    // Same extension, so OpenImageIO picks the same format; a dot name, so it is not mistaken for
-    // a finished image.
-    fs::path tmp = final_path.parent_path() / ("." + final_path.stem().string() + ".tmp" +
-                                               std::to_string(getpid()) + final_path.extension().string());
-    auto out = OIIO::ImageOutput::create(tmp.string());
-    if (!out) throw Error(path + ": cannot create an image writer: " + OIIO::geterror());
-    bool ok = out->open(tmp.string(), spec) && out->write_image(buffer_type, pixels) && out->close();
-    std::error_code ec;
-    if (!ok) {
-        std::string message = out->geterror();
-        fs::remove(tmp, ec);
-        throw Error(path + ": writing failed: " + message);
-    }
-    fs::rename(tmp, final_path, ec);
-    if (ec) {
-        fs::remove(tmp, ec);
-        throw Error(path + ": cannot rename the finished image into place");
-    }
+    write_atomically(path, [&](const fs::path& tmp) {
+        auto out = OIIO::ImageOutput::create(tmp.string());
+        if (!out) throw Error(path + ": cannot create an image writer: " + OIIO::geterror());
+        bool ok = out->open(tmp.string(), spec) && out->write_image(buffer_type, pixels) && out->close();
+        if (!ok) throw Error(path + ": writing failed: " + out->geterror());
+    });
 }
 
 static void write_image(const std::string& path, int width, int height, int channels, OIIO::TypeDesc type,

@@ -5,6 +5,7 @@
 #include <limits>
 #include <vector>
 
+#include "common/srgb.h"
 #include "pipeline/pipeline.h"
 
 namespace clr {
@@ -16,7 +17,7 @@ std::vector<float> srgb8_thresholds() {
     for (int k = 1; k < 256; ++k) {
         // The linear value where 255 * srgb(c) reaches k - 0.5, inverted in double...
         double e = (k - 0.5) / 255.0;
-        double linear = e <= 0.04045 ? e / 12.92 : std::pow((e + 0.055) / 1.055, 2.4);
+        double linear = srgb_decode(e);
         // ...then the smallest float at or above it, so `c >= t[k]` is exact for every float c.
         float f = float(linear);
         if (double(f) < linear) f = std::nextafter(f, 2.0f);
@@ -41,8 +42,7 @@ std::vector<uint8_t> srgb8_first_codes(const std::vector<float>& thresholds) {
 std::vector<float> srgb_decode_table() {
     std::vector<float> t(256);
     for (int b = 0; b < 256; ++b) {
-        double e = b / 255.0;
-        t[size_t(b)] = float(e <= 0.04045 ? e / 12.92 : std::pow((e + 0.055) / 1.055, 2.4));
+        t[size_t(b)] = float(srgb_decode(b / 255.0));
     }
     return t;
 }

@@ -11,6 +11,7 @@
 
 #include "clraster_types.h"
 #include "pipeline/embedded_kernels.h"
+#include "common/atomic_file.h"
 #include "common/error.h"
 
 namespace clr {
@@ -254,15 +255,12 @@ static BuiltProgram build_program_unchecked(const cl::Context& context, const De
             std::vector<std::vector<unsigned char>> binaries = program.getInfo<CL_PROGRAM_BINARIES>();
             std::filesystem::create_directories(dir, ec);
             if (!binaries.empty() && !binaries[0].empty() && !ec) {
-                // Write then rename, so a concurrent run never reads half a binary.
-                std::filesystem::path tmp = cached;
-                tmp += ".tmp" + std::to_string(std::chrono::steady_clock::now().time_since_epoch().count());
-                std::ofstream out(tmp, std::ios::binary);
-                out.write(reinterpret_cast<const char*>(binaries[0].data()),
-                          std::streamsize(binaries[0].size()));
-                out.close();
-                if (out) std::filesystem::rename(tmp, cached, ec);
-                if (ec || !out) std::filesystem::remove(tmp, ec);
+                // Atomic, so a concurrent run never reads half a binary; a cache that cannot be
+                // written only costs the next run a compile.
+                try {
+                    write_text_atomically(cached, std::string(binaries[0].begin(), binaries[0].end()));
+                } catch (const Error&) {
+                }
             }
         }
     }

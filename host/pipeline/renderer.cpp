@@ -9,6 +9,7 @@
 #include <limits>
 
 #include "common/error.h"
+#include "common/srgb.h"
 #include "pipeline/specialization.h"
 #include "scene/textures.h"
 
@@ -34,7 +35,7 @@ void store3(float* out, glm::vec3 v) {
 
 // The linear value of sRGB byte 26, CONVENTIONS.md's background.
 float background_linear() {
-    return float(std::pow((26.0 / 255.0 + 0.055) / 1.055, 2.4));
+    return float(srgb_decode(26.0 / 255.0));
 }
 
 template <typename T>

@@ -2,6 +2,7 @@
 #include "scene/textures.h"
 
 #include "common/error.h"
+#include "common/srgb.h"
 
 #include <algorithm>
 #include <cmath>
@@ -10,13 +11,7 @@ namespace clr {
 
 namespace {
 
-double srgb_to_linear(double e) { return e <= 0.04045 ? e / 12.92 : std::pow((e + 0.055) / 1.055, 2.4); }
-
-uint8_t linear_to_srgb8(double c) {
-    c = std::clamp(c, 0.0, 1.0);
-    double e = c <= 0.0031308 ? 12.92 * c : 1.055 * std::pow(c, 1.0 / 2.4) - 0.055;
-    return uint8_t(std::floor(e * 255.0 + 0.5));
-}
+uint8_t linear_to_srgb8(double c) { return uint8_t(std::floor(srgb_encode(c) * 255.0 + 0.5)); }
 
 uint32_t wrap_code(WrapMode w) {
     switch (w) {
@@ -45,7 +40,7 @@ std::vector<MipLevel> build_mip_chain(const Texture& texture, bool srgb) {
                     std::to_string(texture.height) + " does not match its " + std::to_string(texture.rgba.size()) +
                     " bytes");
     double decode[256];
-    for (int b = 0; b < 256; ++b) decode[b] = srgb_to_linear(b / 255.0);
+    for (int b = 0; b < 256; ++b) decode[b] = srgb_decode(b / 255.0);
     std::vector<MipLevel> levels(1);
     levels[0] = {texture.width, texture.height, texture.rgba};
     while (levels.back().width > 1 || levels.back().height > 1) {
