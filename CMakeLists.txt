@@ -85,7 +85,7 @@ add_dependencies(clraster_tests clraster)
 include(Catch)
 catch_discover_tests(clraster_tests PROPERTIES TIMEOUT 300)
 
-# The kernel-level tests once per OpenCL device (issue 6). Each entry runs the Catch tags below
+# The kernel-level tests once per OpenCL device. Each entry runs the Catch tags below
 # with CLRASTER_TEST_DEVICE selecting the device; `ctest -L device` runs them all, `ctest -L
 # oclgrind` (or pocl-basic, pocl-pthread) one. Another device (an NVIDIA GPU through its ICD)
 # needs no code change: add a name substring of it to CLRASTER_TEST_DEVICES.

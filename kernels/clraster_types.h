@@ -2,7 +2,7 @@
  *
  * Every struct that crosses the host/device boundary is declared here, with only 32- and 64-bit
  * scalar members in an order that needs no padding, so host and device layouts cannot drift
- * (host/device_layout.cpp static_asserts the sizes). The host prepends this file to the kernel
+ * (host/pipeline/pipeline.cpp static_asserts the sizes). The host prepends this file to the kernel
  * sources when it builds the program.
  *
  * Buffers of one frame, who writes (W) and reads (R) them, and their sizes

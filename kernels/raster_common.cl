@@ -82,10 +82,6 @@ uchar4 rgba8_from_linear(float3 c, __constant const float* thresholds, __constan
                     srgb8_from_linear(c.z, thresholds, first_code), (uchar)255);
 }
 
-float srgb_decode(float c) {
-    return c <= 0.04045f ? c / 12.92f : pow((c + 0.055f) / 1.055f, 2.4f);
-}
-
 /* Visits every pixel (px, py) whose centre triangle s covers, row by row. */
 #define FOR_EACH_COVERED_PIXEL(s, px, py)                                        \
     for (int py = (s).min_y, span_lo = 0, span_hi = -1; py <= (s).max_y; ++py) \

@@ -26,12 +26,12 @@ from PIL import Image
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
-# The scene list: CONVENTIONS.md's synthetic scenes and real ones from ../shared/scenes/.
+# The scene list: CONVENTIONS.md's synthetic scenes and real ones from ../shared/scenes/.
 SYNTHETIC_SCENES = ["sphere:10000", "sphere:1000000", "sphere:4000000", "quads:16", "quads:16:tex"]
 SHARED_SCENES = ["MetalRoughSpheresNoTextures", "Duck", "WaterBottle", "NormalTangentTest"]
 RESOLUTIONS = [(1920, 1080), (3840, 2160)]
 # --scaling: cost against triangles (sphere sizes at 1920x1080), against pixels (sphere:1000000 at
-# four sizes) and the large case, 10 million triangles at 3840x2160.
+# four sizes) and the large case, 10 million triangles at 3840x2160.
 SCALING_SPHERES = ["sphere:10000", "sphere:100000", "sphere:1000000", "sphere:4000000"]
 SCALING_RESOLUTIONS = [(960, 540), (1920, 1080), (2880, 1620), (3840, 2160)]
 LARGE_CASE = ("sphere:10000000", 3840, 2160)

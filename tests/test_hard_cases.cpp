@@ -1,4 +1,4 @@
-// The numerically hard cases of issue 3, each against the double-precision oracle
+// The numerically hard cases, each against the double-precision oracle
 // (host/oracle/reference_renderer.h): every scene of the repository, shared edges, fill-rule corner
 // cases, slivers, huge and near-plane-crossing triangles, depth precision and ties, degenerate
 // input and shading extremes. Geometry is generated here with fixed seeds.
