@@ -20,6 +20,7 @@
 #include "common/error.h"
 #include "pipeline/opencl_device.h"
 #include "pipeline/pipeline.h"
+#include "pipeline/program_cache.h"
 #include "pipeline/renderer.h"
 #include "scene/synthetic_scenes.h"
 #include "test_support.h"

@@ -1,17 +1,10 @@
-// opencl_device.cpp: device discovery, error names, and the program cache.
+// opencl_device.cpp: device discovery and error names.
 #include "pipeline/opencl_device.h"
 
 #include <algorithm>
-#include <chrono>
-#include <cstdio>
 #include <cstdlib>
-#include <filesystem>
-#include <fstream>
 #include <sstream>
 
-#include "clraster_types.h"
-#include "pipeline/embedded_kernels.h"
-#include "common/atomic_file.h"
 #include "common/error.h"
 
 namespace clr {
@@ -170,103 +163,6 @@ std::string cl_error_name(cl_int code) {
 
 std::string describe_cl_error(const cl::Error& error, const DeviceInfo& device) {
     return std::string(error.what()) + " on " + device.device_name + ": " + cl_error_name(error.err());
-}
-
-// FNV-1a, 64 bits: a cache key, not a security boundary.
-static uint64_t fnv1a(const std::string& text, uint64_t hash = 1469598103934665603ull) {
-    for (unsigned char c : text) hash = (hash ^ c) * 1099511628211ull;
-    return hash;
-}
-
-static std::filesystem::path cache_directory() {
-    if (const char* dir = std::getenv("CLRASTER_CACHE_DIR")) return dir;
-    if (const char* xdg = std::getenv("XDG_CACHE_HOME")) return std::filesystem::path(xdg) / "clraster";
-    if (const char* home = std::getenv("HOME")) return std::filesystem::path(home) / ".cache" / "clraster";
-    return {};
-}
-
-static std::string program_source() {
-    std::string source;
-    for (const EmbeddedKernel& k : embedded_kernel_sources())
-        source += std::string("/* ---- ") + k.name + " ---- */\n" + k.text + "\n";
-    return source;
-}
-
-static BuiltProgram build_program_unchecked(const cl::Context& context, const DeviceInfo& device,
-                                            const std::string& options);
-
-BuiltProgram build_program(const cl::Context& context, const DeviceInfo& device, const std::string& options) {
-    // Every OpenCL failure while building becomes one line naming the call and the device.
-    try {
-        return build_program_unchecked(context, device, options);
-    } catch (const cl::Error& e) {
-        throw Error("kernel build: " + describe_cl_error(e, device));
-    }
-}
-
-static BuiltProgram build_program_unchecked(const cl::Context& context, const DeviceInfo& device,
-                                            const std::string& options) {
-    auto start = std::chrono::steady_clock::now();
-    const std::string source = program_source();
-    std::string full_options = options + " -cl-std=CL1.2";
-    if (device.correctly_rounded_divide_sqrt) full_options += " -cl-fp32-correctly-rounded-divide-sqrt";
-    if (device.int64_atomics) full_options += " -DCLR_HAVE_INT64_ATOMICS";
-
-    std::string key_text = source + '\n' + full_options + '\n' + device.platform_name + '\n' +
-                           device.device_name + '\n' + device.device_version + '\n' + device.driver_version;
-    char key[17];
-    std::snprintf(key, sizeof key, "%016llx", static_cast<unsigned long long>(fnv1a(key_text)));
-    std::filesystem::path dir = cache_directory();
-    std::filesystem::path cached = dir.empty() ? std::filesystem::path() : dir / (std::string(key) + ".bin");
-
-    BuiltProgram built;
-    std::vector<cl::Device> devices{device.device};
-    std::error_code ec;
-    if (!cached.empty() && std::filesystem::exists(cached, ec)) {
-        std::ifstream in(cached, std::ios::binary);
-        std::vector<unsigned char> binary((std::istreambuf_iterator<char>(in)),
-                                          std::istreambuf_iterator<char>());
-        try {
-            cl::Program::Binaries binaries{binary};
-            cl::Program program(context, devices, binaries);
-            program.build(devices, full_options.c_str());
-            built.program = program;
-            built.from_cache = true;
-        } catch (const cl::Error&) {
-            std::filesystem::remove(cached, ec);  // stale or foreign: rebuild from source below
-        }
-    }
-    if (!built.from_cache) {
-        cl::Program program(context, source);
-        try {
-            program.build(devices, full_options.c_str());
-        } catch (const cl::Error& e) {
-            std::string log;
-            try {
-                log = program.getBuildInfo<CL_PROGRAM_BUILD_LOG>(device.device);
-            } catch (const cl::Error&) {
-                log = "(the build log could not be read)";
-            }
-            throw Error("kernel build on " + device.device_name + " failed (" + cl_error_name(e.err()) +
-                        "):\n" + log);
-        }
-        built.program = program;
-        if (!cached.empty()) {
-            std::vector<std::vector<unsigned char>> binaries = program.getInfo<CL_PROGRAM_BINARIES>();
-            std::filesystem::create_directories(dir, ec);
-            if (!binaries.empty() && !binaries[0].empty() && !ec) {
-                // Atomic, so a concurrent run never reads half a binary; a cache that cannot be
-                // written only costs the next run a compile.
-                try {
-                    write_text_atomically(cached, std::string(binaries[0].begin(), binaries[0].end()));
-                } catch (const Error&) {
-                }
-            }
-        }
-    }
-    built.build_ms =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-    return built;
 }
 
 }  // namespace clr

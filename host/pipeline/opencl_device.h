@@ -1,5 +1,4 @@
-// opencl_device.h: finding OpenCL devices, naming their errors, and building (and caching) the
-// clraster program for one of them.
+// opencl_device.h: finding OpenCL devices and naming their errors.
 #pragma once
 
 #define CL_HPP_TARGET_OPENCL_VERSION 120
@@ -40,16 +39,5 @@ std::string cl_error_name(cl_int code);
 
 // A one-line message for a failed OpenCL call: "clEnqueueNDRangeKernel on <device>: CL_...".
 std::string describe_cl_error(const cl::Error& error, const DeviceInfo& device);
-
-// Builds the embedded kernels for one device with the given options. The binary is cached under
-// $CLRASTER_CACHE_DIR (default $XDG_CACHE_HOME/clraster or ~/.cache/clraster), keyed by the
-// sources, options and device, so a second run skips the compile. On a compile error throws
-// clr::Error with the build log.
-struct BuiltProgram {
-    cl::Program program;
-    bool from_cache = false;
-    double build_ms = 0.0;
-};
-BuiltProgram build_program(const cl::Context& context, const DeviceInfo& device, const std::string& options);
 
 }  // namespace clr

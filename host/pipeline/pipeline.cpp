@@ -5,6 +5,7 @@
 #include <cstring>
 
 #include "common/error.h"
+#include "pipeline/program_cache.h"
 
 namespace clr {
 

@@ -10,6 +10,7 @@
 
 #include "common/error.h"
 #include "common/srgb.h"
+#include "pipeline/scene_packing.h"
 #include "pipeline/specialization.h"
 #include "scene/textures.h"
 
@@ -48,15 +49,6 @@ std::vector<T> flip_rows(const std::vector<T>& in, int width, int height, int pe
 }
 
 }  // namespace
-
-float specular_from_roughness(float roughness) {
-    return 0.04f * (1.0f - std::clamp(roughness, 0.0f, 1.0f));
-}
-
-float shininess_from_roughness(float roughness) {
-    double r = std::clamp(double(roughness), 0.0, 1.0);
-    return float(std::clamp(2.0 / std::max(r * r * r * r, 1e-8) - 2.0, 1.0, 10000.0));
-}
 
 int samples_per_axis(int samples, bool allow_64) {
     switch (samples) {
@@ -163,7 +155,8 @@ CoveragePath coverage_path_for(CoverageChoice choice, const DeviceInfo& device) 
     return (device.type & CL_DEVICE_TYPE_CPU) ? CoveragePath::Binned : atomic;
 }
 
-void Renderer::load(const Scene& scene, const RenderSettings& settings) {
+// What is wrong with rendering at these settings, as one line; before anything is uploaded.
+static void validate_settings(const RenderSettings& settings) {
     if (settings.width < 1 || settings.height < 1 || settings.width > CLR_MAX_VIEWPORT ||
         settings.height > CLR_MAX_VIEWPORT)
         throw Error("image size " + std::to_string(settings.width) + "x" + std::to_string(settings.height) +
@@ -171,151 +164,27 @@ void Renderer::load(const Scene& scene, const RenderSettings& settings) {
     const std::string samples_error = samples_problem(settings.samples, settings.width, settings.height);
     if (!samples_error.empty())
         throw Error("samples " + std::to_string(settings.samples) + ": " + samples_error);
-    const int k = samples_per_axis(settings.samples);  // the pipeline renders a k-times-larger viewport
+}
+
+void Renderer::load(const Scene& scene, const RenderSettings& settings) {
+    validate_settings(settings);
     validate_scene(scene);
     settings_ = settings;
-    Pipeline& p = pipeline_;
-    const bool scene_lighting = settings.light == LightMode::Scene;
     const SceneFeatures features = scene_features(scene, settings);
-
-    // Specialise the program for what this scene needs.
-    compile_ms_ = build_kernels(p, program_options(features, settings), &program_from_cache_);
-    p.coverage_path = coverage_path_for(settings.coverage, p.device);
+    compile_ms_ = build_kernels(pipeline_, program_options(features, settings), &program_from_cache_);
+    pipeline_.coverage_path = coverage_path_for(settings.coverage, pipeline_.device);
 
     auto start = Clock::now();
-    // Textures: one record per (texture, colour space) a drawn slot samples.
-    std::vector<std::pair<int, bool>> texture_uses;
-    auto texture_record = [&](int texture, bool srgb) -> int {
-        for (size_t i = 0; i < texture_uses.size(); ++i)
-            if (texture_uses[i] == std::make_pair(texture, srgb)) return int(i);
-        texture_uses.emplace_back(texture, srgb);
-        return int(texture_uses.size() - 1);
-    };
+    PackedScene packed = pack_scene(scene, settings, features);
+    upload_scene(packed, build_texture_upload(scene, packed.texture_uses), scene.source);
+    upload_ms_ = ms_since(start);
+    scene_lights_ = std::move(packed.lights);
+    blend_draws_ = std::move(packed.blend_draws);
+    set_scene_params(packed, features);
+}
 
-    // Mesh data, laid end to end; draws refer to it by offsets.
-    std::vector<float> positions, normals, colors, texcoords;
-    std::vector<uint32_t> indices;
-    std::vector<uint32_t> mesh_vertex_offset(scene.meshes.size()), mesh_index_offset(scene.meshes.size());
-    std::vector<uint32_t> mesh_material(scene.meshes.size());
-    std::vector<MaterialRecord> materials;
-    std::vector<std::pair<std::pair<int, int>, uint32_t>>
-        material_variants;  // (material, slot mask) -> record
-    for (size_t m = 0; m < scene.meshes.size(); ++m) {
-        const Mesh& mesh = scene.meshes[m];
-        mesh_vertex_offset[m] = uint32_t(positions.size() / 3);
-        mesh_index_offset[m] = uint32_t(indices.size());
-        const std::vector<glm::vec2>* uv[3] = {scene_lighting || mesh.untransformed_texcoords.empty()
-                                                   ? &mesh.texcoords
-                                                   : &mesh.untransformed_texcoords,
-                                               &mesh.emissive_texcoords, &mesh.roughness_texcoords};
-        for (size_t v = 0; v < mesh.positions.size(); ++v) {
-            positions.insert(positions.end(),
-                             {mesh.positions[v].x, mesh.positions[v].y, mesh.positions[v].z});
-            normals.insert(normals.end(), {mesh.normals[v].x, mesh.normals[v].y, mesh.normals[v].z});
-            if (features.vertex_colors) {
-                glm::vec4 c = mesh.colors.empty() ? glm::vec4(1.0f) : mesh.colors[v];
-                colors.insert(colors.end(), {c.r, c.g, c.b, c.a});
-            }
-            if (features.textures)
-                for (int slot = 0; slot < 3; ++slot) {
-                    glm::vec2 t = uv[slot]->empty() ? glm::vec2(0.0f) : (*uv[slot])[v];
-                    texcoords.insert(texcoords.end(), {t.x, t.y});
-                }
-        }
-        indices.insert(indices.end(), mesh.indices.begin(), mesh.indices.end());
-
-        // The material record for this mesh: its material with only the slots it has UVs for
-        // (the glTF default material for primitives without one).
-        const Material material = mesh.material >= 0 ? scene.materials[size_t(mesh.material)] : Material{};
-        int slot_texture[3] = {material.base_color_texture, scene_lighting ? material.emissive_texture : -1,
-                               scene_lighting ? material.metallic_roughness_texture : -1};
-        int mask = 0;
-        for (int slot = 0; slot < 3; ++slot)
-            if (slot_texture[slot] >= 0 && !uv[slot]->empty() && features.textures) mask |= 1 << slot;
-        auto key = std::make_pair(mesh.material, mask);
-        auto found = std::find_if(material_variants.begin(), material_variants.end(),
-                                  [&](const auto& entry) { return entry.first == key; });
-        if (found != material_variants.end()) {
-            mesh_material[m] = found->second;
-            continue;
-        }
-        MaterialRecord r{};
-        std::memcpy(r.base_color, &material.base_color[0], sizeof r.base_color);
-        store3(r.emissive, material.emissive);
-        r.specular = specular_from_roughness(material.roughness);
-        r.shininess = shininess_from_roughness(material.roughness);
-        r.roughness = material.roughness;
-        r.alpha_cutoff = material.alpha_cutoff;
-        r.alpha_mode = material.alpha_mode == AlphaMode::Mask    ? CLR_ALPHA_MASK
-                       : material.alpha_mode == AlphaMode::Blend ? CLR_ALPHA_BLEND
-                                                                 : CLR_ALPHA_OPAQUE;
-        r.flags = (material.double_sided ? CLR_MATERIAL_DOUBLE_SIDED : 0u) |
-                  (material.unlit ? CLR_MATERIAL_UNLIT : 0u);
-        TextureSlot* slots[3] = {&r.base_color_texture, &r.emissive_texture, &r.metallic_roughness_texture};
-        for (int slot = 0; slot < 3; ++slot) {
-            slots[slot]->texture = (mask >> slot & 1) ? texture_record(slot_texture[slot], slot != 2) : -1;
-            slots[slot]->channel = uint32_t(slot);
-        }
-        mesh_material[m] = uint32_t(materials.size());
-        material_variants.push_back({key, mesh_material[m]});
-        materials.push_back(r);
-    }
-    TextureUpload textures = build_texture_upload(scene, texture_uses);
-
-    std::vector<DrawRecord> draws;
-    blend_draws_.clear();
-    uint32_t vertex_total = 0, triangle_total = 0;
-    for (const Draw& d : scene.draws) {
-        const Mesh& mesh = scene.meshes[size_t(d.mesh)];
-        if (mesh.indices.empty()) continue;
-        DrawRecord r{};
-        copy_matrix(d.world, r.world);
-        glm::mat3 linear(d.world);
-        glm::mat3 normal_matrix = glm::transpose(glm::inverse(linear));
-        for (int c = 0; c < 3; ++c) store3(&r.normal_matrix[4 * c], normal_matrix[c]);
-        r.src_vertex_offset = mesh_vertex_offset[size_t(d.mesh)];
-        r.dst_vertex_offset = vertex_total;
-        r.vertex_count = uint32_t(mesh.positions.size());
-        r.src_index_offset = mesh_index_offset[size_t(d.mesh)];
-        r.dst_triangle_offset = triangle_total;
-        r.triangle_count = uint32_t(mesh.indices.size() / 3);
-        r.material = mesh_material[size_t(d.mesh)];
-        r.flags = glm::determinant(linear) < 0.0f ? CLR_DRAW_MIRRORED : 0u;
-        if (features.blend && materials[r.material].alpha_mode == CLR_ALPHA_BLEND) {
-            glm::vec3 lo(std::numeric_limits<float>::max()), hi(-std::numeric_limits<float>::max());
-            for (const glm::vec3& v : mesh.positions) {
-                lo = glm::min(lo, v);
-                hi = glm::max(hi, v);
-            }
-            blend_draws_.push_back(
-                {triangle_total, r.triangle_count, glm::vec3(d.world * glm::vec4((lo + hi) * 0.5f, 1.0f))});
-        }
-        vertex_total += r.vertex_count;
-        triangle_total += r.triangle_count;
-        draws.push_back(r);
-    }
-
-    scene_lights_.clear();
-    if (scene_lighting) {
-        for (const Light& l : scene.lights) {
-            LightRecord r{};
-            r.type = l.type == Light::Type::Directional ? CLR_LIGHT_DIRECTIONAL
-                     : l.type == Light::Type::Point     ? CLR_LIGHT_POINT
-                                                        : CLR_LIGHT_SPOT;
-            store3(r.position, l.position);
-            // Directional lights store the direction towards the light; spots their axis.
-            store3(r.direction, l.type == Light::Type::Directional ? -glm::normalize(l.direction)
-                                                                   : glm::normalize(l.direction));
-            r.range = l.range;
-            store3(r.radiance, l.color * l.intensity);
-            r.cos_inner = std::cos(l.inner_cone);
-            r.cos_outer = std::cos(l.outer_cone);
-            store3(r.attenuation,
-                   l.type == Light::Type::Directional ? glm::vec3(1.0f, 0.0f, 0.0f) : settings.attenuation);
-            scene_lights_.push_back(r);
-        }
-    }
-
+void Renderer::upload_scene(const PackedScene& packed, const TextureUpload& textures, const std::string& source) {
+    Pipeline& p = pipeline_;
     auto upload = [&](cl::Buffer& buffer, const auto& data, const char* what) {
         using T = typename std::decay_t<decltype(data)>::value_type;
         if (!data.empty())
@@ -324,40 +193,44 @@ void Renderer::load(const Scene& scene, const RenderSettings& settings) {
             buffer = make_buffer(p, CL_MEM_READ_ONLY, 16, what);
     };
     try {
-        upload(p.positions, positions, "vertex positions");
-        upload(p.normals, normals, "vertex normals");
-        upload(p.colors, colors, "vertex colours");
-        upload(p.texcoords, texcoords, "texture coordinates");
-        upload(p.indices, indices, "indices");
-        upload(p.draws, draws, "draws");
-        upload(p.materials, materials, "materials");
+        upload(p.positions, packed.positions, "vertex positions");
+        upload(p.normals, packed.normals, "vertex normals");
+        upload(p.colors, packed.colors, "vertex colours");
+        upload(p.texcoords, packed.texcoords, "texture coordinates");
+        upload(p.indices, packed.indices, "indices");
+        upload(p.draws, packed.draws, "draws");
+        upload(p.materials, packed.materials, "materials");
         upload(p.textures, textures.records, "texture descriptors");
         upload(p.texels, textures.texels, "texels");
-        allocate_frame_buffers(p, vertex_total, triangle_total, settings.width, settings.height,
-                               uint32_t(std::max<size_t>(scene_lights_.size(), 1)),
-                               settings.shading != ShadingMode::Phong || settings.general_kernels, k);
+        allocate_frame_buffers(p, packed.vertex_total, packed.triangle_total, settings_.width, settings_.height,
+                               uint32_t(std::max<size_t>(packed.lights.size(), 1)),
+                               settings_.shading != ShadingMode::Phong || settings_.general_kernels,
+                               samples_per_axis(settings_.samples));
         p.queue.finish();
     } catch (const cl::Error& e) {
-        throw Error(scene.source + ": upload: " + describe_cl_error(e, p.device));
+        throw Error(source + ": upload: " + describe_cl_error(e, p.device));
     }
-    upload_ms_ = ms_since(start);
+}
 
-    FrameParams& f = p.params;
+// The per-scene part of the frame parameters; render() fills in the view.
+void Renderer::set_scene_params(const PackedScene& packed, const SceneFeatures& features) {
+    const RenderSettings& settings = settings_;
+    const int k = samples_per_axis(settings.samples);  // the pipeline renders a k-times-larger viewport
+    FrameParams& f = pipeline_.params;
     f = FrameParams{};
     f.width = settings.width * k;
     f.height = settings.height * k;
     f.ambient = settings.ambient;
-    float bg = background_linear();
-    store3(f.background, glm::vec3(bg));
-    f.triangle_count = triangle_total;
-    f.vertex_count = vertex_total;
-    f.draw_count = uint32_t(draws.size());
+    store3(f.background, glm::vec3(background_linear()));
+    f.triangle_count = packed.triangle_total;
+    f.vertex_count = packed.vertex_total;
+    f.draw_count = uint32_t(packed.draws.size());
     f.shading_mode = settings.shading == ShadingMode::Flat      ? CLR_SHADING_FLAT
                      : settings.shading == ShadingMode::Gouraud ? CLR_SHADING_GOURAUD
                                                                 : CLR_SHADING_PHONG;
     f.specular = settings.specular ? 1u : 0u;
     filter_codes(settings, &f.filter_min, &f.filter_mag);
-    f.scene_lighting = scene_lighting ? 1u : 0u;
+    f.scene_lighting = settings.light == LightMode::Scene ? 1u : 0u;
     f.vertex_colors = features.vertex_colors ? 1u : 0u;
 }
 
@@ -445,21 +318,18 @@ FrameTimes Renderer::render(const View& view) {
 }
 
 template <typename T>
-static std::vector<T> read_buffer(Pipeline& p, const cl::Buffer& buffer, size_t count, double* ms) {
-    auto start = Clock::now();
+static std::vector<T> read_buffer(Pipeline& p, const cl::Buffer& buffer, size_t count) {
     std::vector<T> out(count);
     try {
         p.queue.enqueueReadBuffer(buffer, CL_TRUE, 0, count * sizeof(T), out.data());
     } catch (const cl::Error& e) {
         throw Error("readback: " + describe_cl_error(e, p.device));
     }
-    *ms = ms_since(start);
     return out;
 }
 
 std::vector<uint8_t> Renderer::read_rgba8() {
-    return read_buffer<uint8_t>(pipeline_, pipeline_.rgba8, pipeline_.output_pixel_count() * 4,
-                                &readback_ms_);
+    return read_buffer<uint8_t>(pipeline_, pipeline_.rgba8, pipeline_.output_pixel_count() * 4);
 }
 
 std::vector<float> Renderer::read_color_linear() {
@@ -474,7 +344,7 @@ std::vector<float> Renderer::read_color_linear() {
             resolved_current_ = true;
         }
         std::vector<float> window = read_buffer<float>(pipeline_, pipeline_.resolved,
-                                                       pipeline_.output_pixel_count() * 4, &readback_ms_);
+                                                       pipeline_.output_pixel_count() * 4);
         return flip_rows(window, settings_.width, settings_.height, 4);
     }
     if (!linear_color_current_) {
@@ -487,12 +357,12 @@ std::vector<float> Renderer::read_color_linear() {
         linear_color_current_ = true;
     }
     std::vector<float> window =
-        read_buffer<float>(pipeline_, pipeline_.color, pipeline_.pixel_count() * 4, &readback_ms_);
+        read_buffer<float>(pipeline_, pipeline_.color, pipeline_.pixel_count() * 4);
     return flip_rows(window, pipeline_.params.width, pipeline_.params.height, 4);
 }
 
 std::vector<uint64_t> Renderer::read_visibility() {
-    return read_buffer<uint64_t>(pipeline_, pipeline_.visibility, pipeline_.pixel_count(), &readback_ms_);
+    return read_buffer<uint64_t>(pipeline_, pipeline_.visibility, pipeline_.pixel_count());
 }
 
 std::vector<uint32_t> Renderer::read_coverage_counts() {
@@ -501,27 +371,23 @@ std::vector<uint32_t> Renderer::read_coverage_counts() {
     } catch (const cl::Error& e) {
         throw Error("coverage count: " + describe_cl_error(e, pipeline_.device));
     }
-    return read_buffer<uint32_t>(pipeline_, pipeline_.coverage, pipeline_.pixel_count(), &readback_ms_);
+    return read_buffer<uint32_t>(pipeline_, pipeline_.coverage, pipeline_.pixel_count());
 }
 
 std::vector<TriSetup> Renderer::read_tri_setup() {
-    return read_buffer<TriSetup>(pipeline_, pipeline_.tri_setup, pipeline_.params.triangle_count,
-                                 &readback_ms_);
+    return read_buffer<TriSetup>(pipeline_, pipeline_.tri_setup, pipeline_.params.triangle_count);
 }
 
 std::vector<float> Renderer::read_clip_positions() {
-    return read_buffer<float>(pipeline_, pipeline_.clip_pos, size_t(pipeline_.params.vertex_count) * 4,
-                              &readback_ms_);
+    return read_buffer<float>(pipeline_, pipeline_.clip_pos, size_t(pipeline_.params.vertex_count) * 4);
 }
 
 std::vector<float> Renderer::read_world_positions() {
-    return read_buffer<float>(pipeline_, pipeline_.world_pos, size_t(pipeline_.params.vertex_count) * 3,
-                              &readback_ms_);
+    return read_buffer<float>(pipeline_, pipeline_.world_pos, size_t(pipeline_.params.vertex_count) * 3);
 }
 
 std::vector<float> Renderer::read_world_normals() {
-    return read_buffer<float>(pipeline_, pipeline_.world_nrm, size_t(pipeline_.params.vertex_count) * 3,
-                              &readback_ms_);
+    return read_buffer<float>(pipeline_, pipeline_.world_nrm, size_t(pipeline_.params.vertex_count) * 3);
 }
 
 }  // namespace clr

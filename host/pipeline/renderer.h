@@ -9,9 +9,12 @@
 
 #include "scene/camera.h"
 #include "pipeline/pipeline.h"
+#include "pipeline/scene_packing.h"
 #include "scene/scene.h"
 
 namespace clr {
+
+struct TextureUpload;
 
 enum class LightMode {
     Scene,      // the scene's KHR_lights_punctual lights (a headlight when it has none), vertex
@@ -66,10 +69,6 @@ struct FrameTimes {
 // The coverage path a choice means on a device.
 CoveragePath coverage_path_for(CoverageChoice choice, const DeviceInfo& device);
 
-// The glTF metallic-roughness -> Blinn-Phong mapping of CONVENTIONS.md.
-float specular_from_roughness(float roughness);
-float shininess_from_roughness(float roughness);
-
 // Throws clr::Error("<scene>: <problem>") for anything the device must never see: indices out of
 // range, attribute arrays of the wrong length, bad material or mesh references, too many
 // triangles for 32-bit ids.
@@ -100,7 +99,6 @@ class Renderer {
     double compile_ms() const { return compile_ms_; }
     bool program_from_cache() const { return program_from_cache_; }
     double upload_ms() const { return upload_ms_; }
-    double last_readback_ms() const { return readback_ms_; }
     uint64_t triangle_count() const { return pipeline_.params.triangle_count; }
     uint64_t device_bytes() const { return pipeline_.device_bytes(); }  // every buffer held now
     int output_width() const { return settings_.width; }     // the image read_rgba8 returns
@@ -108,6 +106,8 @@ class Renderer {
     int samples() const { return settings_.samples; }
 
   private:
+    void upload_scene(const PackedScene& packed, const TextureUpload& textures, const std::string& source);
+    void set_scene_params(const PackedScene& packed, const SceneFeatures& features);
     void upload_lights(const View& view);
     void upload_blend_list(const View& view);
 
@@ -115,14 +115,9 @@ class Renderer {
     RenderSettings settings_;
     std::vector<LightRecord> scene_lights_;  // world-space lights of the scene
     std::vector<LightRecord> frame_lights_;  // what the current frame's light upload reads
-    // Alpha-BLEND draws: their triangle range and world-space centre, sorted per frame.
-    struct BlendDraw {
-        uint32_t first_triangle, triangle_count;
-        glm::vec3 centre;
-    };
-    std::vector<BlendDraw> blend_draws_;
+    std::vector<BlendDraw> blend_draws_;     // alpha-BLEND draws, sorted per frame
     std::vector<uint32_t> frame_blend_list_;  // what the current frame's blend-list upload reads
-    double compile_ms_ = 0.0, upload_ms_ = 0.0, readback_ms_ = 0.0;
+    double compile_ms_ = 0.0, upload_ms_ = 0.0;
     bool program_from_cache_ = false;
     bool linear_color_current_ = false;  // `color` holds the last frame's linear colour
     bool resolved_current_ = false;      // `resolved` holds it filtered (samples > 1)

@@ -1,0 +1,45 @@
+// scene_packing.h: a scene laid out as the kernels' input buffers want it (clraster_types.h's
+// records and flat vertex streams), before anything touches a device. Renderer::load packs, then
+// uploads; the packing is plain host code, so it can be read and tested without OpenCL.
+#pragma once
+
+#include <cstdint>
+#include <glm/glm.hpp>
+#include <utility>
+#include <vector>
+
+#include "clraster_types.h"
+#include "scene/scene.h"
+
+namespace clr {
+
+struct RenderSettings;
+struct SceneFeatures;
+
+// An alpha-BLEND draw: its triangle range and world-space centre, sorted back to front per frame.
+struct BlendDraw {
+    uint32_t first_triangle, triangle_count;
+    glm::vec3 centre;
+};
+
+struct PackedScene {
+    // Mesh vertex data laid end to end; draws refer to it by offsets. colors only when the
+    // features have vertex colours, texcoords (3 slots per vertex) only when they have textures.
+    std::vector<float> positions, normals, colors, texcoords;
+    std::vector<uint32_t> indices;
+    std::vector<MaterialRecord> materials;  // one per (material, texture slots with UVs) in use
+    std::vector<DrawRecord> draws;          // drawn node instances with triangles
+    std::vector<LightRecord> lights;        // world-space scene lights (empty: the headlight)
+    std::vector<BlendDraw> blend_draws;
+    // The (texture, sRGB) pairs the material records' slots index, in record order.
+    std::vector<std::pair<int, bool>> texture_uses;
+    uint32_t vertex_total = 0, triangle_total = 0;  // transformed vertices and triangles of all draws
+};
+
+PackedScene pack_scene(const Scene& scene, const RenderSettings& settings, const SceneFeatures& features);
+
+// The glTF metallic-roughness -> Blinn-Phong mapping of CONVENTIONS.md.
+float specular_from_roughness(float roughness);
+float shininess_from_roughness(float roughness);
+
+}  // namespace clr
