@@ -245,106 +245,142 @@ std::vector<std::string> frame_output_files(const std::string& output, const std
     return files;
 }
 
-OutputTimes write_frame_outputs(Renderer& renderer, const View& view, const SceneAovTables& tables,
-                                const std::vector<AovPass>& passes, const std::string& output) {
-    OutputTimes times;
-    const int w = renderer.output_width(), h = renderer.output_height();
-    const size_t pixels = size_t(w) * size_t(h);
-    auto start = Clock::now();
-    const bool exr = is_exr(output);
-    std::vector<float> linear;
-    std::vector<uint8_t> rgba8;
-    if (exr)
-        linear = renderer.read_color_linear();
-    else
-        rgba8 = renderer.read_rgba8();
-    AovImages aov = read_aovs(renderer, view, tables, passes);
-    times.readback_ms = ms_since(start);
+size_t FrameImages::bytes() const {
+    return rgba8.size() + linear.size() * sizeof(float) + aov.linear_depth.size() * sizeof(float) +
+           aov.window_depth.size() * sizeof(float) + aov.normal.size() * sizeof(float) +
+           (aov.triangle.size() + aov.material.size() + aov.coverage.size()) * sizeof(uint32_t);
+}
 
-    start = Clock::now();
-    if (exr && passes.empty()) {
-        write_image_float(output, w, h, 4, linear.data());
-    } else if (exr) {
-        std::vector<ImageChannel> channels;
-        const char* rgba[4] = {"R", "G", "B", "A"};
-        for (size_t c = 0; c < 4; ++c)
-            channels.push_back({rgba[c], false, as_bits(linear.data() + c, pixels, 4)});
-        const bool f = false, u = true;
-        for (AovPass pass : passes) {
-            switch (pass) {
-                case AovPass::Depth:
-                    channels.push_back({"depth.Z", f, as_bits(aov.linear_depth.data(), pixels, 1)});
-                    channels.push_back({"depth.window", f, as_bits(aov.window_depth.data(), pixels, 1)});
-                    break;
-                case AovPass::Normal:
-                    channels.push_back({"N.X", f, as_bits(aov.normal.data(), pixels, 3)});
-                    channels.push_back({"N.Y", f, as_bits(aov.normal.data() + 1, pixels, 3)});
-                    channels.push_back({"N.Z", f, as_bits(aov.normal.data() + 2, pixels, 3)});
-                    break;
-                case AovPass::Triangle:
-                    channels.push_back({"id.triangle", u, aov.triangle});
-                    break;
-                case AovPass::Material:
-                    channels.push_back({"id.material", u, aov.material});
-                    break;
-                case AovPass::Coverage:
-                    channels.push_back({"coverage", u, aov.coverage});
-                    break;
-            }
-        }
-        write_image_channels(output, w, h, channels);
-    } else {
-        std::vector<uint8_t> rgb(pixels * 3);
-        for (size_t i = 0; i < pixels; ++i) std::memcpy(&rgb[3 * i], &rgba8[4 * i], 3);
-        write_image_u8(output, w, h, 3, rgb.data());
-        std::vector<uint16_t> plane(pixels);
-        for (AovPass pass : passes) {
-            switch (pass) {
-                case AovPass::Depth: {
-                    // Finite far plane: depth / far. Infinite: the farthest visible depth instead.
-                    double far_plane = view.zfar;
-                    if (!(far_plane > 0.0)) {
-                        far_plane = 0.0;
-                        for (float d : aov.linear_depth)
-                            if (std::isfinite(d)) far_plane = std::max(far_plane, double(d));
-                    }
-                    for (size_t i = 0; i < pixels; ++i) {
-                        float d = aov.linear_depth[i];
-                        plane[i] = std::isfinite(d) && far_plane > 0.0 ? to_u16(65535.0 * d / far_plane) : 0;
-                    }
-                    write_image_u16(png_beside(output, "depth"), w, h, 1, plane.data());
-                    for (size_t i = 0; i < pixels; ++i) plane[i] = to_u16(65535.0 * aov.window_depth[i]);
-                    write_image_u16(png_beside(output, "depth-window"), w, h, 1, plane.data());
-                    break;
-                }
-                case AovPass::Normal: {
-                    std::vector<uint16_t> rgb16(pixels * 3);
-                    for (size_t i = 0; i < pixels; ++i) {
-                        // Empty pixels stay black; a unit normal is never (0, 0, 0).
-                        const float* n = &aov.normal[i * 3];
-                        const bool empty = n[0] == 0.0f && n[1] == 0.0f && n[2] == 0.0f;
-                        for (size_t c = 0; c < 3; ++c)
-                            rgb16[i * 3 + c] = empty ? 0 : to_u16(65535.0 * (double(n[c]) + 1.0) * 0.5);
-                    }
-                    write_image_u16(png_beside(output, "normal"), w, h, 3, rgb16.data());
-                    break;
-                }
-                case AovPass::Triangle:
-                case AovPass::Material: {
-                    const std::vector<uint32_t>& ids =
-                        pass == AovPass::Triangle ? aov.triangle : aov.material;
-                    for (size_t i = 0; i < pixels; ++i) plane[i] = uint16_t((ids[i] + 1u) & 0xFFFFu);
-                    write_image_u16(png_beside(output, aov_name(pass)), w, h, 1, plane.data());
-                    break;
-                }
-                case AovPass::Coverage:
-                    for (size_t i = 0; i < pixels; ++i)
-                        plane[i] = uint16_t(std::min<uint32_t>(aov.coverage[i], 65535u));
-                    write_image_u16(png_beside(output, "coverage"), w, h, 1, plane.data());
-                    break;
-            }
+FrameImages read_frame_images(Renderer& renderer, const View& view, const SceneAovTables& tables,
+                              const std::vector<AovPass>& passes, const std::string& output) {
+    FrameImages images;
+    images.output = output;
+    images.width = renderer.output_width();
+    images.height = renderer.output_height();
+    images.passes = passes;
+    images.far_plane = view.zfar;
+    if (is_exr(output))
+        images.linear = renderer.read_color_linear();
+    else
+        images.rgba8 = renderer.read_rgba8();
+    images.aov = read_aovs(renderer, view, tables, passes);
+    return images;
+}
+
+namespace {
+
+void write_exr_with_passes(const FrameImages& images, const ImageWriteOptions& options) {
+    const AovImages& aov = images.aov;
+    const size_t pixels = size_t(images.width) * size_t(images.height);
+    std::vector<ImageChannel> channels;
+    const char* rgba[4] = {"R", "G", "B", "A"};
+    for (size_t c = 0; c < 4; ++c) channels.push_back({rgba[c], false, as_bits(images.linear.data() + c, pixels, 4)});
+    const bool f = false, u = true;
+    for (AovPass pass : images.passes) {
+        switch (pass) {
+            case AovPass::Depth:
+                channels.push_back({"depth.Z", f, as_bits(aov.linear_depth.data(), pixels, 1)});
+                channels.push_back({"depth.window", f, as_bits(aov.window_depth.data(), pixels, 1)});
+                break;
+            case AovPass::Normal:
+                channels.push_back({"N.X", f, as_bits(aov.normal.data(), pixels, 3)});
+                channels.push_back({"N.Y", f, as_bits(aov.normal.data() + 1, pixels, 3)});
+                channels.push_back({"N.Z", f, as_bits(aov.normal.data() + 2, pixels, 3)});
+                break;
+            case AovPass::Triangle:
+                channels.push_back({"id.triangle", u, aov.triangle});
+                break;
+            case AovPass::Material:
+                channels.push_back({"id.material", u, aov.material});
+                break;
+            case AovPass::Coverage:
+                channels.push_back({"coverage", u, aov.coverage});
+                break;
         }
     }
+    write_image_channels(images.output, images.width, images.height, channels, options);
+}
+
+// One 16-bit PNG per pass beside the colour file, normalised as aov.h says.
+void write_pass_pngs(const FrameImages& images, const ImageWriteOptions& options) {
+    const AovImages& aov = images.aov;
+    const int w = images.width, h = images.height;
+    const size_t pixels = size_t(w) * size_t(h);
+    const std::string& output = images.output;
+    std::vector<uint16_t> plane(pixels);
+    for (AovPass pass : images.passes) {
+        switch (pass) {
+            case AovPass::Depth: {
+                // Finite far plane: depth / far. Infinite: the farthest visible depth instead.
+                double far_plane = images.far_plane;
+                if (!(far_plane > 0.0)) {
+                    far_plane = 0.0;
+                    for (float d : aov.linear_depth)
+                        if (std::isfinite(d)) far_plane = std::max(far_plane, double(d));
+                }
+                for (size_t i = 0; i < pixels; ++i) {
+                    float d = aov.linear_depth[i];
+                    plane[i] = std::isfinite(d) && far_plane > 0.0 ? to_u16(65535.0 * d / far_plane) : 0;
+                }
+                write_image_u16(png_beside(output, "depth"), w, h, 1, plane.data(), options);
+                for (size_t i = 0; i < pixels; ++i) plane[i] = to_u16(65535.0 * aov.window_depth[i]);
+                write_image_u16(png_beside(output, "depth-window"), w, h, 1, plane.data(), options);
+                break;
+            }
+            case AovPass::Normal: {
+                std::vector<uint16_t> rgb16(pixels * 3);
+                for (size_t i = 0; i < pixels; ++i) {
+                    // Empty pixels stay black; a unit normal is never (0, 0, 0).
+                    const float* n = &aov.normal[i * 3];
+                    const bool empty = n[0] == 0.0f && n[1] == 0.0f && n[2] == 0.0f;
+                    for (size_t c = 0; c < 3; ++c)
+                        rgb16[i * 3 + c] = empty ? 0 : to_u16(65535.0 * (double(n[c]) + 1.0) * 0.5);
+                }
+                write_image_u16(png_beside(output, "normal"), w, h, 3, rgb16.data(), options);
+                break;
+            }
+            case AovPass::Triangle:
+            case AovPass::Material: {
+                const std::vector<uint32_t>& ids = pass == AovPass::Triangle ? aov.triangle : aov.material;
+                for (size_t i = 0; i < pixels; ++i) plane[i] = uint16_t((ids[i] + 1u) & 0xFFFFu);
+                write_image_u16(png_beside(output, aov_name(pass)), w, h, 1, plane.data(), options);
+                break;
+            }
+            case AovPass::Coverage:
+                for (size_t i = 0; i < pixels; ++i) plane[i] = uint16_t(std::min<uint32_t>(aov.coverage[i], 65535u));
+                write_image_u16(png_beside(output, "coverage"), w, h, 1, plane.data(), options);
+                break;
+        }
+    }
+}
+
+}  // namespace
+
+void write_frame_images(const FrameImages& images, const ImageWriteOptions& options) {
+    const int w = images.width, h = images.height;
+    if (is_exr(images.output)) {
+        if (images.passes.empty())
+            write_image_float(images.output, w, h, 4, images.linear.data(), options);
+        else
+            write_exr_with_passes(images, options);
+        return;
+    }
+    const size_t pixels = size_t(w) * size_t(h);
+    std::vector<uint8_t> rgb(pixels * 3);
+    for (size_t i = 0; i < pixels; ++i) std::memcpy(&rgb[3 * i], &images.rgba8[4 * i], 3);
+    write_image_u8(images.output, w, h, 3, rgb.data(), options);
+    write_pass_pngs(images, options);
+}
+
+OutputTimes write_frame_outputs(Renderer& renderer, const View& view, const SceneAovTables& tables,
+                                const std::vector<AovPass>& passes, const std::string& output,
+                                const ImageWriteOptions& options) {
+    OutputTimes times;
+    auto start = Clock::now();
+    const FrameImages images = read_frame_images(renderer, view, tables, passes, output);
+    times.readback_ms = ms_since(start);
+    start = Clock::now();
+    write_frame_images(images, options);
     times.write_ms = ms_since(start);
     return times;
 }

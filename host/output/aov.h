@@ -32,8 +32,9 @@
 #include <string>
 #include <vector>
 
-#include "scene/camera.h"
+#include "output/image_output.h"
 #include "pipeline/renderer.h"
+#include "scene/camera.h"
 #include "scene/scene.h"
 
 namespace clr {
@@ -90,14 +91,35 @@ AovImages read_aovs(Renderer& renderer, const View& view, const SceneAovTables& 
 // pass unless the colour file is EXR (which holds the passes as channels).
 std::vector<std::string> frame_output_files(const std::string& output, const std::vector<AovPass>& passes);
 
+// Everything a frame writes, read back from the device and owned, so it can be encoded on
+// another thread while the device renders the next frame.
+struct FrameImages {
+    std::string output;  // the colour file; passes go beside it (frame_output_files)
+    int width = 0, height = 0;
+    std::vector<uint8_t> rgba8;  // colour for 8-bit formats
+    std::vector<float> linear;   // colour for EXR
+    std::vector<AovPass> passes;
+    AovImages aov;
+    double far_plane = 0.0;  // the view's far plane (0: infinite), for depth.png
+    size_t bytes() const;    // host memory held
+};
+
+// Reads back the colour and the passes of the frame just rendered.
+FrameImages read_frame_images(Renderer& renderer, const View& view, const SceneAovTables& tables,
+                              const std::vector<AovPass>& passes, const std::string& output);
+
+// Encodes and writes every file of the frame, each to a temporary name renamed into place.
+// Touches no device and no shared state: safe on any thread. Throws clr::Error naming the file.
+void write_frame_images(const FrameImages& images, const ImageWriteOptions& options);
+
 struct OutputTimes {
     double readback_ms = 0.0;  // colour and passes from the device
     double write_ms = 0.0;     // encoding and writing the files
 };
 
-// Reads back the colour and the passes of the frame just rendered and writes them, each file
-// written to a temporary name and renamed into place. Throws clr::Error naming the file.
+// read_frame_images then write_frame_images, timed.
 OutputTimes write_frame_outputs(Renderer& renderer, const View& view, const SceneAovTables& tables,
-                                const std::vector<AovPass>& passes, const std::string& output);
+                                const std::vector<AovPass>& passes, const std::string& output,
+                                const ImageWriteOptions& options = {});
 
 }  // namespace clr

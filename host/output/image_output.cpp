@@ -9,6 +9,7 @@
 
 #include "common/atomic_file.h"
 #include "common/error.h"
+#include "output/png_encoder.h"
 
 namespace clr {
 
@@ -41,11 +42,18 @@ void check_output_path(const std::string& path) {
     if (fs::is_directory(path, ec)) throw Error(path + ": is a directory");
 }
 
+const std::vector<std::string>& exr_compressions() {
+    static const std::vector<std::string> names = {"none", "rle",  "zip",  "zips", "piz",
+                                                   "pxr24", "b44", "b44a", "dwaa", "dwab"};
+    return names;
+}
+
 // Writes `pixels` (laid out as buffer_type says) under `spec` to a temporary file beside `path`
 // and renames it into place.
-static void write_with_spec(const std::string& path, const OIIO::ImageSpec& spec, OIIO::TypeDesc buffer_type,
-                            const void* pixels) {
+static void write_with_spec(const std::string& path, OIIO::ImageSpec spec, OIIO::TypeDesc buffer_type,
+                            const void* pixels, const ImageWriteOptions& options) {
     check_output_path(path);
+    if (extension_of(path) == ".exr") spec.attribute("compression", options.exr_compression);
     write_atomically(path, [&](const fs::path& tmp) {
         auto out = OIIO::ImageOutput::create(tmp.string());
         if (!out) throw Error(path + ": cannot create an image writer: " + OIIO::geterror());
@@ -55,15 +63,21 @@ static void write_with_spec(const std::string& path, const OIIO::ImageSpec& spec
 }
 
 static void write_image(const std::string& path, int width, int height, int channels, OIIO::TypeDesc type,
-                        const void* pixels) {
-    OIIO::ImageSpec spec(width, height, channels, type);
+                        const void* pixels, const ImageWriteOptions& options) {
     // Colour images are 8-bit sRGB; 16-bit and float images are data passes or linear light.
-    if (type == OIIO::TypeDesc::UINT8) spec.attribute("oiio:ColorSpace", "sRGB");
-    write_with_spec(path, spec, type, pixels);
+    const bool srgb = type == OIIO::TypeDesc::UINT8;
+    if (extension_of(path) == ".png" && type != OIIO::TypeDesc::FLOAT) {
+        check_output_path(path);
+        write_png(path, width, height, channels, srgb ? 8 : 16, pixels, options.png_compression, srgb);
+        return;
+    }
+    OIIO::ImageSpec spec(width, height, channels, type);
+    if (srgb) spec.attribute("oiio:ColorSpace", "sRGB");
+    write_with_spec(path, spec, type, pixels, options);
 }
 
-void write_image_channels(const std::string& path, int width, int height,
-                          const std::vector<ImageChannel>& channels) {
+void write_image_channels(const std::string& path, int width, int height, const std::vector<ImageChannel>& channels,
+                          const ImageWriteOptions& options) {
     const size_t pixels = size_t(width) * size_t(height), n = channels.size();
     OIIO::ImageSpec spec(width, height, int(n), OIIO::TypeDesc::FLOAT);
     spec.channelnames.clear();
@@ -77,19 +91,22 @@ void write_image_channels(const std::string& path, int width, int height,
         for (size_t i = 0; i < pixels; ++i) interleaved[i * n + c] = channels[c].bits[i];
     }
     // TypeUnknown: the buffer holds each channel in its own format (all 4 bytes wide here).
-    write_with_spec(path, spec, OIIO::TypeUnknown, interleaved.data());
+    write_with_spec(path, spec, OIIO::TypeUnknown, interleaved.data(), options);
 }
 
-void write_image_u8(const std::string& path, int width, int height, int channels, const uint8_t* pixels) {
-    write_image(path, width, height, channels, OIIO::TypeDesc::UINT8, pixels);
+void write_image_u8(const std::string& path, int width, int height, int channels, const uint8_t* pixels,
+                    const ImageWriteOptions& options) {
+    write_image(path, width, height, channels, OIIO::TypeDesc::UINT8, pixels, options);
 }
 
-void write_image_u16(const std::string& path, int width, int height, int channels, const uint16_t* pixels) {
-    write_image(path, width, height, channels, OIIO::TypeDesc::UINT16, pixels);
+void write_image_u16(const std::string& path, int width, int height, int channels, const uint16_t* pixels,
+                     const ImageWriteOptions& options) {
+    write_image(path, width, height, channels, OIIO::TypeDesc::UINT16, pixels, options);
 }
 
-void write_image_float(const std::string& path, int width, int height, int channels, const float* pixels) {
-    write_image(path, width, height, channels, OIIO::TypeDesc::FLOAT, pixels);
+void write_image_float(const std::string& path, int width, int height, int channels, const float* pixels,
+                       const ImageWriteOptions& options) {
+    write_image(path, width, height, channels, OIIO::TypeDesc::FLOAT, pixels, options);
 }
 
 }  // namespace clr
