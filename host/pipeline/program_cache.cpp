@@ -21,7 +21,7 @@ static uint64_t fnv1a(const std::string& text, uint64_t hash = 14695981039346656
     return hash;
 }
 
-static std::filesystem::path cache_directory() {
+std::filesystem::path program_cache_directory() {
     if (const char* dir = std::getenv("CLRASTER_CACHE_DIR")) return dir;
     if (const char* xdg = std::getenv("XDG_CACHE_HOME")) return std::filesystem::path(xdg) / "clraster";
     if (const char* home = std::getenv("HOME")) return std::filesystem::path(home) / ".cache" / "clraster";
@@ -47,20 +47,69 @@ BuiltProgram build_program(const cl::Context& context, const DeviceInfo& device,
     }
 }
 
+namespace {
+
+// What the device compiler is given: the caller's options and what the device decides.
+std::string full_build_options(const DeviceInfo& device, const std::string& options) {
+    std::string full_options = options + " -cl-std=CL1.2";
+    if (device.correctly_rounded_divide_sqrt) full_options += " -cl-fp32-correctly-rounded-divide-sqrt";
+    if (device.int64_atomics) full_options += " -DCLR_HAVE_INT64_ATOMICS";
+    return full_options;
+}
+
+// The cache file of a build: keyed by the whole source, the options and the device and driver, so
+// a changed kernel, option or driver never finds a stale binary. Empty when caching is off.
+std::filesystem::path cache_file(const std::string& source, const DeviceInfo& device, const std::string& full_options) {
+    const std::filesystem::path dir = program_cache_directory();
+    if (dir.empty()) return {};
+    return dir / (program_cache_key(source, device, full_options) + kCachedProgramExtension);
+}
+
+}  // namespace
+
+std::string program_cache_key(const std::string& source, const DeviceInfo& device, const std::string& full_options) {
+    const std::string key_text = source + '\n' + full_options + '\n' + device.platform_name + '\n' +
+                                 device.device_name + '\n' + device.device_version + '\n' + device.driver_version;
+    char key[17];
+    std::snprintf(key, sizeof key, "%016llx", static_cast<unsigned long long>(fnv1a(key_text)));
+    return key;
+}
+
+bool program_is_cached(const DeviceInfo& device, const std::string& options) {
+    const std::filesystem::path cached = cache_file(program_source(), device, full_build_options(device, options));
+    std::error_code ec;
+    return !cached.empty() && std::filesystem::exists(cached, ec);
+}
+
+ProgramCacheInfo program_cache_info() {
+    ProgramCacheInfo info;
+    info.directory = program_cache_directory();
+    std::error_code ec;
+    if (info.directory.empty() || !std::filesystem::is_directory(info.directory, ec)) return info;
+    for (const auto& entry : std::filesystem::directory_iterator(info.directory, ec)) {
+        if (entry.path().extension() != kCachedProgramExtension || !entry.is_regular_file(ec)) continue;
+        ++info.entries;
+        info.bytes += entry.file_size(ec);
+    }
+    return info;
+}
+
+ProgramCacheInfo clear_program_cache() {
+    ProgramCacheInfo removed = program_cache_info();
+    std::error_code ec;
+    if (removed.entries == 0) return removed;
+    for (const auto& entry : std::filesystem::directory_iterator(removed.directory, ec))
+        if (entry.path().extension() == kCachedProgramExtension) std::filesystem::remove(entry.path(), ec);
+    return removed;
+}
+
 static BuiltProgram build_program_unchecked(const cl::Context& context, const DeviceInfo& device,
                                             const std::string& options) {
     auto start = std::chrono::steady_clock::now();
     const std::string source = program_source();
-    std::string full_options = options + " -cl-std=CL1.2";
-    if (device.correctly_rounded_divide_sqrt) full_options += " -cl-fp32-correctly-rounded-divide-sqrt";
-    if (device.int64_atomics) full_options += " -DCLR_HAVE_INT64_ATOMICS";
-
-    std::string key_text = source + '\n' + full_options + '\n' + device.platform_name + '\n' +
-                           device.device_name + '\n' + device.device_version + '\n' + device.driver_version;
-    char key[17];
-    std::snprintf(key, sizeof key, "%016llx", static_cast<unsigned long long>(fnv1a(key_text)));
-    std::filesystem::path dir = cache_directory();
-    std::filesystem::path cached = dir.empty() ? std::filesystem::path() : dir / (std::string(key) + ".bin");
+    const std::string full_options = full_build_options(device, options);
+    const std::filesystem::path cached = cache_file(source, device, full_options);
+    const std::filesystem::path dir = cached.parent_path();
 
     BuiltProgram built;
     std::vector<cl::Device> devices{device.device};

@@ -2,6 +2,8 @@
 // compiled binaries that lets a second run skip the compile.
 #pragma once
 
+#include <cstdint>
+#include <filesystem>
 #include <string>
 
 #include "pipeline/opencl_device.h"
@@ -18,5 +20,28 @@ struct BuiltProgram {
     double build_ms = 0.0;
 };
 BuiltProgram build_program(const cl::Context& context, const DeviceInfo& device, const std::string& options);
+
+// The cache key of a build: a hash of the whole kernel source, the complete build options and the
+// device, platform and driver versions, so a changed kernel, option or driver never finds a stale
+// binary.
+std::string program_cache_key(const std::string& source, const DeviceInfo& device, const std::string& full_options);
+
+// Whether build_program(device, options) would load a cached binary instead of compiling.
+bool program_is_cached(const DeviceInfo& device, const std::string& options);
+
+// $CLRASTER_CACHE_DIR, else $XDG_CACHE_HOME/clraster, else ~/.cache/clraster; empty (no cache) when
+// none is set. An empty CLRASTER_CACHE_DIR turns the cache off.
+std::filesystem::path program_cache_directory();
+
+constexpr const char* kCachedProgramExtension = ".bin";
+
+struct ProgramCacheInfo {
+    std::filesystem::path directory;
+    size_t entries = 0;  // cached program binaries
+    uint64_t bytes = 0;
+};
+ProgramCacheInfo program_cache_info();
+// Removes every cached binary; returns what was there.
+ProgramCacheInfo clear_program_cache();
 
 }  // namespace clr

@@ -10,6 +10,7 @@
 
 #include "common/error.h"
 #include "common/srgb.h"
+#include "pipeline/program_cache.h"
 #include "pipeline/scene_packing.h"
 #include "pipeline/specialization.h"
 #include "scene/textures.h"
@@ -171,7 +172,7 @@ void Renderer::load(const Scene& scene, const RenderSettings& settings) {
     validate_scene(scene);
     settings_ = settings;
     const SceneFeatures features = scene_features(scene, settings);
-    compile_ms_ = build_kernels(pipeline_, program_options(features, settings), &program_from_cache_);
+    compile_ms_ = build_kernels(pipeline_, choose_program(features), &program_from_cache_);
     pipeline_.coverage_path = coverage_path_for(settings.coverage, pipeline_.device);
 
     auto start = Clock::now();
@@ -181,6 +182,22 @@ void Renderer::load(const Scene& scene, const RenderSettings& settings) {
     scene_lights_ = std::move(packed.lights);
     blend_draws_ = std::move(packed.blend_draws);
     set_scene_params(packed, features);
+}
+
+// The specialised program's build options, or the general program's when the policy prefers a
+// cached general program to compiling the specialisation (the image is the same either way).
+std::string Renderer::choose_program(const SceneFeatures& features) {
+    general_program_ = settings_.general_kernels;
+    const std::string specialised = program_options(features, settings_);
+    if (general_program_ || policy_ != ProgramPolicy::PreferCached ||
+        pipeline_.programs_by_options.count(specialised) || program_is_cached(pipeline_.device, specialised))
+        return specialised;
+    RenderSettings general = settings_;
+    general.general_kernels = true;
+    const std::string general_options = program_options(features, general);
+    if (!program_is_cached(pipeline_.device, general_options)) return specialised;
+    general_program_ = true;
+    return general_options;
 }
 
 void Renderer::upload_scene(const PackedScene& packed, const TextureUpload& textures, const std::string& source) {
@@ -204,7 +221,7 @@ void Renderer::upload_scene(const PackedScene& packed, const TextureUpload& text
         upload(p.texels, textures.texels, "texels");
         allocate_frame_buffers(p, packed.vertex_total, packed.triangle_total, settings_.width, settings_.height,
                                uint32_t(std::max<size_t>(packed.lights.size(), 1)),
-                               settings_.shading != ShadingMode::Phong || settings_.general_kernels,
+                               settings_.shading != ShadingMode::Phong || general_program_,
                                samples_per_axis(settings_.samples));
         p.queue.finish();
     } catch (const cl::Error& e) {

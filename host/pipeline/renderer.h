@@ -74,9 +74,17 @@ CoveragePath coverage_path_for(CoverageChoice choice, const DeviceInfo& device);
 // triangles for 32-bit ids.
 void validate_scene(const Scene& scene);
 
+// Which program a load builds. Specialised: the program specialised for the scene, compiled when
+// no cache has it. PreferCached: when the specialisation is not cached but the general program
+// is, the general one (same image, a little slower per frame, no compile wait): right for a
+// single render, wrong for a long batch.
+enum class ProgramPolicy { Specialised, PreferCached };
+
 class Renderer {
   public:
     explicit Renderer(const DeviceInfo& device);
+
+    void set_program_policy(ProgramPolicy policy) { policy_ = policy; }
 
     // Validates and uploads the scene, and builds (or fetches from the cache) the program
     // specialised for it. Frame buffers are (re)allocated only when the size grows or changes.
@@ -98,6 +106,7 @@ class Renderer {
     const DeviceInfo& device() const { return pipeline_.device; }
     double compile_ms() const { return compile_ms_; }
     bool program_from_cache() const { return program_from_cache_; }
+    bool general_program() const { return general_program_; }  // the last load ran the general program
     double upload_ms() const { return upload_ms_; }
     uint64_t triangle_count() const { return pipeline_.params.triangle_count; }
     uint64_t device_bytes() const { return pipeline_.device_bytes(); }  // every buffer held now
@@ -106,6 +115,7 @@ class Renderer {
     int samples() const { return settings_.samples; }
 
   private:
+    std::string choose_program(const SceneFeatures& features);
     void upload_scene(const PackedScene& packed, const TextureUpload& textures, const std::string& source);
     void set_scene_params(const PackedScene& packed, const SceneFeatures& features);
     void upload_lights(const View& view);
@@ -119,6 +129,8 @@ class Renderer {
     std::vector<uint32_t> frame_blend_list_;  // what the current frame's blend-list upload reads
     double compile_ms_ = 0.0, upload_ms_ = 0.0;
     bool program_from_cache_ = false;
+    ProgramPolicy policy_ = ProgramPolicy::Specialised;
+    bool general_program_ = false;
     bool linear_color_current_ = false;  // `color` holds the last frame's linear colour
     bool resolved_current_ = false;      // `resolved` holds it filtered (samples > 1)
 
