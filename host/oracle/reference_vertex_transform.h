@@ -1,0 +1,23 @@
+// reference_vertex_transform.h: the oracle's stage 1, kernels/vertex_transform.cl's rules
+// (float32 by definition; bit-exact).
+#pragma once
+
+#include <cstddef>
+#include <vector>
+
+#include "clraster_types.h"
+
+namespace clr {
+
+struct ReferenceVertices {
+    std::vector<float> clip;    // 4 per transformed vertex
+    std::vector<float> world;   // 3 per transformed vertex
+    std::vector<float> normal;  // 3 per transformed vertex (not normalised)
+};
+
+// positions, normals: 3 floats per source vertex; draws as uploaded; view_proj column-major.
+ReferenceVertices reference_vertex_transform(const std::vector<float>& positions,
+                                             const std::vector<float>& normals,
+                                             const std::vector<DrawRecord>& draws, const float view_proj[16]);
+
+}  // namespace clr
