@@ -38,6 +38,14 @@ float depth_at(const TriSetup* s, int px, int py) {
     return z > 0.0f ? z : 0.0f;
 }
 
+/* Edge function e of triangle setup s (a TriSetup value, or *pointer in any address space) at the
+ * centre of pixel (px, py), in 1/65536 pixel^2: >= 0 inside, the top-left rule folded into
+ * edge_c by setup_triangles. Exact in 64-bit integers. It steps by 256 edge_a per pixel in x and
+ * 256 edge_b per row, which is how the vector rows of rasterize_tiles advance it. A macro, not a
+ * function: OpenCL C 1.2 has no generic address space for a TriSetup in __global and private. */
+#define EDGE_FUNCTION(s, e, px, py) \
+    ((s).edge_c[e] + 256L * ((long)(s).edge_a[e] * (px) + (long)(s).edge_b[e] * (py)))
+
 /* The pixels of row py that triangle s covers: [*lo, *hi], empty when *lo > *hi. Exact: each
  * edge function is linear in px with integer coefficients, so its sign change is found by integer
  * division instead of testing every pixel. */
@@ -45,7 +53,7 @@ void covered_span(const TriSetup* s, int py, int* lo_out, int* hi_out) {
     long lo = s->min_x, hi = s->max_x;
     for (int e = 0; e < 4; ++e) {
         long step = 256L * (long)s->edge_a[e];
-        long e0 = s->edge_c[e] + 256L * ((long)s->edge_a[e] * s->min_x + (long)s->edge_b[e] * py);
+        long e0 = EDGE_FUNCTION(*s, e, s->min_x, py);
         /* E(px) = e0 + step * (px - min_x) >= 0 */
         if (step > 0) {
             if (e0 < 0) lo = max(lo, (long)s->min_x + (-e0 + step - 1) / step);

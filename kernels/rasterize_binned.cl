@@ -24,12 +24,12 @@
  * it is linear, so at the corner its gradient points to. */
 long edge_max_over(__global const TriSetup* s, int e, int x0, int x1, int y0, int y1) {
     int x = s->edge_a[e] > 0 ? x1 : x0, y = s->edge_b[e] > 0 ? y1 : y0;
-    return s->edge_c[e] + 256L * ((long)s->edge_a[e] * x + (long)s->edge_b[e] * y);
+    return EDGE_FUNCTION(*s, e, x, y);
 }
 
 long edge_min_over(__global const TriSetup* s, int e, int x0, int x1, int y0, int y1) {
     int x = s->edge_a[e] > 0 ? x0 : x1, y = s->edge_b[e] > 0 ? y0 : y1;
-    return s->edge_c[e] + 256L * ((long)s->edge_a[e] * x + (long)s->edge_b[e] * y);
+    return EDGE_FUNCTION(*s, e, x, y);
 }
 
 /* Pixels of tile (tx, ty) inside the triangle's bounding box: [*x0, *x1] x [*y0, *y1]. */
@@ -187,8 +187,7 @@ __kernel void rasterize_tiles(SURFACE_PARAMS, __constant BinGrid* grid, __global
         /* Edge functions of the first row, stepped exactly (integers) from row to row. */
         long8 edge[4];
         for (int e = 0; e < 4; ++e)
-            edge[e] = (long8)(s.edge_c[e] + 256L * ((long)s.edge_a[e] * X0 + (long)s.edge_b[e] * (Y0 + row0))) +
-                      convert_long8(lane) * (256L * s.edge_a[e]);
+            edge[e] = (long8)(EDGE_FUNCTION(s, e, X0, Y0 + row0)) + convert_long8(lane) * (256L * s.edge_a[e]);
         /* depth_at's operations, lane-wise, so every pixel gets the atomic path's float. */
         float8 zx = convert_float8(px - s.min_x) * s.z_dx;
         for (int r = row0; r <= row1; ++r) {
@@ -242,7 +241,7 @@ __kernel void rasterize_small_triangles(SURFACE_PARAMS, __global const int4* tri
         for (int px = box.x; px <= box.z; ++px) {
             bool inside = true;
             for (int e = 0; e < 4; ++e)
-                inside &= s.edge_c[e] + 256L * ((long)s.edge_a[e] * px + (long)s.edge_b[e] * py) >= 0;
+                inside &= EDGE_FUNCTION(s, e, px, py) >= 0;
             float z = depth_at(&s, px, py);
             if (inside && z < 1.0f && !(alpha_tested && !alpha_test_passes(&in, t, px, py)))
                 atom_min(visibility + (size_t)py * frame->width + px, ((ulong)as_uint(z) << 32) | t);

@@ -224,7 +224,8 @@ TriSetup setup_triangle(uint t, __global const uint* indices, __global const Dra
     if (material->alpha_mode == CLR_ALPHA_BLEND && SCENE_LIGHTING(frame)) alpha_flags = CLR_TRI_BLEND;
 #endif
 
-    /* Edge functions, counter-clockwise; guard-band edges lie outside every viewport. */
+    /* Edge functions (evaluated by EDGE_FUNCTION, raster_common.cl), counter-clockwise; guard-band
+     * edges lie outside every viewport. */
     int edges = 0;
     for (int i = 0; i < m; ++i) {
         if (label[i] == CLR_LABEL_GUARD) continue;
