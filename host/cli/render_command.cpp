@@ -56,7 +56,7 @@ const char* kRenderUsage =
     "  --aov PASS[,PASS]     render passes beside the colour: depth, normal, triangle, material,\n"
     "                        coverage, or all (see below)\n"
     "  --frames N            render N timed frames after one warm-up frame (default 1)\n"
-    "  --stats [json]        per-stage times and frame time (median, min); json: one JSON object\n"
+    "  --stats [json]        stage and kernel times, frame time (median, min); json: one JSON object\n"
     "\n"
     "render passes (--aov); empty pixels show no opaque surface:\n"
     "  depth     linear eye depth (+inf where empty) and window z (0 near .. 1 far, 1 where empty)\n"
@@ -159,6 +159,9 @@ int command_render(int argc, char** argv) {
     std::vector<double> frame_ms;
     std::map<std::string, std::vector<double>> stage_ms;
     std::vector<std::string> stage_order;
+    // Per stage, its kernels in order and each kernel's times over the frames.
+    std::map<std::string, std::vector<std::string>> kernel_order;
+    std::map<std::string, std::map<std::string, std::vector<double>>> kernel_ms;
     if (frames > 1 || stats) {
         for (int i = 0; i < frames; ++i) {
             clr::FrameTimes t = renderer.render(view);
@@ -166,6 +169,10 @@ int command_render(int argc, char** argv) {
             for (const clr::StageTime& s : t.stages) {
                 if (!stage_ms.count(s.stage)) stage_order.push_back(s.stage);
                 stage_ms[s.stage].push_back(s.ms);
+                for (const clr::KernelTime& k : s.kernels) {
+                    if (!kernel_ms[s.stage].count(k.kernel)) kernel_order[s.stage].push_back(k.kernel);
+                    kernel_ms[s.stage][k.kernel].push_back(k.ms);
+                }
             }
         }
     }
@@ -186,6 +193,15 @@ int command_render(int argc, char** argv) {
           << ", \"stages\": {";
         for (size_t i = 0; i < stage_order.size(); ++i)
             j << (i ? ", " : "") << "\"" << stage_order[i] << "\": " << median(stage_ms[stage_order[i]]);
+        j << "}, \"stage_kernels\": {";
+        for (size_t i = 0; i < stage_order.size(); ++i) {
+            const std::string& s = stage_order[i];
+            j << (i ? ", " : "") << "\"" << s << "\": {";
+            for (size_t k = 0; k < kernel_order[s].size(); ++k)
+                j << (k ? ", " : "") << "\"" << kernel_order[s][k]
+                  << "\": " << median(kernel_ms[s][kernel_order[s][k]]);
+            j << "}";
+        }
         j << "}, \"triangles\": " << renderer.triangle_count() << ", \"width\": " << w
           << ", \"height\": " << h << ", \"samples\": " << settings.samples
           << ", \"device_bytes\": " << renderer.device_bytes() << ", \"device\": \""
@@ -198,8 +214,11 @@ int command_render(int argc, char** argv) {
         std::printf("compile      %.2f ms%s\n", renderer.compile_ms(),
                     renderer.program_from_cache() ? " (cached)" : "");
         std::printf("upload       %.2f ms\n", renderer.upload_ms());
-        for (const std::string& s : stage_order)
+        for (const std::string& s : stage_order) {
             std::printf("  %-18s %9.3f ms (median)\n", s.c_str(), median(stage_ms[s]));
+            for (const std::string& k : kernel_order[s])
+                std::printf("    %-25s %9.3f ms\n", k.c_str(), median(kernel_ms[s][k]));
+        }
         std::printf("frame        %.3f ms median, %.3f ms min over %zu frames\n", median(frame_ms),
                     *std::min_element(frame_ms.begin(), frame_ms.end()), frame_ms.size());
         std::printf("readback     %.2f ms\n", readback_ms);

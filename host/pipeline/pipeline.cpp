@@ -184,6 +184,7 @@ cl::Event launch_1d(Pipeline& p, cl::Kernel& kernel, size_t items, bool per_item
     cl::Event event;
     p.queue.enqueueNDRangeKernel(kernel, cl::NullRange, cl::NDRange(global), cl::NDRange(local), wait,
                                  &event);
+    note_launch(p, kernel, event);
     return event;
 }
 
@@ -199,6 +200,7 @@ cl::Event launch_pixels(Pipeline& p, cl::Kernel& kernel, size_t w, size_t h) {
     cl::Event event;
     p.queue.enqueueNDRangeKernel(kernel, cl::NullRange, cl::NDRange(global_x, h), cl::NDRange(local_x, 1),
                                  nullptr, &event);
+    note_launch(p, kernel, event);
     return event;
 }
 
@@ -212,6 +214,27 @@ cl_uint set_surface_args(Pipeline& p, cl::Kernel& k, cl_uint i) {
 
 void write_frame_params(Pipeline& p) {
     p.queue.enqueueWriteBuffer(p.frame, CL_FALSE, 0, sizeof(FrameParams), &p.params);
+}
+
+void note_launch(Pipeline& p, const cl::Kernel& kernel, const cl::Event& event) {
+    p.launched_kernels[event()] = kernel.getInfo<CL_KERNEL_FUNCTION_NAME>();
+}
+
+std::string command_name(const Pipeline& p, const cl::Event& event) {
+    auto kernel = p.launched_kernels.find(event());
+    if (kernel != p.launched_kernels.end()) return kernel->second;
+    switch (event.getInfo<CL_EVENT_COMMAND_TYPE>()) {
+        case CL_COMMAND_FILL_BUFFER:
+            return "fill_buffer";
+        case CL_COMMAND_WRITE_BUFFER:
+            return "write_buffer";
+        case CL_COMMAND_READ_BUFFER:
+            return "read_buffer";
+        case CL_COMMAND_COPY_BUFFER:
+            return "copy_buffer";
+        default:
+            return "command";
+    }
 }
 
 double event_ms(const cl::Event& e) {

@@ -74,6 +74,9 @@ struct Pipeline {
         size_t multiple = 1, limit = 1;
     };
     std::map<cl_kernel, GroupLimits> group_limits;
+    // The kernel behind each kernel launch's event, for the per-kernel times of --stats: filled
+    // by note_launch, cleared by each frame (events of other commands are named by their type).
+    std::map<cl_event, std::string> launched_kernels;
     GroupLimits kernel_limits(const cl::Kernel& kernel);
     size_t kernel_group_limit(const cl::Kernel& kernel) { return kernel_limits(kernel).limit; }
 };
@@ -154,6 +157,13 @@ std::vector<float> srgb_decode_table();
 
 // Uploads p.params to the `frame` buffer.
 void write_frame_params(Pipeline& p);
+
+// Records that `event` is a launch of `kernel` (launch_1d and launch_pixels do it), so that
+// command_name can name it.
+void note_launch(Pipeline& p, const cl::Kernel& kernel, const cl::Event& event);
+// The kernel's name for a launch noted by note_launch, else the command's type (fill_buffer for a
+// clear, write_buffer, read_buffer, copy_buffer).
+std::string command_name(const Pipeline& p, const cl::Event& event);
 
 // Milliseconds between an event's start and end (profiling), 0 if unavailable.
 double event_ms(const cl::Event& e);

@@ -23,6 +23,7 @@ cl::Event launch_chunks(Pipeline& p, cl::Kernel& kernel) {
     cl::Event event;
     p.queue.enqueueNDRangeKernel(kernel, cl::NullRange, cl::NDRange(p.bin_grid_params.chunks), cl::NDRange(1),
                                  nullptr, &event);
+    note_launch(p, kernel, event);
     return event;
 }
 
@@ -85,6 +86,7 @@ std::vector<cl::Event> enqueue_binned_coverage(Pipeline& p) {
     events.emplace_back();
     p.queue.enqueueNDRangeKernel(scan, cl::NullRange, cl::NDRange(group), cl::NDRange(group), nullptr,
                                  &events.back());
+    note_launch(p, scan, events.back());
 
     cl::Kernel& scatter = p.scatter_bins;
     set_args(scatter, 0, p.tri_setup, p.tri_bounds, p.frame, p.bin_grid, p.bin_counts, p.tile_offsets,

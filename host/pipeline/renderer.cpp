@@ -417,6 +417,7 @@ FrameTimes Renderer::render(const View& view) {
         // frame runs again (a host check after the frame, never a wait inside it).
         do {
             stages.clear();
+            p.launched_kernels.clear();
             stages.emplace_back("vertex_transform", enqueue_vertex_transform(p));
             stages.emplace_back("setup_triangles", enqueue_setup_triangles(p));
             stages.emplace_back("rasterize", enqueue_coverage(p));
@@ -437,7 +438,21 @@ FrameTimes Renderer::render(const View& view) {
             p.queue.finish();
         } while (!binned_coverage_complete(p));
         times.frame_ms = ms_since(start);
-        for (auto& [name, events] : stages) times.stages.push_back({name, events_span_ms(events)});
+        for (auto& [name, events] : stages) {
+            StageTime stage{name, 0.0, {}};
+            for (const cl::Event& e : events) {
+                const std::string kernel = command_name(p, e);
+                const double ms = event_ms(e);
+                auto same = std::find_if(stage.kernels.begin(), stage.kernels.end(),
+                                         [&](const KernelTime& k) { return k.kernel == kernel; });
+                if (same != stage.kernels.end())
+                    same->ms += ms;
+                else
+                    stage.kernels.push_back({kernel, ms});
+                stage.ms += ms;
+            }
+            times.stages.push_back(std::move(stage));
+        }
     } catch (const cl::Error& e) {
         throw Error("render: " + describe_cl_error(e, p.device));
     }

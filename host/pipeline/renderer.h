@@ -53,9 +53,17 @@ int samples_per_axis(int samples, bool allow_64 = false);
 // name the option.
 std::string samples_problem(int samples, int width, int height, bool allow_64 = false);
 
+// One kernel's part of a stage: its launches in the frame (or the clears and transfers the stage
+// enqueues, named by command type), from OpenCL profiling events.
+struct KernelTime {
+    std::string kernel;
+    double ms = 0.0;
+};
+
 struct StageTime {
     std::string stage;
-    double ms = 0.0;
+    double ms = 0.0;                  // the sum of `kernels`
+    std::vector<KernelTime> kernels;  // in enqueue order, each name once (repeated launches summed)
 };
 
 struct FrameTimes {
