@@ -11,6 +11,7 @@
 #include <catch2/catch.hpp>
 #include <filesystem>
 #include <fstream>
+#include <regex>
 #include <set>
 #include <string>
 #include <vector>
@@ -19,12 +20,13 @@
 #include "scene/camera.h"
 #include "common/error.h"
 #include "scene/gltf_loader.h"
-#include "common/json.h"
+#include "common/json_reader.h"
 
 namespace fs = std::filesystem;
 using test_support::TempDir;
 using Catch::Matchers::Contains;
 using clr::batch::CameraSpec;
+using Json = clr::json::Json;
 
 namespace {
 
@@ -52,6 +54,20 @@ void write_text(const fs::path& p, const std::string& text) {
 
 std::string quoted(const fs::path& p) {
     return "'" + p.string() + "'";
+}
+
+// A problem line without its ":LINE:COL" after the job file's name.
+std::string without_position(const std::string& line) {
+    return std::regex_replace(line, std::regex("\\.json:[0-9]+:[0-9]+: "), ".json: ");
+}
+
+// "LINE:COL" of the first `needle` in a job text, counted here (columns in bytes: the texts are ASCII).
+std::string where_is(const std::string& text, const std::string& needle) {
+    const size_t at = text.find(needle);
+    REQUIRE(at != std::string::npos);
+    const size_t line_start = text.rfind('\n', at);
+    const size_t column = line_start == std::string::npos ? at + 1 : at - line_start;
+    return std::to_string(std::count(text.begin(), text.begin() + long(at), '\n') + 1) + ":" + std::to_string(column);
 }
 
 std::vector<std::string> lines_of(const std::string& text) {
@@ -173,10 +189,10 @@ TEST_CASE("batch: every bad job is refused before rendering, one line per proble
     std::vector<Case> cases = {
         {"malformed.json",
          "{\n  \"renders\": [\n    {\"scene\": \"x\",}\n  ]\n}",
-         {"malformed.json:3:19: trailing comma before '}'"}},
+         {"malformed.json:3:19: syntax error while parsing object key - unexpected '}'"}},
         {"truncated.json",
          "{\"renders\": [",
-         {"truncated.json:1:14: expected a JSON value, found end of input"}},
+         {"truncated.json:1:14: syntax error while parsing value - unexpected end of input"}},
         {"toplevel.json", "[1, 2]", {"toplevel.json: expected a JSON object"}},
         {"norenders.json", "{\"defaults\": {}}", {"norenders.json: missing \"renders\""}},
         {"emptyrenders.json",
@@ -256,13 +272,29 @@ TEST_CASE("batch: every bad job is refused before rendering, one line per proble
         } catch (const clr::batch::JobError& e) {
             problems = e.problems;
         }
-        std::string all;
-        for (const std::string& p : problems) all += p + "\n";
+        std::string all, all_without_positions;
+        for (const std::string& p : problems) {
+            all += p + "\n";
+            all_without_positions += without_position(p) + "\n";
+        }
         INFO("job " << c.name << "\n" << c.text << "\nproblems:\n" << all);
         CHECK(problems.size() ==
               (c.problems ? c.problems : c.must_mention.size()));  // all of them, no others
+        for (const std::string& p : problems) CHECK(std::regex_search(p, std::regex("^[^:]*\\.json:[0-9]+:[0-9]+: ")));
         for (const std::string& p : problems) CHECK(p.rfind((dir / c.name).string(), 0) == 0);
-        for (const std::string& m : c.must_mention) CHECK_THAT(all, Contains(m));
+        for (const std::string& m : c.must_mention) CHECK_THAT(all_without_positions, Contains(without_position(m)));
+        // Problems with a value point at it.
+        if (c.name == "types.json") {
+            const std::string job = (dir / c.name).string();
+            CHECK_THAT(all, Contains(job + ":" + where_is(c.text, "\"big\"") + ": renders[0].width: "));
+            CHECK_THAT(all, Contains(job + ":" + where_is(c.text, "24.5") + ": renders[0].height: "));
+            CHECK_THAT(all, Contains(job + ":" + where_is(c.text, "\"toon\"") + ": renders[0].shading: "));
+        }
+        if (c.name == "unknown.json") {
+            const std::string job = (dir / c.name).string();
+            CHECK_THAT(all, Contains(job + ":" + where_is(c.text, "\"camra\"") + ": renders[0]: unknown key 'camra'"));
+            CHECK_THAT(all, Contains(job + ":" + where_is(c.text, "\"widht\"") + ": defaults: unknown key 'widht'"));
+        }
     }
     // The command prints them one per line and exits 1 before rendering anything.
     for (const char* name : {"malformed.json", "types.json", "unknown.json", "cameras.json"}) {
@@ -340,17 +372,17 @@ TEST_CASE("batch: a failing render is reported and the rest are rendered", "[bat
     CHECK_THAT(r.err, Contains("broken.gltf"));
     CHECK_THAT(r.err, Contains("synthetic scene 'sphere:abc'"));
 
-    clr::json::Value report = clr::json::parse(slurp(dir / "report.json"));
-    CHECK(report.find("failed")->as_number() == 3);
-    const auto& frames = report.find("frames")->items();
+    const Json report = Json::parse(slurp(dir / "report.json"));
+    CHECK(report.at("failed").get<double>() == 3);
+    const auto& frames = report.at("frames");
     REQUIRE(frames.size() == 7);
     const char* expected_status[] = {"ok", "failed", "failed", "failed", "ok", "ok", "ok"};
     for (size_t i = 0; i < frames.size(); ++i) {
-        CHECK(frames[i].find("status")->as_string() == expected_status[i]);
-        CHECK(frames[i].find("index")->as_number() == double(i));
+        CHECK(frames[i].at("status").get<std::string>() == expected_status[i]);
+        CHECK(frames[i].at("index").get<double>() == double(i));
     }
-    CHECK_THAT(frames[1].find("error")->as_string(), Contains("camera 2"));
-    CHECK(frames[0].find("error") == nullptr);
+    CHECK_THAT(frames[1].at("error").get<std::string>(), Contains("camera 2"));
+    CHECK_FALSE(frames[0].contains("error"));
 }
 
 TEST_CASE("batch: a job of 120 frames over three scenes renders unattended with a full report", "[batch]") {
@@ -394,42 +426,42 @@ TEST_CASE("batch: a job of 120 frames over three scenes renders unattended with 
     CHECK(progress_lines == 120);
     CHECK_THAT(r.err, Contains("[120/120] ok"));
 
-    clr::json::Value report = clr::json::parse(slurp(dir / "report.json"));
-    CHECK(report.find("job_frames")->as_number() == 120);
-    CHECK(report.find("rendered")->as_number() == 120);
-    const auto& frames = report.find("frames")->items();
+    const Json report = Json::parse(slurp(dir / "report.json"));
+    CHECK(report.at("job_frames").get<double>() == 120);
+    CHECK(report.at("rendered").get<double>() == 120);
+    const auto& frames = report.at("frames");
     REQUIRE(frames.size() == 120);
     std::set<std::string> outputs;
-    for (const clr::json::Value& f : frames) {
-        INFO(clr::json::serialize(f, 0));
-        CHECK(f.find("status")->as_string() == "ok");
-        const std::string output = f.find("output")->as_string();
+    for (const Json& f : frames) {
+        INFO(f.dump());
+        CHECK(f.at("status").get<std::string>() == "ok");
+        const std::string output = f.at("output").get<std::string>();
         CHECK(fs::exists(output));
         outputs.insert(output);
-        for (const clr::json::Value& file : f.find("files")->items()) CHECK(fs::exists(file.as_string()));
-        CHECK(f.find("scene")->is(clr::json::Type::String));
-        CHECK(f.find("camera")->is(clr::json::Type::String));
-        CHECK(f.find("frame")->is(clr::json::Type::Number));
-        const clr::json::Value* stages = f.find("stages");
+        for (const Json& file : f.at("files")) CHECK(fs::exists(file.get<std::string>()));
+        CHECK(f.at("scene").is_string());
+        CHECK(f.at("camera").is_string());
+        CHECK(f.at("frame").is_number());
+        const Json& stages = f.at("stages");
         for (const char* stage :
              {"vertex_transform", "setup_triangles", "rasterize", "shade_pixels"})
-            CHECK(stages->find(stage) != nullptr);
-        CHECK(f.find("frame_ms")->as_number() > 0.0);
-        CHECK(f.find("total_ms")->as_number() >= f.find("frame_ms")->as_number());
+            CHECK(stages.contains(stage));
+        CHECK(f.at("frame_ms").get<double>() > 0.0);
+        CHECK(f.at("total_ms").get<double>() >= f.at("frame_ms").get<double>());
     }
     CHECK(outputs.size() == 120);
-    CHECK(frames[0].find("camera")->as_string() == "orbit");
+    CHECK(frames[0].at("camera").get<std::string>() == "orbit");
     CHECK(fs::exists(dir / "frames/Duck_orbit_0049.png"));
     CHECK(fs::exists(dir / "frames/BoxVertexColors_orbit_0035.png"));
     CHECK(fs::exists(dir / "frames/wide/4_2.png"));  // missing directories are created
     CHECK(fs::exists(dir / "frames/duck_front.exr"));
     // Each scene file is loaded once; Box twice only because its two renders differ in size.
-    const auto& loads = report.find("scene_loads")->items();
+    const auto& loads = report.at("scene_loads");
     CHECK(loads.size() == 4);
     size_t duck_frames = 0;
-    for (const clr::json::Value& l : loads)
-        if (l.find("scene")->as_string().find("Duck.gltf") != std::string::npos)
-            duck_frames += size_t(l.find("frames")->as_number());
+    for (const Json& l : loads)
+        if (l.at("scene").get<std::string>().find("Duck.gltf") != std::string::npos)
+            duck_frames += size_t(l.at("frames").get<double>());
     CHECK(duck_frames == 51);  // both Duck renders share one load: same settings
 }
 
@@ -452,14 +484,14 @@ TEST_CASE("batch: shards render every frame exactly once, and --resume skips wha
         REQUIRE(r.status == 0);
         CHECK(r.out.empty());  // --quiet
         CHECK(r.err.empty());
-        clr::json::Value report = clr::json::parse(slurp(report_path));
-        CHECK(report.find("shard")->as_string() == std::to_string(i) + "/" + std::to_string(shards));
-        const auto& frames = report.find("frames")->items();
+        const Json report = Json::parse(slurp(report_path));
+        CHECK(report.at("shard").get<std::string>() == std::to_string(i) + "/" + std::to_string(shards));
+        const auto& frames = report.at("frames");
         sizes.push_back(frames.size());
-        for (const clr::json::Value& f : frames) {
-            CHECK(f.find("status")->as_string() == "ok");
-            CHECK(f.find("index")->as_number() == double(all.size()));  // contiguous, in job order
-            all.push_back(f.find("output")->as_string());
+        for (const Json& f : frames) {
+            CHECK(f.at("status").get<std::string>() == "ok");
+            CHECK(f.at("index").get<double>() == double(all.size()));  // contiguous, in job order
+            all.push_back(f.at("output").get<std::string>());
         }
     }
     CHECK(all.size() == 18);
@@ -475,11 +507,11 @@ TEST_CASE("batch: shards render every frame exactly once, and --resume skips wha
     INFO(resumed.err);
     REQUIRE(resumed.status == 0);
     CHECK_THAT(resumed.out, Contains("18 frames: 3 rendered, 15 skipped, 0 failed"));
-    clr::json::Value report = clr::json::parse(slurp(dir / "resume.json"));
-    const auto& frames = report.find("frames")->items();
+    const Json report = Json::parse(slurp(dir / "resume.json"));
+    const auto& frames = report.at("frames");
     REQUIRE(frames.size() == 18);
     for (size_t i = 0; i < frames.size(); ++i)
-        CHECK(frames[i].find("status")->as_string() == (i == 3 || i == 11 || i == 17 ? "ok" : "skipped"));
+        CHECK(frames[i].at("status").get<std::string>() == (i == 3 || i == 11 || i == 17 ? "ok" : "skipped"));
     CHECK(files_under(dir / "out") == 18);
     CHECK(fs::last_write_time(all[0]) == stamp);  // untouched
     CHECK_THAT(resumed.err, Contains("skipped (exists)"));
@@ -488,9 +520,9 @@ TEST_CASE("batch: shards render every frame exactly once, and --resume skips wha
     Run nothing = run_cli("batch " + quoted(dir / "job.json") + " --resume --quiet --report " +
                           quoted(dir / "none.json"));
     CHECK(nothing.status == 0);
-    clr::json::Value none = clr::json::parse(slurp(dir / "none.json"));
-    CHECK(none.find("skipped")->as_number() == 18);
-    CHECK(none.find("scene_loads")->items().empty());
+    const Json none = Json::parse(slurp(dir / "none.json"));
+    CHECK(none.at("skipped").get<double>() == 18);
+    CHECK(none.at("scene_loads").empty());
 }
 
 TEST_CASE("batch: on a terminal the progress is a bar with frames, fps and time left", "[batch]") {

@@ -1,201 +1,169 @@
-// The JSON reader and writer of job files and reports (host/common/json.h): every value type, the exact
-// position of every syntax error, the strictness that keeps typos from passing, round trips.
+// The JSON reader of job files (host/common/json_reader.h, nlohmann-json's SAX interface): the
+// line and column of every value and key, errors at the right place, duplicate keys refused,
+// the strictness that keeps typos from passing, and output that reads back.
 #include <catch2/catch.hpp>
-#include <cmath>
-#include <limits>
 #include <string>
 
-#include "common/json.h"
+#include "common/json_reader.h"
 
-using clr::json::parse;
+using clr::json::Document;
+using clr::json::Json;
+using clr::json::parse_with_positions;
 using clr::json::ParseError;
-using clr::json::serialize;
-using clr::json::Type;
-using clr::json::Value;
 
 namespace {
 
 // The "LINE:COLUMN: problem" message of a text that must not parse.
 std::string parse_error(const std::string& text) {
     try {
-        parse(text);
+        parse_with_positions(text);
     } catch (const ParseError& e) {
         return e.what();
     }
     return "(parsed)";
 }
 
+// The line and column of the first occurrence of `needle` in `text`, counted independently of
+// the reader: lines from 1, columns in UTF-8 characters from 1.
+std::string where_is(const std::string& text, const std::string& needle) {
+    const size_t at = text.find(needle);
+    REQUIRE(at != std::string::npos);
+    int line = 1, column = 1;
+    for (size_t i = 0; i < at; ++i) {
+        if (text[i] == '\n') {
+            ++line;
+            column = 1;
+        } else if ((static_cast<unsigned char>(text[i]) & 0xC0) != 0x80) {
+            ++column;
+        }
+    }
+    return std::to_string(line) + ":" + std::to_string(column);
+}
+
+std::string text_of(clr::json::Position p) {
+    return std::to_string(p.line) + ":" + std::to_string(p.column);
+}
+
 }  // namespace
 
 TEST_CASE("json: every value type, nested, with members in file order", "[json]") {
-    Value v = parse(R"({"b": true, "a": [1, -2.5, 3e2, "x", null, {}], "c": {"d": false}, "e": []})");
-    REQUIRE(v.is(Type::Object));
-    const auto& m = v.members();
-    REQUIRE(m.size() == 4);
-    CHECK(m[0].key == "b");  // file order, not sorted
-    CHECK(m[1].key == "a");
-    CHECK(v.find("b")->as_bool() == true);
-    const auto& a = v.find("a")->items();
+    const Document d = parse_with_positions(
+        R"({"b": true, "a": [1, -2.5, 3e2, "x", null, {}], "c": {"d": false}, "e": []})");
+    const Json& v = d.root;
+    REQUIRE(v.is_object());
+    REQUIRE(v.size() == 4);
+    CHECK(v.begin().key() == "b");  // file order, not sorted
+    CHECK(std::next(v.begin()).key() == "a");
+    CHECK(v.at("b").get<bool>());
+    const Json& a = v.at("a");
     REQUIRE(a.size() == 6);
-    CHECK(a[0].as_number() == 1.0);
-    CHECK(a[1].as_number() == -2.5);
-    CHECK(a[2].as_number() == 300.0);
-    CHECK(a[3].as_string() == "x");
-    CHECK(a[4].is(Type::Null));
-    CHECK(a[5].is(Type::Object));
-    CHECK(a[5].members().empty());
-    CHECK(v.find("c")->find("d")->as_bool() == false);
-    CHECK(v.find("e")->items().empty());
-    CHECK(v.find("missing") == nullptr);
-    CHECK(parse("  42  ").as_number() == 42.0);
-    CHECK(parse("\"top\"").as_string() == "top");
+    CHECK(a[0].get<double>() == 1.0);
+    CHECK(a[1].get<double>() == -2.5);
+    CHECK(a[2].get<double>() == 300.0);
+    CHECK(a[3].get<std::string>() == "x");
+    CHECK(a[4].is_null());
+    CHECK(a[5].is_object());
+    CHECK(v.at("c").at("d").get<bool>() == false);
+    CHECK(v.at("e").empty());
+    CHECK(parse_with_positions("  42  ").root.get<double>() == 42.0);
 }
 
 TEST_CASE("json: values and keys remember their line and column", "[json]") {
-    Value v = parse("{\n  \"width\": 32,\n  \"list\": [\n    7, \"\xC3\xA9\xC3\xA9\", 8\n  ]\n}");
-    CHECK(v.position().line == 1);
-    CHECK(v.position().column == 1);
-    const Value* width = v.find("width");
-    CHECK(width->position().line == 2);
-    CHECK(width->position().column == 12);
-    CHECK(v.members()[0].key_position.line == 2);
-    CHECK(v.members()[0].key_position.column == 3);
-    const auto& list = v.find("list")->items();
-    CHECK(list[0].position().line == 4);
-    CHECK(list[0].position().column == 5);
-    // Columns count characters: the two-byte 'é's are one column each (bytes would give 16).
-    CHECK(list[2].position().column == 14);
+    const std::string text =
+        "{\n  \"width\": 32,\n  \"list\": [\n    7, \"\xC3\xA9\xC3\xA9\", 8.5e1\n  ],\n"
+        "  \"n\": {\"a/b\": true, \"t~\": null}, \"s\": \"x\"  , \"z\": -1\n}";
+    const Document d = parse_with_positions(text);
+    CHECK(text_of(d.value_position("")) == "1:1");
+    CHECK(text_of(d.key_position("/width")) == where_is(text, "\"width\""));
+    CHECK(text_of(d.value_position("/width")) == where_is(text, "32"));
+    CHECK(text_of(d.value_position("/list")) == where_is(text, "["));
+    CHECK(text_of(d.value_position("/list/0")) == where_is(text, "7"));
+    CHECK(text_of(d.value_position("/list/1")) == where_is(text, "\"\xC3\xA9"));
+    // After a two-character string of four bytes, columns still count characters.
+    CHECK(text_of(d.value_position("/list/2")) == where_is(text, "8.5e1"));
+    CHECK(d.value_position("/list/2").column == 14);
+    CHECK(text_of(d.value_position("/n")) == where_is(text, "{\"a/b\""));
+    CHECK(text_of(d.key_position("/n/a~1b")) == where_is(text, "\"a/b\""));
+    CHECK(text_of(d.value_position("/n/a~1b")) == where_is(text, "true"));
+    CHECK(text_of(d.value_position("/n/t~0")) == where_is(text, "null"));
+    CHECK(text_of(d.value_position("/s")) == where_is(text, "\"x\""));
+    CHECK(text_of(d.value_position("/z")) == where_is(text, "-1"));
+    CHECK(d.value_position("/missing").line == 0);
+    CHECK(clr::json::child_pointer("/a", "b/c~") == "/a/b~1c~0");
+    CHECK(clr::json::child_pointer("", 3) == "/3");
 }
 
-TEST_CASE("json: strings decode every escape and check UTF-8", "[json]") {
-    CHECK(parse(R"("a\"b\\c\/d\b\f\n\r\t")").as_string() == "a\"b\\c/d\b\f\n\r\t");
-    CHECK(parse(R"("\u0041\u00e9\u20AC")").as_string() == "A\xC3\xA9\xE2\x82\xAC");
-    CHECK(parse(R"("\ud83d\ude00")").as_string() == "\xF0\x9F\x98\x80");  // surrogate pair -> U+1F600
-    CHECK(parse("\"\xE2\x82\xAC raw\"").as_string() == "\xE2\x82\xAC raw");
-    CHECK(parse(R"("")").as_string().empty());
-
-    CHECK(parse_error(R"("\ude00")") == "1:2: \\u escape is a lone low surrogate");
-    CHECK(parse_error(R"("\ud83d x")") == "1:2: \\u escape is a high surrogate without its pair");
-    CHECK(parse_error(R"("\ud83d\u0041")") == "1:2: \\u escape is a high surrogate without its pair");
-    CHECK(parse_error(R"("\u12G4")") == "1:6: expected a hexadecimal digit in \\u escape, found 'G'");
-    CHECK(parse_error(R"("\q")") == "1:2: invalid escape '\\q' in string");
-    CHECK(parse_error("\"tab\there\"") == "1:5: unescaped control character 0x09 in string");
-    CHECK(parse_error("\"open") == "1:1: unterminated string");
-    CHECK(parse_error("\"line\nbreak\"") == "1:1: unterminated string (line break inside it)");
-    CHECK(parse_error("\"\xC3\"") == "1:2: invalid UTF-8 in string");          // truncated sequence
-    CHECK(parse_error("\"\xC0\xAF\"") == "1:2: invalid UTF-8 in string");      // overlong '/'
-    CHECK(parse_error("\"\xED\xA0\x80\"") == "1:2: invalid UTF-8 in string");  // encoded surrogate
-    CHECK(parse_error("\"\xFF\"") == "1:2: invalid UTF-8 in string");
+TEST_CASE("json: duplicate keys are refused where the second one stands", "[json]") {
+    const std::string text = "{\"a\": 1,\n \"b\": {\"a\": 2, \"c\": 3},\n  \"a\": 2}";
+    CHECK(parse_error(text) == where_is(text, "\"a\": 2}") + ": duplicate key 'a' (first at 1:2)");
+    // The same name in different objects is fine.
+    CHECK_NOTHROW(parse_with_positions("{\"a\": {\"a\": 1}, \"b\": [{\"a\": 1}, {\"a\": 2}]}"));
 }
 
-TEST_CASE("json: numbers follow the JSON grammar exactly", "[json]") {
-    CHECK(parse("0").as_number() == 0.0);
-    CHECK(parse("-0.125").as_number() == -0.125);
-    CHECK(parse("1E+3").as_number() == 1000.0);
-    CHECK(parse("2e-2").as_number() == 0.02);
-    CHECK(parse("123456789012345").as_number() == 123456789012345.0);
-    CHECK(parse("1e-400").as_number() == 0.0);  // underflow is a tiny number, not an error
-
-    CHECK(parse_error("01") == "1:1: numbers must not have leading zeros");
-    CHECK(parse_error("1.") == "1:3: expected a digit after the decimal point, found end of input");
-    CHECK(parse_error("1.e5") == "1:3: expected a digit after the decimal point, found 'e'");
-    CHECK(parse_error(".5") == "1:1: expected a JSON value, found '.'");
-    CHECK(parse_error("+1") == "1:1: expected a JSON value, found '+'");
-    CHECK(parse_error("-") == "1:2: expected a digit, found end of input");
-    CHECK(parse_error("1e") == "1:3: expected a digit in the exponent, found end of input");
-    CHECK(parse_error("1e999") == "1:1: number '1e999' is out of range");
-    CHECK(parse_error("NaN") == "1:1: expected a JSON value, found 'N'");
-    CHECK(parse_error("[Infinity]") == "1:2: expected a JSON value, found 'I'");
-}
-
-TEST_CASE("json: syntax errors name the line, column and what was found", "[json]") {
-    CHECK(parse_error("") == "1:1: expected a JSON value, found end of input");
-    CHECK(parse_error("   \n  ") == "2:3: expected a JSON value, found end of input");
-    CHECK(parse_error("{\n  \"a\": 1,\n  \"b\": }") == "3:8: expected a JSON value, found '}'");
-    CHECK(parse_error("{\"a\": 1,}") == "1:9: trailing comma before '}'");
-    CHECK(parse_error("[1, 2,]") == "1:7: trailing comma before ']'");
-    CHECK(parse_error("{\"a\" 1}") == "1:6: expected ':' after the member name, found '1'");
-    CHECK(parse_error("{\"a\": 1 \"b\": 2}") ==
-          "1:9: expected ',' or '}' after an object member, found '\"'");
-    CHECK(parse_error("[1 2]") == "1:4: expected ',' or ']' after an array element, found '2'");
-    CHECK(parse_error("{a: 1}") == "1:2: expected a member name in double quotes, found 'a'");
-    CHECK(parse_error("{\"a\": 1,\n \"a\": 2}") == "2:2: duplicate key 'a' (first at 1:2)");
-    CHECK(parse_error("{} {}") == "1:4: unexpected '{' after the JSON value");
-    CHECK(parse_error("[1] // comment") == "1:5: unexpected '/' after the JSON value");
-    CHECK(parse_error("tru") == "1:1: invalid literal (expected 'true')");
-    CHECK(parse_error("nul") == "1:1: invalid literal (expected 'null')");
-    CHECK(parse_error("falsey") == "1:1: invalid literal (expected 'false')");
-    CHECK(parse_error("[1,\n\n    \x01]") == "3:5: expected a JSON value, found control character 0x01");
-    CHECK(parse_error("[\n") == "2:1: expected a JSON value, found end of input");
-    CHECK(parse_error("{\"a\": [1, 2}") == "1:12: expected ',' or ']' after an array element, found '}'");
-    // The message also carries the position as numbers.
+TEST_CASE("json: syntax errors name the line and column where the text goes wrong", "[json]") {
+    const std::string trailing = "{\n  \"renders\": [\n    {\"scene\": \"x\",}\n  ]\n}";
+    const std::string error = parse_error(trailing);
+    CHECK(error.rfind(where_is(trailing, "}\n  ]") + ": ", 0) == 0);
+    CHECK_THAT(error, Catch::Contains("'}'"));
+    CHECK(parse_error("{\"renders\": [").rfind("1:14: ", 0) == 0);
+    CHECK_THAT(parse_error("{\"renders\": ["), Catch::Contains("end of input"));
+    CHECK(parse_error("").rfind("1:1: ", 0) == 0);
+    CHECK(parse_error("   \n  ").rfind("2:3: ", 0) == 0);
+    CHECK(parse_error("[1, 2,]").rfind("1:7: ", 0) == 0);
+    CHECK(parse_error("{a: 1}").rfind("1:2: ", 0) == 0);
+    CHECK(parse_error("{} {}").rfind("1:4: ", 0) == 0);
+    CHECK(parse_error("[1] // comment").rfind("1:5: ", 0) == 0);
+    CHECK(parse_error("NaN").rfind("1:1: ", 0) == 0);
+    CHECK(parse_error("[1,\n\n    \x01]").rfind("3:5: ", 0) == 0);
+    CHECK(parse_error("[1e999]") == "1:2: number overflow parsing '1e999'");
+    CHECK(parse_error("[\"\xFF\"]").rfind("1:", 0) == 0);  // not UTF-8
+    // The position also as numbers, without the prefix nlohmann puts on its messages.
     try {
-        parse("[1,\n  x]");
+        parse_with_positions("[1,\n  x]");
         FAIL("parsed");
     } catch (const ParseError& e) {
         CHECK(e.where.line == 2);
         CHECK(e.where.column == 3);
-        CHECK(e.problem == "expected a JSON value, found 'x'");
+        CHECK(e.problem.find("json.exception") == std::string::npos);
+        CHECK(std::string(e.what()) == "2:3: " + e.problem);
     }
 }
 
 TEST_CASE("json: a byte order mark is skipped and nesting is bounded", "[json]") {
-    CHECK(parse("\xEF\xBB\xBF{\"a\": 1}").find("a")->as_number() == 1.0);
-    std::string deep_ok(200, '['), deep_bad(300, '[');
+    const Document d = parse_with_positions("\xEF\xBB\xBF{\"a\": 1}");
+    CHECK(d.root.at("a").get<double>() == 1.0);
+    CHECK(text_of(d.value_position("/a")) == "1:8");  // the mark is three bytes of one character
+    std::string deep_ok(200, '['), deep_bad(size_t(clr::json::kMaxDepth) + 44, '[');
     deep_ok += std::string(200, ']');
-    CHECK_NOTHROW(parse(deep_ok));
-    CHECK(parse_error(deep_bad) == "1:257: nesting deeper than 256 levels");
+    CHECK_NOTHROW(parse_with_positions(deep_ok));
+    CHECK(parse_error(deep_bad) == "1:" + std::to_string(clr::json::kMaxDepth + 1) +
+                                       ": nesting deeper than " + std::to_string(clr::json::kMaxDepth) +
+                                       " levels");
 }
 
-TEST_CASE("json: accessors refuse the wrong type", "[json]") {
-    Value v = parse(R"({"n": 1})");
-    CHECK_THROWS_WITH(v.find("n")->as_string(), "expected a string, found a number");
-    CHECK_THROWS_WITH(v.items(), "expected an array, found an object");
-    CHECK_THROWS_WITH(Value().as_bool(), "expected a boolean, found null");
-    CHECK(Value().find("x") == nullptr);
-}
-
-TEST_CASE("json: serialize writes what parse reads back", "[json]") {
-    Value v = Value::object();
-    v.set("name", Value::string("quote \" backslash \\ newline \n tab \t bell \x07 \xC3\xA9"));
-    v.set("int", Value::number(120));
-    v.set("negative", Value::number(-3));
-    v.set("fraction", Value::number(0.1));
-    v.set("tiny", Value::number(1e-300));
-    v.set("big", Value::number(123456789012.0));
-    v.set("third", Value::number(1.0 / 3.0));
-    v.set("flags", Value::array());
-    v.set("empty", Value::object());
-    Value& list = v.set("list", Value::array());
-    list.push_back(Value::boolean(true));
-    list.push_back(Value());
-    list.push_back(Value::number(2.5));
-
-    for (int indent : {0, 2, 4}) {
-        std::string text = serialize(v, indent);
-        Value back = parse(text);
-        CHECK(serialize(back, 0) == serialize(v, 0));
-        CHECK(back.find("fraction")->as_number() == 0.1);
-        CHECK(back.find("tiny")->as_number() == 1e-300);
-        CHECK(back.find("third")->as_number() == 1.0 / 3.0);
-        CHECK(back.find("name")->as_string() == v.find("name")->as_string());
+TEST_CASE("json: output escapes control characters and keeps UTF-8, and reads back", "[json]") {
+    Json v = Json::object();
+    const std::string name = "quote \" backslash \\ newline \n tab \t bell \x07 \xC3\xA9 \xE2\x82\xAC";
+    v["name"] = name;
+    v["int"] = 120;
+    v["fraction"] = 0.1;
+    v["third"] = 1.0 / 3.0;
+    v["list"] = Json::array({true, nullptr, 2.5});
+    for (int indent : {-1, 2}) {
+        const std::string text = clr::json::dump(v, indent);
+        const Json back = parse_with_positions(text).root;
+        CHECK(back == v);
+        CHECK(back.at("name").get<std::string>() == name);
+        CHECK(back.at("third").get<double>() == 1.0 / 3.0);
+        CHECK(text.find("\\u0007") != std::string::npos);
+        CHECK(text.find("\\t") != std::string::npos);
+        CHECK(text.find("\xC3\xA9") != std::string::npos);  // not \u00e9
     }
-    std::string compact = serialize(v, 0);
-    CHECK(compact.find('\n') == std::string::npos);
-    CHECK(compact.find("\"int\": 120,") != std::string::npos);  // integers without a fraction
-    CHECK(compact.find("\"fraction\": 0.1,") != std::string::npos);
-    CHECK(compact.find("\\u0007") != std::string::npos);
-    CHECK(compact.find("\"flags\": [],") != std::string::npos);
-    CHECK(serialize(v, 2).find("\n  \"int\": 120,\n") != std::string::npos);
-
-    // set() replaces an existing member in place.
-    v.set("int", Value::number(7));
-    CHECK(v.members()[1].key == "int");
-    CHECK(v.find("int")->as_number() == 7.0);
-
-    // JSON has no infinities: they are written as null rather than as invalid text.
-    Value inf = Value::array();
-    inf.push_back(Value::number(std::numeric_limits<double>::infinity()));
-    inf.push_back(Value::number(std::nan("")));
-    CHECK(serialize(inf, 0) == "[null, null]");
+    CHECK(clr::json::dump(v, -1).find('\n') == std::string::npos);
+    CHECK(clr::json::dump(v, 2).find("\n  \"int\": 120,\n") != std::string::npos);
+    // Bytes that are not UTF-8 (a Latin-1 file name) do not stop the output.
+    Json latin1 = Json::object();
+    latin1["path"] = std::string("caf\xE9.gltf");
+    const Json back = parse_with_positions(clr::json::dump(latin1)).root;
+    CHECK(back.at("path").get<std::string>() == "caf\xEF\xBF\xBD.gltf");
 }

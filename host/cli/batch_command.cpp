@@ -14,7 +14,7 @@
 #include "cli/cli_common.h"
 #include "common/atomic_file.h"
 #include "common/error.h"
-#include "common/json.h"
+#include "common/json_reader.h"
 
 namespace cli {
 
@@ -244,7 +244,7 @@ int command_batch(int argc, char** argv) {
     progress.finish();
 
     if (!report_path.empty())
-        write_report(report_path, clr::json::serialize(batch::make_report(job, summary)) + "\n");
+        write_report(report_path, clr::json::dump(batch::make_report(job, summary)) + "\n");
     if (!quiet) {
         const double seconds = summary.total_ms / 1000.0;
         const std::string shard = options.shard.count > 1 ? " shard " + std::to_string(options.shard.index) +

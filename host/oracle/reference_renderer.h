@@ -24,7 +24,7 @@
 
 #include "scene/camera.h"
 #include "clraster_types.h"
-#include "pipeline/renderer.h"
+#include "settings/render_settings.h"
 #include "scene/scene.h"
 
 namespace clr {

@@ -12,6 +12,7 @@
 
 #include "common/error.h"
 #include "output/image_output.h"
+#include "pipeline/renderer.h"
 
 namespace clr {
 

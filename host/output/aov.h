@@ -33,10 +33,11 @@
 #include <vector>
 
 #include "scene/camera.h"
-#include "pipeline/renderer.h"
 #include "scene/scene.h"
 
 namespace clr {
+
+class Renderer;  // pipeline/renderer.h: kept out so batch job headers reach no OpenCL header
 
 enum class AovPass { Depth, Normal, Triangle, Material, Coverage };
 

@@ -7,61 +7,13 @@
 #include <utility>
 #include <vector>
 
-#include "scene/camera.h"
+#include "pipeline/frame_times.h"
 #include "pipeline/pipeline.h"
+#include "scene/camera.h"
 #include "scene/scene.h"
+#include "settings/render_settings.h"
 
 namespace clr {
-
-enum class LightMode {
-    Scene,      // the scene's KHR_lights_punctual lights (a headlight when it has none), vertex
-                // colours and emissive
-    Headlight,  // exactly CONVENTIONS.md: one headlight, no vertex colours, no emissive
-};
-
-enum class ShadingMode { Flat, Gouraud, Phong };  // CONVENTIONS.md "Light and shading"
-
-// --filter: the samplers' own filters, or one filter for every texture. The headlight
-// (CONVENTIONS.md) filters trilinearly whatever the samplers say.
-enum class FilterChoice { Sampler, Nearest, Bilinear, Trilinear };
-
-// --coverage: binned on CPUs and atomic elsewhere (auto), or one path whatever the device; all
-// give the same visibility buffer. atomic: 64-bit atomics, or the 32-bit fallback without them.
-enum class CoverageChoice { Auto, Atomic, Atomic32, Binned };
-
-struct RenderSettings {
-    int width = 1024, height = 768;
-    LightMode light = LightMode::Scene;
-    ShadingMode shading = ShadingMode::Phong;
-    bool specular = true;  // false: Lambert only
-    FilterChoice filter = FilterChoice::Sampler;
-    float ambient = 0.1f;                     // La = ambient x base colour (CONVENTIONS.md)
-    glm::vec3 attenuation{0.0f, 0.0f, 1.0f};  // kc, kl, kq of point and spot lights
-    CoverageChoice coverage = CoverageChoice::Auto;  // --coverage
-    bool general_kernels = false;             // one program for every scene, no specialisation
-    // Supersampling: 1, 4 or 16 samples per pixel on an ordered grid (k x k sub-pixel positions
-    // at the centres of the sub-cells, k = 1, 2, 4), shaded at every sample (the pipeline renders
-    // a k width x k height viewport with the same camera) and box-filtered in linear light.
-    int samples = 1;
-};
-
-// k for `samples` = k x k samples per pixel (1, 4, 16; 64 too with allow_64, for the oracle), or
-// 0 for any other count.
-int samples_per_axis(int samples, bool allow_64 = false);
-// What is wrong with rendering `samples` per pixel at width x height ("expected 1, 4 or 16", or
-// the sample grid beyond CLR_MAX_VIEWPORT), or "" when nothing is; for one-line errors that
-// name the option.
-std::string samples_problem(int samples, int width, int height, bool allow_64 = false);
-
-struct StageTime {
-    std::string stage;
-    double ms = 0.0;
-};
-
-struct FrameTimes {
-    double frame_ms = 0.0;          // wall clock, first enqueue to finished colour buffer
-    std::vector<StageTime> stages;  // from OpenCL profiling events
-};
 
 // The coverage path a choice means on a device.
 CoveragePath coverage_path_for(CoverageChoice choice, const DeviceInfo& device);

@@ -5,30 +5,6 @@
 
 namespace clr {
 
-void filter_codes(const RenderSettings& settings, uint32_t* min_filter, uint32_t* mag_filter) {
-    FilterChoice filter = settings.filter;
-    if (filter == FilterChoice::Sampler && settings.light == LightMode::Headlight) filter = FilterChoice::Trilinear;
-    switch (filter) {
-        case FilterChoice::Nearest:
-            *min_filter = *mag_filter = CLR_FILTER_NEAREST;
-            break;
-        case FilterChoice::Bilinear:
-            *min_filter = *mag_filter = CLR_FILTER_LINEAR;
-            break;
-        case FilterChoice::Trilinear:
-            *min_filter = CLR_FILTER_LINEAR_MIPMAP_LINEAR;
-            *mag_filter = CLR_FILTER_LINEAR;
-            break;
-        default:
-            *min_filter = *mag_filter = CLR_FILTER_FROM_SAMPLER;
-    }
-}
-
-static uint32_t shading_code(ShadingMode mode) {
-    return mode == ShadingMode::Flat ? CLR_SHADING_FLAT : mode == ShadingMode::Gouraud ? CLR_SHADING_GOURAUD
-                                                                                       : CLR_SHADING_PHONG;
-}
-
 std::string program_options(const SceneFeatures& f, const RenderSettings& settings) {
     if (settings.general_kernels)
         return "-DCLR_GENERAL -DCLR_TEXTURES -DCLR_USE_VERTEX_COLORS -DCLR_USE_EMISSIVE";
@@ -41,7 +17,8 @@ std::string program_options(const SceneFeatures& f, const RenderSettings& settin
         uint32_t min_filter, mag_filter;
         filter_codes(settings, &min_filter, &mag_filter);
         if (min_filter != CLR_FILTER_FROM_SAMPLER)
-            o += " -DCLR_FILTER_MIN=" + std::to_string(min_filter) + " -DCLR_FILTER_MAG=" + std::to_string(mag_filter);
+            o += " -DCLR_FILTER_MIN=" + std::to_string(min_filter) +
+                 " -DCLR_FILTER_MAG=" + std::to_string(mag_filter);
     }
     if (f.vertex_colors) o += " -DCLR_USE_VERTEX_COLORS";
     if (f.emissive) o += " -DCLR_USE_EMISSIVE";

@@ -4,10 +4,10 @@
 // by their options (opencl_device.cpp).
 #pragma once
 
-#include "pipeline/renderer.h"
-#include "scene/scene.h"
-
 #include <string>
+
+#include "scene/scene.h"
+#include "settings/render_settings.h"
 
 namespace clr {
 
@@ -25,8 +25,5 @@ struct SceneFeatures {
 // The build options: "-DCLR_GENERAL ..." (every feature compiled in, FrameParams decides at run
 // time) when settings.general_kernels, else the specialisation for `features`.
 std::string program_options(const SceneFeatures& features, const RenderSettings& settings);
-
-// CLR_FILTER_* codes for the --filter choice (min, mag); CLR_FILTER_FROM_SAMPLER for Sampler.
-void filter_codes(const RenderSettings& settings, uint32_t* min_filter, uint32_t* mag_filter);
 
 }  // namespace clr

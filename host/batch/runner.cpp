@@ -1,0 +1,217 @@
+// runner.cpp: a job's frames grouped by scene and settings, each group loaded once and rendered.
+#include "batch/runner.h"
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <optional>
+
+#include "batch/output_pattern.h"
+#include "output/aov.h"
+#include "pipeline/opencl_device.h"
+#include "pipeline/renderer.h"
+#include "scene/gltf_loader.h"
+#include "scene/synthetic_scenes.h"
+
+namespace clr::batch {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double ms_since(Clock::time_point start) {
+    return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+// The loaded scene's identity: a synthetic scene depends on the viewport (quads fill it).
+std::string scene_key(const RenderSpec& r) {
+    if (r.synthetic.empty()) return "file:" + r.scene_path;
+    return "synthetic:" + r.synthetic + "@" + std::to_string(r.settings.width) + "x" +
+           std::to_string(r.settings.height);
+}
+
+// Frames sharing a scene and settings: one load and upload.
+struct Group {
+    std::string scene, settings;
+    std::vector<size_t> frames;  // indices into Job::frames
+};
+
+// One result per frame of the shard; with --resume, frames whose files all exist are skipped.
+// Returns the frames left to render.
+std::vector<size_t> start_results(const Job& job, const RunOptions& options, RunSummary& summary) {
+    std::vector<size_t> to_render;
+    for (size_t i = summary.first_frame; i < summary.last_frame; ++i) {
+        FrameResult r;
+        r.job_frame = i;
+        if (options.resume && all_exist(job.frames[i].files))
+            r.status = FrameStatus::Skipped;
+        else
+            to_render.push_back(i);
+        summary.results.push_back(r);
+    }
+    return to_render;
+}
+
+// Groups in order of first appearance, groups of the same scene next to each other, so each
+// scene is read from disk once.
+std::vector<Group> group_frames(const Job& job, const std::vector<size_t>& to_render) {
+    std::vector<Group> groups;
+    for (size_t i : to_render) {
+        const RenderSpec& spec = job.renders[size_t(job.frames[i].render)];
+        const std::string scene = scene_key(spec), settings = settings_key(spec.settings);
+        auto g = std::find_if(groups.begin(), groups.end(),
+                              [&](const Group& x) { return x.scene == scene && x.settings == settings; });
+        if (g == groups.end()) {
+            groups.push_back({scene, settings, {}});
+            g = groups.end() - 1;
+        }
+        g->frames.push_back(i);
+    }
+    std::vector<std::string> scene_order;
+    for (const Group& g : groups)
+        if (std::find(scene_order.begin(), scene_order.end(), g.scene) == scene_order.end())
+            scene_order.push_back(g.scene);
+    std::stable_sort(groups.begin(), groups.end(), [&](const Group& a, const Group& b) {
+        return std::find(scene_order.begin(), scene_order.end(), a.scene) <
+               std::find(scene_order.begin(), scene_order.end(), b.scene);
+    });
+    return groups;
+}
+
+// The scene of the current group: read again only when the group's scene differs.
+struct LoadedScene {
+    std::string key, error;
+    Scene scene;
+};
+
+void read_scene(const Group& group, const RenderSpec& first, LoadedScene& loaded, SceneLoad& load,
+                Observer& observer) {
+    if (group.scene == loaded.key) return;
+    loaded.key = group.scene;
+    loaded.scene = Scene{};
+    loaded.error.clear();
+    const auto start = Clock::now();
+    try {
+        loaded.scene = first.synthetic.empty() ? load_gltf(first.scene_path)
+                                               : make_synthetic_scene(first.synthetic, first.settings.width,
+                                                                      first.settings.height);
+        for (const std::string& w : loaded.scene.warnings) observer.message("warning: " + w);
+    } catch (const std::exception& e) {
+        loaded.error = e.what();
+    }
+    load.load_ms = ms_since(start);
+}
+
+// Uploads the scene with the group's settings; returns why it failed, or "".
+std::string upload_scene(Renderer& renderer, const LoadedScene& loaded, const RenderSpec& first,
+                         const DeviceInfo& device, SceneLoad& load, std::optional<SceneAovTables>& tables) {
+    if (!loaded.error.empty()) return loaded.error;
+    try {
+        renderer.load(loaded.scene, first.settings);
+        load.upload_ms = renderer.upload_ms();
+        load.compile_ms = renderer.compile_ms();
+        load.program_from_cache = renderer.program_from_cache();
+        tables.emplace(loaded.scene);
+    } catch (const cl::Error& e) {
+        return load.scene + ": " + describe_cl_error(e, device);
+    } catch (const std::exception& e) {
+        return e.what();
+    }
+    return "";
+}
+
+void render_frame(const Job& job, size_t job_frame, Renderer& renderer, const Scene& scene,
+                  const SceneAovTables& tables, FrameResult& r) {
+    const FrameTask& task = job.frames[job_frame];
+    const RenderSpec& spec = job.renders[size_t(task.render)];
+    const View view =
+        make_frame_view(scene, spec.camera, task.frame, spec.settings.width, spec.settings.height);
+    r.times = renderer.render(view);
+    const fs::path dir = fs::path(task.output).parent_path();
+    std::error_code ec;
+    if (!dir.empty()) fs::create_directories(dir, ec);
+    if (ec) throw Error(task.output + ": cannot create directory '" + dir.string() + "': " + ec.message());
+    const OutputTimes out = write_frame_outputs(renderer, view, tables, spec.aovs, task.output);
+    r.readback_ms = out.readback_ms;
+    r.write_ms = out.write_ms;
+}
+
+// Every frame of a group, each failure recorded in its own result.
+void render_group(const Job& job, const Group& group, const std::string& group_error, Renderer& renderer,
+                  const Scene& scene, const std::optional<SceneAovTables>& tables, const DeviceInfo& device,
+                  RunSummary& summary, Observer& observer) {
+    for (size_t i : group.frames) {
+        FrameResult& r = summary.results[i - summary.first_frame];
+        const auto start = Clock::now();
+        try {
+            if (!group_error.empty()) throw Error(group_error);
+            render_frame(job, i, renderer, scene, *tables, r);
+            r.status = FrameStatus::Ok;
+            ++summary.rendered;
+        } catch (const cl::Error& e) {
+            r.status = FrameStatus::Failed;
+            r.error = describe_cl_error(e, device);
+        } catch (const std::exception& e) {
+            r.status = FrameStatus::Failed;
+            r.error = e.what();
+        }
+        if (r.status == FrameStatus::Failed) ++summary.failed;
+        r.total_ms = ms_since(start);
+        observer.frame_done(r);
+    }
+}
+
+}  // namespace
+
+const char* status_name(FrameStatus status) {
+    switch (status) {
+        case FrameStatus::Ok:
+            return "ok";
+        case FrameStatus::Skipped:
+            return "skipped";
+        case FrameStatus::Failed:
+            return "failed";
+    }
+    return "?";
+}
+
+RunSummary run_job(const Job& job, const RunOptions& options, Observer& observer) {
+    const auto run_start = Clock::now();
+    RunSummary summary;
+    summary.shard = options.shard;
+    std::tie(summary.first_frame, summary.last_frame) = shard_range(job.frames.size(), options.shard);
+    const DeviceInfo device = select_device(options.device);
+    summary.device = device.label();
+
+    const std::vector<size_t> to_render = start_results(job, options, summary);
+    observer.started(summary.results.size(), to_render.size());
+    for (const FrameResult& r : summary.results)
+        if (r.status == FrameStatus::Skipped) {
+            ++summary.skipped;
+            observer.frame_done(r);
+        }
+
+    const std::vector<Group> groups = group_frames(job, to_render);
+    std::optional<Renderer> renderer;
+    if (!groups.empty()) renderer.emplace(device);
+    LoadedScene loaded;
+    for (const Group& group : groups) {
+        const RenderSpec& first = job.renders[size_t(job.frames[group.frames.front()].render)];
+        SceneLoad load;
+        load.scene = first.scene_name();
+        load.width = first.settings.width;
+        load.height = first.settings.height;
+        load.frames = group.frames.size();
+        read_scene(group, first, loaded, load, observer);
+        std::optional<SceneAovTables> tables;
+        load.error = upload_scene(*renderer, loaded, first, device, load, tables);
+        summary.scene_loads.push_back(load);
+        render_group(job, group, load.error, *renderer, loaded.scene, tables, device, summary, observer);
+    }
+    summary.total_ms = ms_since(run_start);
+    return summary;
+}
+
+}  // namespace clr::batch

@@ -1,0 +1,67 @@
+// runner.h: rendering a batch job's frames on one device.
+#pragma once
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "batch/job.h"
+#include "batch/shard.h"
+#include "pipeline/frame_times.h"
+
+namespace clr::batch {
+
+enum class FrameStatus { Ok, Skipped, Failed };
+const char* status_name(FrameStatus status);  // "ok", "skipped", "failed"
+
+struct FrameResult {
+    size_t job_frame = 0;  // index into Job::frames
+    FrameStatus status = FrameStatus::Ok;
+    std::string error;  // why it failed
+    FrameTimes times;   // device stages and the frame's wall time
+    double readback_ms = 0.0, write_ms = 0.0;
+    double total_ms = 0.0;  // view, render, readback and writing
+};
+
+// One scene load and upload, shared by the frames rendered after it.
+struct SceneLoad {
+    std::string scene;  // path or synthetic spec
+    int width = 0, height = 0;
+    size_t frames = 0;  // frames rendered (or attempted) with it
+    double load_ms = 0.0, upload_ms = 0.0, compile_ms = 0.0;
+    bool program_from_cache = false;
+    std::string error;  // why the scene could not be loaded or uploaded
+};
+
+struct RunOptions {
+    Shard shard;
+    bool resume = false;  // skip frames whose files all exist
+    std::string device;   // as --device
+};
+
+// What the runner reports while it works (the CLI draws its progress from this).
+class Observer {
+  public:
+    virtual ~Observer() = default;
+    virtual void started(size_t frames_in_shard, size_t frames_to_render) = 0;
+    virtual void message(const std::string& line) = 0;  // scene warnings
+    virtual void frame_done(const FrameResult& result) = 0;
+};
+
+struct RunSummary {
+    std::string device;
+    Shard shard;
+    size_t first_frame = 0, last_frame = 0;  // the shard's frames in Job::frames: [first, last)
+    std::vector<FrameResult> results;        // the shard's frames, in job order
+    std::vector<SceneLoad> scene_loads;      // in the order they happened
+    size_t rendered = 0, skipped = 0, failed = 0;
+    double total_ms = 0.0;
+};
+
+// Renders the shard's frames: grouped by scene and settings so each scene is loaded and uploaded
+// once per group and every frame of a group reuses the device buffers; kernels are built once
+// per specialisation. A frame that fails is recorded and the rest go on. Throws clr::Error only
+// for what stops everything (no such device).
+RunSummary run_job(const Job& job, const RunOptions& options, Observer& observer);
+
+}  // namespace clr::batch

@@ -1,0 +1,327 @@
+// render_settings.cpp: the option table, the word tables and the kernel codes of the settings.
+#include "settings/render_settings.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+
+#include "clraster_types.h"
+
+namespace clr {
+
+namespace {
+
+template <typename T>
+std::vector<std::string> words_of(const WordTable<T>& table) {
+    std::vector<std::string> words;
+    for (const auto& entry : table) words.push_back(entry.first);
+    return words;
+}
+
+std::string joined_words(const std::vector<std::string>& words, const char* separator) {
+    std::string out;
+    for (const std::string& w : words) out += (out.empty() ? "" : separator) + w;
+    return out;
+}
+
+template <typename T>
+std::string parse_word(const WordTable<T>& table, const std::string& text, T* out) {
+    for (const auto& [word, value] : table)
+        if (word == text) {
+            *out = value;
+            return "";
+        }
+    return "expected " + allowed_words(words_of(table));
+}
+
+template <typename T>
+std::string word_of(const WordTable<T>& table, T value) {
+    for (const auto& [word, v] : table)
+        if (v == value) return word;
+    return "?";
+}
+
+// The whole text as a number, or false.
+bool read_long(const std::string& text, long* out) {
+    char* end = nullptr;
+    *out = std::strtol(text.c_str(), &end, 10);
+    return !text.empty() && *end == '\0';
+}
+
+bool read_float(const std::string& text, float* out) {
+    char* end = nullptr;
+    *out = std::strtof(text.c_str(), &end);
+    return !text.empty() && *end == '\0' && std::isfinite(*out);
+}
+
+// Nine significant digits read back as the same float.
+std::string float_text(float v) {
+    char buffer[32];
+    std::snprintf(buffer, sizeof buffer, "%.9g", double(v));
+    return buffer;
+}
+
+std::string integer_problem(long lo, long hi) {
+    return "expected an integer from " + std::to_string(lo) + " to " + std::to_string(hi);
+}
+
+std::string parse_size(const std::string& text, int* out) {
+    long v = 0;
+    if (!read_long(text, &v) || v < 1 || v > CLR_MAX_VIEWPORT) return integer_problem(1, CLR_MAX_VIEWPORT);
+    *out = int(v);
+    return "";
+}
+
+SettingOption basic_option(std::string name, SettingOption::Kind kind, std::string value_form,
+                           std::string help, long lo = 0, long hi = 0) {
+    SettingOption o;
+    o.name = std::move(name);
+    o.kind = kind;
+    o.value_form = std::move(value_form);
+    o.help = std::move(help);
+    o.lo = lo;
+    o.hi = hi;
+    return o;
+}
+
+SettingOption word_option(std::string name, std::string help, std::vector<std::string> words,
+                          std::string (*parse)(const std::string&, RenderSettings&),
+                          std::string (*format)(const RenderSettings&)) {
+    SettingOption o =
+        basic_option(std::move(name), SettingOption::Kind::Word, joined_words(words, "|"), std::move(help));
+    o.words = std::move(words);
+    o.parse = parse;
+    o.format = format;
+    return o;
+}
+
+std::vector<SettingOption> make_options() {
+    using Kind = SettingOption::Kind;
+    std::vector<SettingOption> options;
+    SettingOption width = basic_option("width", Kind::Integer, "W", "image width in pixels (default 1024)", 1,
+                                       CLR_MAX_VIEWPORT);
+    width.parse = [](const std::string& t, RenderSettings& s) { return parse_size(t, &s.width); };
+    width.format = [](const RenderSettings& s) { return std::to_string(s.width); };
+    options.push_back(width);
+    SettingOption height = basic_option("height", Kind::Integer, "H", "image height in pixels (default 768)",
+                                        1, CLR_MAX_VIEWPORT);
+    height.parse = [](const std::string& t, RenderSettings& s) { return parse_size(t, &s.height); };
+    height.format = [](const RenderSettings& s) { return std::to_string(s.height); };
+    options.push_back(height);
+    options.push_back(word_option(
+        "light",
+        "scene: the scene's lights (a headlight if none), vertex colours and emissive (default); "
+        "headlight: exactly the reference conventions",
+        words_of(light_words()),
+        [](const std::string& t, RenderSettings& s) { return parse_word(light_words(), t, &s.light); },
+        [](const RenderSettings& s) { return word_of(light_words(), s.light); }));
+    options.push_back(word_option(
+        "shading",
+        "per-fragment lighting (default), per-vertex lighting interpolated, or per-vertex lighting of "
+        "each triangle's first vertex",
+        words_of(shading_words()),
+        [](const std::string& t, RenderSettings& s) { return parse_word(shading_words(), t, &s.shading); },
+        [](const RenderSettings& s) { return word_of(shading_words(), s.shading); }));
+    options.push_back(word_option(
+        "specular", "off: Lambert only (default on)", words_of(specular_words()),
+        [](const std::string& t, RenderSettings& s) { return parse_word(specular_words(), t, &s.specular); },
+        [](const RenderSettings& s) { return word_of(specular_words(), s.specular); }));
+    options.push_back(word_option(
+        "filter",
+        "texture filtering: the glTF samplers' (default; trilinear with --light headlight), or one "
+        "filter for every texture",
+        words_of(filter_words()),
+        [](const std::string& t, RenderSettings& s) { return parse_word(filter_words(), t, &s.filter); },
+        [](const RenderSettings& s) { return word_of(filter_words(), s.filter); }));
+    SettingOption ambient = basic_option("ambient", Kind::Number, "A", "ambient factor (default 0.1)");
+    ambient.parse = [](const std::string& t, RenderSettings& s) -> std::string {
+        float v = 0.0f;
+        if (!read_float(t, &v) || !(v >= 0.0f)) return "expected a number >= 0";
+        s.ambient = v;
+        return "";
+    };
+    ambient.format = [](const RenderSettings& s) { return float_text(s.ambient); };
+    options.push_back(ambient);
+    SettingOption attenuation =
+        basic_option("attenuation", Kind::Triple, "KC,KL,KQ",
+                     "point/spot light attenuation 1/(kc + kl c + kq c^2) (default 0,0,1)");
+    attenuation.parse = [](const std::string& t, RenderSettings& s) -> std::string {
+        std::vector<std::string> parts(1);
+        for (char c : t) {
+            if (c == ',')
+                parts.emplace_back();
+            else
+                parts.back() += c;
+        }
+        glm::vec3 k(0.0f);
+        for (size_t i = 0; i < parts.size(); ++i)
+            if (parts.size() != 3 || !read_float(parts[i], &k[int(i)]) || !(k[int(i)] >= 0.0f))
+                return "expected KC,KL,KQ >= 0";
+        s.attenuation = k;
+        return "";
+    };
+    attenuation.format = [](const RenderSettings& s) {
+        return float_text(s.attenuation.x) + "," + float_text(s.attenuation.y) + "," +
+               float_text(s.attenuation.z);
+    };
+    options.push_back(attenuation);
+    options.push_back(word_option(
+        "coverage",
+        "binned: triangles binned to 8x8 tiles, each tile resolved privately (auto on CPUs); atomic: one "
+        "64-bit atomic min per fragment (auto elsewhere); atomic32: the two-pass 32-bit fallback. Same "
+        "image.",
+        words_of(coverage_words()),
+        [](const std::string& t, RenderSettings& s) { return parse_word(coverage_words(), t, &s.coverage); },
+        [](const RenderSettings& s) { return word_of(coverage_words(), s.coverage); }));
+    options.push_back(word_option(
+        "kernels",
+        "kernels built for what the scene needs (default), or one program with every feature decided "
+        "at run time (same image)",
+        words_of(kernel_words()),
+        [](const std::string& t, RenderSettings& s) {
+            return parse_word(kernel_words(), t, &s.general_kernels);
+        },
+        [](const RenderSettings& s) { return word_of(kernel_words(), s.general_kernels); }));
+    SettingOption samples =
+        basic_option("samples", Kind::Integer, "1|4|16",
+                     "samples per pixel on an ordered 1x1, 2x2 or 4x4 grid, each shaded and box-filtered "
+                     "in linear light (default 1); W and H times 1, 2 or 4 must not exceed 16384; "
+                     "render passes need 1",
+                     1, 64);
+    samples.parse = [](const std::string& t, RenderSettings& s) -> std::string {
+        long v = 0;
+        // 64 is the oracle's; settings_problem refuses it elsewhere.
+        if (!read_long(t, &v) || samples_per_axis(int(std::clamp(v, 0L, 65L)), true) == 0)
+            return samples_problem(0, 1, 1);
+        s.samples = int(v);
+        return "";
+    };
+    samples.format = [](const RenderSettings& s) { return std::to_string(s.samples); };
+    options.push_back(samples);
+    return options;
+}
+
+}  // namespace
+
+const WordTable<LightMode>& light_words() {
+    static const WordTable<LightMode> words = {{"scene", LightMode::Scene},
+                                               {"headlight", LightMode::Headlight}};
+    return words;
+}
+
+const WordTable<ShadingMode>& shading_words() {
+    static const WordTable<ShadingMode> words = {
+        {"phong", ShadingMode::Phong}, {"gouraud", ShadingMode::Gouraud}, {"flat", ShadingMode::Flat}};
+    return words;
+}
+
+const WordTable<FilterChoice>& filter_words() {
+    static const WordTable<FilterChoice> words = {{"sampler", FilterChoice::Sampler},
+                                                  {"nearest", FilterChoice::Nearest},
+                                                  {"bilinear", FilterChoice::Bilinear},
+                                                  {"trilinear", FilterChoice::Trilinear}};
+    return words;
+}
+
+const WordTable<CoverageChoice>& coverage_words() {
+    static const WordTable<CoverageChoice> words = {{"auto", CoverageChoice::Auto},
+                                                    {"binned", CoverageChoice::Binned},
+                                                    {"atomic", CoverageChoice::Atomic},
+                                                    {"atomic32", CoverageChoice::Atomic32}};
+    return words;
+}
+
+const WordTable<bool>& specular_words() {
+    static const WordTable<bool> words = {{"on", true}, {"off", false}};
+    return words;
+}
+
+const WordTable<bool>& kernel_words() {
+    static const WordTable<bool> words = {{"specialized", false}, {"general", true}};
+    return words;
+}
+
+std::string allowed_words(const std::vector<std::string>& words) {
+    std::string out;
+    for (size_t i = 0; i < words.size(); ++i)
+        out += (i == 0 ? "" : i + 1 == words.size() ? " or " : ", ") + ("'" + words[i] + "'");
+    return out;
+}
+
+const std::vector<SettingOption>& setting_options() {
+    static const std::vector<SettingOption> options = [] {
+        std::vector<SettingOption> made = make_options();
+        // One option per listed field, in the listed order (a test checks each sets its own field).
+        std::vector<std::string> listed;
+#define CLR_SETTINGS_NAME(field, name) listed.push_back(name);
+        CLR_RENDER_SETTINGS_FIELDS(CLR_SETTINGS_NAME)
+#undef CLR_SETTINGS_NAME
+        bool same = made.size() == listed.size();
+        for (size_t i = 0; same && i < made.size(); ++i) same = made[i].name == listed[i];
+        if (!same) std::abort();  // a programming error no input can cause
+        return made;
+    }();
+    return options;
+}
+
+const SettingOption* find_setting_option(const std::string& name) {
+    for (const SettingOption& o : setting_options())
+        if (o.name == name) return &o;
+    return nullptr;
+}
+
+bool operator==(const RenderSettings& a, const RenderSettings& b) {
+#define CLR_SETTINGS_EQUAL(field, name) &&a.field == b.field
+    return true CLR_RENDER_SETTINGS_FIELDS(CLR_SETTINGS_EQUAL);
+#undef CLR_SETTINGS_EQUAL
+}
+
+std::string settings_key(const RenderSettings& settings) {
+    std::string key;
+    for (const SettingOption& o : setting_options())
+        key += (key.empty() ? "" : " ") + o.name + "=" + o.format(settings);
+    return key;
+}
+
+std::pair<std::string, std::string> settings_problem(const RenderSettings& settings, bool allow_64_samples) {
+    const std::string problem =
+        samples_problem(settings.samples, settings.width, settings.height, allow_64_samples);
+    if (!problem.empty()) return {"samples", problem};
+    return {"", ""};
+}
+
+uint32_t shading_code(ShadingMode mode) {
+    switch (mode) {
+        case ShadingMode::Flat:
+            return CLR_SHADING_FLAT;
+        case ShadingMode::Gouraud:
+            return CLR_SHADING_GOURAUD;
+        case ShadingMode::Phong:
+            break;
+    }
+    return CLR_SHADING_PHONG;
+}
+
+void filter_codes(const RenderSettings& settings, uint32_t* min_filter, uint32_t* mag_filter) {
+    FilterChoice filter = settings.filter;
+    if (filter == FilterChoice::Sampler && settings.light == LightMode::Headlight)
+        filter = FilterChoice::Trilinear;
+    switch (filter) {
+        case FilterChoice::Nearest:
+            *min_filter = *mag_filter = CLR_FILTER_NEAREST;
+            break;
+        case FilterChoice::Bilinear:
+            *min_filter = *mag_filter = CLR_FILTER_LINEAR;
+            break;
+        case FilterChoice::Trilinear:
+            *min_filter = CLR_FILTER_LINEAR_MIPMAP_LINEAR;
+            *mag_filter = CLR_FILTER_LINEAR;
+            break;
+        case FilterChoice::Sampler:
+            *min_filter = *mag_filter = CLR_FILTER_FROM_SAMPLER;
+            break;
+    }
+}
+
+}  // namespace clr
