@@ -9,12 +9,14 @@
 #include <fstream>
 #include <string>
 
+#include "common/json_reader.h"
 #include "test_support.h"
 
 namespace fs = std::filesystem;
 
 namespace {
 
+using Json = clr::json::Json;
 using Run = test_support::CliRun;
 using test_support::run_cli;
 using test_support::run_cli_with_env;
@@ -92,10 +94,55 @@ TEST_CASE("render writes the image, and --stats json reports the frame", "[cli]"
                     "' --width 64 --height 48 --frames 2 --stats json");
     REQUIRE(r.status == 0);
     CHECK(fs::exists(out));
+    const Json stats = Json::parse(r.out);
     for (const char* field :
-         {"\"frame_ms_median\"", "\"frame_ms_min\"", "\"compile_ms\"", "\"upload_ms\"", "\"readback_ms\"",
-          "\"stages\"", "\"triangles\": 12", "\"width\": 64", "\"height\": 48", "\"device\""})
-        CHECK(r.out.find(field) != std::string::npos);
+         {"frame_ms_median", "frame_ms_min", "compile_ms", "upload_ms", "readback_ms", "stages"})
+        CHECK(stats.contains(field));
+    CHECK(stats.at("triangles").get<int>() == 12);
+    CHECK(stats.at("width").get<int>() == 64);
+    CHECK(stats.at("height").get<int>() == 48);
+    CHECK(stats.at("device").is_string());
+    CHECK(stats.at("scene").get<std::string>() == kBox);
+}
+
+TEST_CASE("JSON output keeps scene paths with quotes, tabs, newlines and non-ASCII characters",
+          "[cli][json]") {
+    // A copy of Box in a directory whose name needs escaping in JSON.
+    const fs::path dir = scratch_dir() / "quote\" tab\t newline\n \xC3\xA9t\xC3\xA9 \xE2\x82\xAC";
+    fs::create_directories(dir);
+    const fs::path scene_file = dir / "B\"o\tx\xC3\xA9.gltf";
+    fs::copy_file(kBox, scene_file, fs::copy_options::overwrite_existing);
+    fs::copy_file(fs::path(kBox).parent_path() / "Box0.bin", dir / "Box0.bin",
+                  fs::copy_options::overwrite_existing);
+    const std::string scene = scene_file.string();
+    const fs::path out = scratch_dir() / "odd.png";
+
+    Run render =
+        run_cli("render '" + scene + "' -o '" + out.string() + "' --width 16 --height 12 --stats json");
+    INFO(render.err);
+    REQUIRE(render.status == 0);
+    CHECK(Json::parse(render.out).at("scene").get<std::string>() == scene);
+
+    Run check = run_cli("check-devices '" + scene + "' --width 16 --height 12 --frames 1 --json");
+    INFO(check.out << check.err);
+    const Json runs = Json::parse(check.out).at("runs");
+    REQUIRE_FALSE(runs.empty());
+    for (const Json& run : runs) CHECK(run.at("scene").get<std::string>() == scene_file.filename().string());
+
+    Json job = Json::object();
+    job["renders"] =
+        Json::array({Json{{"scene", scene}, {"width", 16}, {"height", 12}, {"output", "odd_{frame}.png"}}});
+    const fs::path job_path = dir / "job.json";
+    std::ofstream(job_path) << clr::json::dump(job);
+    Run batch = run_cli("batch '" + job_path.string() + "' --quiet --report '" +
+                        (dir / "report.json").string() + "'");
+    INFO(batch.err);
+    REQUIRE(batch.status == 0);
+    std::ifstream in(dir / "report.json");
+    const Json report = Json::parse(in);
+    CHECK(report.at("job").get<std::string>() == job_path.string());
+    CHECK(report.at("frames").at(0).at("scene").get<std::string>() == scene);
+    CHECK(report.at("frames").at(0).at("output").get<std::string>() == (dir / "odd_0.png").string());
 }
 
 TEST_CASE("the version, help, devices and info commands print what they promise", "[cli]") {

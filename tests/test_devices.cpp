@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "common/error.h"
+#include "common/json_reader.h"
 #include "pipeline/opencl_device.h"
 #include "pipeline/pipeline.h"
 #include "pipeline/renderer.h"
@@ -282,12 +283,18 @@ TEST_CASE("check-devices prints the comparison table and exits 0 when the device
                                 "--devices pthread,basic --json");
     INFO("stdout: " << json.out << "\nstderr: " << json.err);
     REQUIRE(json.status == 0);
-    CHECK(occurrences(json.out, "\"status\": \"ok\"") == 2);
-    CHECK(occurrences(json.out, "\"visibility_identical\": true") == 2);
-    CHECK(occurrences(json.out, "\"reference\": true") == 1);
-    CHECK_THAT(json.out, Contains("\"pass\": true"));
-    CHECK_THAT(json.out, Contains("\"tolerance\": 1"));
-    CHECK_THAT(json.out, Contains("\"max_abs_error\": 0") || Contains("\"max_abs_error\": 1"));
+    const clr::json::Json result = clr::json::Json::parse(json.out);
+    CHECK(result.at("pass").get<bool>());
+    CHECK(result.at("tolerance").get<int>() == 1);
+    REQUIRE(result.at("runs").size() == 2);
+    int references = 0;
+    for (const auto& run : result.at("runs")) {
+        CHECK(run.at("status").get<std::string>() == "ok");
+        CHECK(run.at("visibility_identical").get<bool>());
+        CHECK(run.at("max_abs_error").get<int>() <= 1);
+        references += run.at("reference").get<bool>();
+    }
+    CHECK(references == 1);
 
     const std::string box = std::string(CLRASTER_SOURCE_DIR) + "/scenes/Box";
     Run table = run_cli_with_env(

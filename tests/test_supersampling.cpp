@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "batch/batch_job.h"
+#include "common/json_reader.h"
 #include "scene/gltf_loader.h"
 #include "test_support.h"
 
@@ -357,7 +358,10 @@ TEST_CASE(
                        "' --width 40 --height 30 --samples 16 --frames 2 --stats json");
     REQUIRE(r.status == 0);
     CHECK(r.out.find("\"resolve_samples\"") != std::string::npos);
-    CHECK(r.out.find("\"width\": 40, \"height\": 30, \"samples\": 16") != std::string::npos);
+    const clr::json::Json stats = clr::json::Json::parse(r.out);
+    CHECK(stats.at("width").get<int>() == 40);
+    CHECK(stats.at("height").get<int>() == 30);
+    CHECK(stats.at("samples").get<int>() == 16);
     Image image = read_image(png.string());
     CHECK(image.width == 40);
     CHECK(image.height == 30);

@@ -9,10 +9,7 @@ namespace clr::batch {
 namespace {
 
 using json::Json;
-
-double round_ms(double ms) {
-    return std::round(ms * 1000.0) / 1000.0;
-}
+using json::round_ms;
 
 Json scene_load_entry(const SceneLoad& l) {
     Json entry = Json::object();

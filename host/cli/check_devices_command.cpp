@@ -10,12 +10,13 @@
 #include <string>
 #include <vector>
 
-#include "scene/camera.h"
 #include "cli/cli_common.h"
 #include "common/error.h"
-#include "scene/gltf_loader.h"
+#include "common/json_reader.h"
 #include "pipeline/opencl_device.h"
 #include "pipeline/renderer.h"
+#include "scene/camera.h"
+#include "scene/gltf_loader.h"
 #include "scene/synthetic_scenes.h"
 
 namespace cli {
@@ -252,33 +253,38 @@ void print_table(const std::vector<DeviceRun>& runs) {
 
 void print_json(const std::vector<DeviceRun>& runs, int width, int height, int frames, int tolerance,
                 bool pass) {
-    std::ostringstream j;
-    j.precision(3);
-    j << std::fixed;
-    j << "{\"width\": " << width << ", \"height\": " << height << ", \"frames\": " << frames
-      << ", \"tolerance\": " << tolerance << ", \"pass\": " << (pass ? "true" : "false") << ", \"runs\": [";
-    for (size_t i = 0; i < runs.size(); ++i) {
-        const DeviceRun& r = runs[i];
-        j << (i ? ", " : "") << "{\"scene\": \"" << json_escape(r.scene)
-          << "\", \"device_index\": " << r.device.index << ", \"device\": \""
-          << json_escape(r.device.device_name) << "\", \"platform\": \""
-          << json_escape(r.device.platform_name) << "\", \"status\": \"" << (r.failed ? "failed" : "ok")
-          << "\"";
+    using clr::json::Json;
+    Json out = Json::object();
+    out["width"] = width;
+    out["height"] = height;
+    out["frames"] = frames;
+    out["tolerance"] = tolerance;
+    out["pass"] = pass;
+    Json list = Json::array();
+    for (const DeviceRun& r : runs) {
+        Json run = Json::object();
+        run["scene"] = r.scene;
+        run["device_index"] = r.device.index;
+        run["device"] = r.device.device_name;
+        run["platform"] = r.device.platform_name;
+        run["status"] = r.failed ? "failed" : "ok";
         if (r.failed) {
-            j << ", \"error\": \"" << json_escape(r.error) << "\"}";
-            continue;
+            run["error"] = r.error;
+        } else {
+            run["compile_ms"] = clr::json::round_ms(r.compile_ms);
+            run["program_from_cache"] = r.from_cache;
+            run["frame_ms_median"] = clr::json::round_ms(r.frame_ms);
+            run["reference"] = r.reference;
+            run["pixels_differing"] = r.pixels_differing;
+            run["max_abs_error"] = r.max_abs_error;
+            run["visibility_identical"] = r.visibility_identical;
+            run["visibility_pixels_differing"] = r.visibility_pixels_differing;
+            run["pass"] = run_passes(r);
         }
-        j << ", \"compile_ms\": " << r.compile_ms
-          << ", \"program_from_cache\": " << (r.from_cache ? "true" : "false")
-          << ", \"frame_ms_median\": " << r.frame_ms
-          << ", \"reference\": " << (r.reference ? "true" : "false")
-          << ", \"pixels_differing\": " << r.pixels_differing << ", \"max_abs_error\": " << r.max_abs_error
-          << ", \"visibility_identical\": " << (r.visibility_identical ? "true" : "false")
-          << ", \"visibility_pixels_differing\": " << r.visibility_pixels_differing
-          << ", \"pass\": " << (run_passes(r) ? "true" : "false") << "}";
+        list.push_back(run);
     }
-    j << "]}\n";
-    std::cout << j.str();
+    out["runs"] = list;
+    std::cout << clr::json::dump(out, -1) << "\n";
 }
 
 }  // namespace

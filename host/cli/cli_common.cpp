@@ -6,10 +6,10 @@
 #include <cstdlib>
 #include <iostream>
 
-#include "scene/camera.h"
 #include "common/error.h"
-#include "scene/gltf_loader.h"
 #include "output/image_output.h"
+#include "scene/camera.h"
+#include "scene/gltf_loader.h"
 #include "scene/synthetic_scenes.h"
 
 namespace cli {
@@ -66,24 +66,18 @@ std::string output_path(const Args& args, const std::string& command) {
 }
 
 int parse_frame_options(const Args& args, clr::RenderSettings& settings, bool allow_64_samples) {
-    if (args.options.count("--width"))
-        settings.width = parse_int(args.options.at("--width"), "--width", 1, CLR_MAX_VIEWPORT);
-    if (args.options.count("--height"))
-        settings.height = parse_int(args.options.at("--height"), "--height", 1, CLR_MAX_VIEWPORT);
-    if (args.options.count("--samples")) {
-        const std::string& text = args.options.at("--samples");
-        char* end = nullptr;
-        long n = std::strtol(text.c_str(), &end, 10);
-        if (text.empty() || *end != '\0' || n < 1 || n > 64) n = 0;
-        std::string problem = clr::samples_problem(int(n), settings.width, settings.height, allow_64_samples);
-        if (!problem.empty()) throw Error("--samples '" + text + "': " + problem);
-        settings.samples = int(n);
+    // Every render option the command accepted (parse_args refused the others), from the table
+    // batch jobs read too.
+    for (const clr::SettingOption& option : clr::setting_options()) {
+        auto given = args.options.find("--" + option.name);
+        if (given == args.options.end()) continue;
+        std::string problem = option.parse(given->second, settings);
+        if (!problem.empty() && option.name == "samples")
+            problem = clr::samples_problem(0, 1, 1, allow_64_samples);
+        if (!problem.empty()) throw Error("--" + option.name + " '" + given->second + "': " + problem);
     }
-    std::string light = args.options.count("--light") ? args.options.at("--light") : "scene";
-    if (light == "headlight")
-        settings.light = clr::LightMode::Headlight;
-    else if (light != "scene")
-        throw Error("--light '" + light + "': expected scene or headlight");
+    const auto [option, problem] = clr::settings_problem(settings, allow_64_samples);
+    if (!option.empty()) throw Error("--" + option + " '" + args.options.at("--" + option) + "': " + problem);
     std::string camera = args.options.count("--camera") ? args.options.at("--camera") : "auto";
     return camera == "auto" ? clr::kAutoCamera : parse_int(camera, "--camera", 0, 1 << 30);
 }
@@ -107,16 +101,6 @@ double median(std::vector<double> v) {
     std::sort(v.begin(), v.end());
     size_t n = v.size();
     return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
-std::string json_escape(const std::string& s) {
-    std::string out;
-    for (char c : s) {
-        if (c == '"' || c == '\\') out += '\\';
-        if (static_cast<unsigned char>(c) < 0x20) continue;
-        out += c;
-    }
-    return out;
 }
 
 }  // namespace cli

@@ -27,8 +27,8 @@ float parse_float(const std::string& text, const std::string& what);
 // -o/--output, checked to be writable; throws "<command>: no output file (-o OUT)" without one.
 std::string output_path(const Args& args, const std::string& command);
 
-// The options render and reference-render share: --width, --height, --light, --samples (into
-// settings; 64 only with allow_64_samples) and --camera (its return value: an index, or
+// The render options of settings/render_settings.h the command accepted (into settings; 64
+// samples only with allow_64_samples) and --camera (its return value: an index, or
 // clr::kAutoCamera).
 int parse_frame_options(const Args& args, clr::RenderSettings& settings, bool allow_64_samples = false);
 
@@ -37,7 +37,6 @@ clr::Scene load_scene(const Args& args, int width, int height);
 void print_warnings(const clr::Scene& scene);
 
 double median(std::vector<double> v);
-std::string json_escape(const std::string& s);
 
 // The commands; each returns the exit status.
 int command_render(int argc, char** argv);

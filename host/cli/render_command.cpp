@@ -7,13 +7,14 @@
 #include <string>
 #include <vector>
 
-#include "output/aov.h"
-#include "scene/camera.h"
 #include "cli/cli_common.h"
 #include "common/error.h"
+#include "common/json_reader.h"
+#include "output/aov.h"
 #include "output/image_output.h"
 #include "pipeline/opencl_device.h"
 #include "pipeline/renderer.h"
+#include "scene/camera.h"
 
 namespace cli {
 
@@ -73,18 +74,6 @@ const char* kRenderUsage =
     "    triangle.png, material.png  (id + 1) & 0xFFFF, so 0 where empty\n"
     "    coverage.png      the raw count\n";
 
-// The value of an option that takes one of a few words.
-template <typename T>
-T choice(const Args& args, const std::string& option, const std::map<std::string, T>& words, T fallback) {
-    auto given = args.options.find(option);
-    if (given == args.options.end()) return fallback;
-    auto found = words.find(given->second);
-    if (found != words.end()) return found->second;
-    std::string expected;
-    for (const auto& [word, value] : words) expected += (expected.empty() ? "" : ", ") + word;
-    throw Error(option + " '" + given->second + "': expected one of " + expected);
-}
-
 }  // namespace
 
 int command_render(int argc, char** argv) {
@@ -112,35 +101,6 @@ int command_render(int argc, char** argv) {
     const int camera_index = parse_frame_options(args, settings);
     if (!aovs.empty() && settings.samples > 1)
         throw Error("--aov: render passes need --samples 1 (they are per sample, not per pixel)");
-    settings.coverage =
-        choice(args, "--coverage",
-               std::map<std::string, clr::CoverageChoice>{{"auto", clr::CoverageChoice::Auto},
-                                                          {"atomic", clr::CoverageChoice::Atomic},
-                                                          {"atomic32", clr::CoverageChoice::Atomic32},
-                                                          {"binned", clr::CoverageChoice::Binned}},
-               clr::CoverageChoice::Auto);
-    const std::map<std::string, clr::ShadingMode> shading_modes = {
-        {"phong", clr::ShadingMode::Phong}, {"gouraud", clr::ShadingMode::Gouraud}, {"flat", clr::ShadingMode::Flat}};
-    settings.shading = choice(args, "--shading", shading_modes, clr::ShadingMode::Phong);
-    settings.specular = choice(args, "--specular", std::map<std::string, bool>{{"on", true}, {"off", false}}, true);
-    const std::map<std::string, clr::FilterChoice> filters = {{"sampler", clr::FilterChoice::Sampler},
-                                                              {"nearest", clr::FilterChoice::Nearest},
-                                                              {"bilinear", clr::FilterChoice::Bilinear},
-                                                              {"trilinear", clr::FilterChoice::Trilinear}};
-    settings.filter = choice(args, "--filter", filters, clr::FilterChoice::Sampler);
-    settings.general_kernels =
-        choice(args, "--kernels", std::map<std::string, bool>{{"specialized", false}, {"general", true}}, false);
-    if (args.options.count("--ambient"))
-        settings.ambient = parse_float(args.options["--ambient"], "--ambient");
-    if (args.options.count("--attenuation")) {
-        std::stringstream ss(args.options["--attenuation"]);
-        std::string part;
-        std::vector<float> k;
-        while (std::getline(ss, part, ',')) k.push_back(parse_float(part, "--attenuation"));
-        if (k.size() != 3 || k[0] < 0 || k[1] < 0 || k[2] < 0)
-            throw Error("--attenuation '" + args.options["--attenuation"] + "': expected KC,KL,KQ >= 0");
-        settings.attenuation = {k[0], k[1], k[2]};
-    }
     int frames =
         args.options.count("--frames") ? parse_int(args.options["--frames"], "--frames", 1, 100000) : 1;
     bool stats = args.options.count("--stats") > 0;
@@ -175,22 +135,26 @@ int command_render(int argc, char** argv) {
     const double readback_ms =
         clr::write_frame_outputs(renderer, view, clr::SceneAovTables(scene), aovs, output).readback_ms;
     if (stats_json) {
-        std::ostringstream j;
-        j.precision(6);
-        j << std::fixed;
-        double fmin = frame_ms.empty() ? 0.0 : *std::min_element(frame_ms.begin(), frame_ms.end());
-        j << "{\"frame_ms_median\": " << median(frame_ms) << ", \"frame_ms_min\": " << fmin
-          << ", \"frames\": " << frame_ms.size() << ", \"compile_ms\": " << renderer.compile_ms()
-          << ", \"program_from_cache\": " << (renderer.program_from_cache() ? "true" : "false")
-          << ", \"upload_ms\": " << renderer.upload_ms() << ", \"readback_ms\": " << readback_ms
-          << ", \"stages\": {";
-        for (size_t i = 0; i < stage_order.size(); ++i)
-            j << (i ? ", " : "") << "\"" << stage_order[i] << "\": " << median(stage_ms[stage_order[i]]);
-        j << "}, \"triangles\": " << renderer.triangle_count() << ", \"width\": " << w
-          << ", \"height\": " << h << ", \"samples\": " << settings.samples
-          << ", \"device_bytes\": " << renderer.device_bytes() << ", \"device\": \""
-          << json_escape(device.device_name) << "\"}\n";
-        std::cout << j.str();
+        using clr::json::Json;
+        Json j = Json::object();
+        j["frame_ms_median"] = median(frame_ms);
+        j["frame_ms_min"] = frame_ms.empty() ? 0.0 : *std::min_element(frame_ms.begin(), frame_ms.end());
+        j["frames"] = frame_ms.size();
+        j["compile_ms"] = renderer.compile_ms();
+        j["program_from_cache"] = renderer.program_from_cache();
+        j["upload_ms"] = renderer.upload_ms();
+        j["readback_ms"] = readback_ms;
+        Json stages = Json::object();
+        for (const std::string& s : stage_order) stages[s] = median(stage_ms[s]);
+        j["stages"] = stages;
+        j["triangles"] = renderer.triangle_count();
+        j["width"] = w;
+        j["height"] = h;
+        j["samples"] = settings.samples;
+        j["device_bytes"] = renderer.device_bytes();
+        j["device"] = device.device_name;
+        j["scene"] = scene.source;
+        std::cout << clr::json::dump(j, -1) << "\n";
     } else if (stats) {
         std::printf("device       %s\n", device.label().c_str());
         std::printf("scene        %s: %llu triangles, %dx%d\n", scene.source.c_str(),

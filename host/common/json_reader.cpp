@@ -251,4 +251,8 @@ std::string dump(const Json& value, int indent) {
     return value.dump(indent, ' ', false, Json::error_handler_t::replace);
 }
 
+double round_ms(double ms) {
+    return std::round(ms * 1000.0) / 1000.0;
+}
+
 }  // namespace clr::json

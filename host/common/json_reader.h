@@ -52,4 +52,7 @@ const char* describe(const Json& value);
 // characters escaped, `indent` spaces per level (-1: one line).
 std::string dump(const Json& value, int indent = 2);
 
+// Milliseconds rounded to microseconds, as reports write times.
+double round_ms(double ms);
+
 }  // namespace clr::json
