@@ -6,8 +6,6 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include "test_support.h"
-
 #include <catch2/catch.hpp>
 #include <filesystem>
 #include <fstream>
@@ -17,15 +15,16 @@
 #include <vector>
 
 #include "batch/batch_job.h"
-#include "scene/camera.h"
 #include "common/error.h"
-#include "scene/gltf_loader.h"
 #include "common/json_reader.h"
+#include "scene/camera.h"
+#include "scene/gltf_loader.h"
+#include "test_support.h"
 
 namespace fs = std::filesystem;
-using test_support::TempDir;
 using Catch::Matchers::Contains;
 using clr::batch::CameraSpec;
+using test_support::TempDir;
 using Json = clr::json::Json;
 
 namespace {
@@ -67,7 +66,8 @@ std::string where_is(const std::string& text, const std::string& needle) {
     REQUIRE(at != std::string::npos);
     const size_t line_start = text.rfind('\n', at);
     const size_t column = line_start == std::string::npos ? at + 1 : at - line_start;
-    return std::to_string(std::count(text.begin(), text.begin() + long(at), '\n') + 1) + ":" + std::to_string(column);
+    return std::to_string(std::count(text.begin(), text.begin() + long(at), '\n') + 1) + ":" +
+           std::to_string(column);
 }
 
 std::vector<std::string> lines_of(const std::string& text) {
@@ -280,9 +280,11 @@ TEST_CASE("batch: every bad job is refused before rendering, one line per proble
         INFO("job " << c.name << "\n" << c.text << "\nproblems:\n" << all);
         CHECK(problems.size() ==
               (c.problems ? c.problems : c.must_mention.size()));  // all of them, no others
-        for (const std::string& p : problems) CHECK(std::regex_search(p, std::regex("^[^:]*\\.json:[0-9]+:[0-9]+: ")));
+        for (const std::string& p : problems)
+            CHECK(std::regex_search(p, std::regex("^[^:]*\\.json:[0-9]+:[0-9]+: ")));
         for (const std::string& p : problems) CHECK(p.rfind((dir / c.name).string(), 0) == 0);
-        for (const std::string& m : c.must_mention) CHECK_THAT(all_without_positions, Contains(without_position(m)));
+        for (const std::string& m : c.must_mention)
+            CHECK_THAT(all_without_positions, Contains(without_position(m)));
         // Problems with a value point at it.
         if (c.name == "types.json") {
             const std::string job = (dir / c.name).string();
@@ -292,8 +294,10 @@ TEST_CASE("batch: every bad job is refused before rendering, one line per proble
         }
         if (c.name == "unknown.json") {
             const std::string job = (dir / c.name).string();
-            CHECK_THAT(all, Contains(job + ":" + where_is(c.text, "\"camra\"") + ": renders[0]: unknown key 'camra'"));
-            CHECK_THAT(all, Contains(job + ":" + where_is(c.text, "\"widht\"") + ": defaults: unknown key 'widht'"));
+            CHECK_THAT(all, Contains(job + ":" + where_is(c.text, "\"camra\"") +
+                                     ": renders[0]: unknown key 'camra'"));
+            CHECK_THAT(
+                all, Contains(job + ":" + where_is(c.text, "\"widht\"") + ": defaults: unknown key 'widht'"));
         }
     }
     // The command prints them one per line and exits 1 before rendering anything.
@@ -443,8 +447,7 @@ TEST_CASE("batch: a job of 120 frames over three scenes renders unattended with 
         CHECK(f.at("camera").is_string());
         CHECK(f.at("frame").is_number());
         const Json& stages = f.at("stages");
-        for (const char* stage :
-             {"vertex_transform", "setup_triangles", "rasterize", "shade_pixels"})
+        for (const char* stage : {"vertex_transform", "setup_triangles", "rasterize", "shade_pixels"})
             CHECK(stages.contains(stage));
         CHECK(f.at("frame_ms").get<double>() > 0.0);
         CHECK(f.at("total_ms").get<double>() >= f.at("frame_ms").get<double>());
@@ -546,4 +549,61 @@ TEST_CASE("batch: on a terminal the progress is a bar with frames, fps and time 
     CHECK_THAT(drawn, Contains("\r"));  // redrawn in place, not one line per frame
     CHECK(drawn.find("] ok ") == std::string::npos);
     CHECK(files_under(dir / "out") == 12);
+}
+
+TEST_CASE("batch: every render option through a job gives the image the command line gives",
+          "[batch][settings]") {
+    TempDir dir;
+    // One non-default value per option, in the command line's text form and the job's JSON form.
+    struct Given {
+        std::string cli, json;
+    };
+    const std::vector<std::pair<std::string, Given>> values = {
+        {"width", {"40", "40"}},
+        {"height", {"20", "20"}},
+        {"light", {"headlight", "\"headlight\""}},
+        {"shading", {"gouraud", "\"gouraud\""}},
+        {"specular", {"off", "false"}},
+        {"filter", {"nearest", "\"nearest\""}},
+        {"ambient", {"0.37", "0.37"}},
+        {"attenuation", {"1,0.5,0.25", "[1, 0.5, 0.25]"}},
+        {"coverage", {"atomic", "\"atomic\""}},
+        {"kernels", {"general", "\"general\""}},
+        {"samples", {"4", "4"}},
+    };
+    // Every option of the table is exercised.
+    REQUIRE(values.size() == clr::setting_options().size());
+    for (const auto& [name, given] : values) REQUIRE(clr::find_setting_option(name) != nullptr);
+
+    std::string renders;
+    for (size_t i = 0; i < values.size(); ++i)
+        renders += std::string(i ? ",\n" : "") + "    {\"scene\": \"" + kDuck + "\", \"" + values[i].first +
+                   "\": " + values[i].second.json + ", \"output\": \"job_" + values[i].first + ".png\"}";
+    write_text(dir / "options.json", "{\"defaults\": {\"width\": 32, \"height\": 24},\n  \"renders\": [\n" +
+                                         renders + "\n  ]\n}\n");
+    Run batch = run_cli("batch " + quoted(dir / "options.json") + " --quiet");
+    INFO(batch.err);
+    REQUIRE(batch.status == 0);
+    for (const auto& [name, given] : values) {
+        INFO("option " << name);
+        const fs::path cli_out = dir / ("cli_" + name + ".png");
+        const std::string size =
+            (name == "width" ? "" : " --width 32") + std::string(name == "height" ? "" : " --height 24");
+        Run r = run_cli("render " + quoted(fs::path(kDuck)) + " -o " + quoted(cli_out) + size + " --" + name +
+                        " " + given.cli);
+        INFO(r.err);
+        REQUIRE(r.status == 0);
+        const std::string from_job = slurp(dir / ("job_" + name + ".png"));
+        CHECK_FALSE(from_job.empty());
+        CHECK(from_job == slurp(cli_out));
+    }
+    // And a bad value through the job names the allowed words at its line and column.
+    write_text(dir / "bad.json", job_text("    {\"scene\": \"" + kBox + "\", \"coverage\": \"fast\"}"));
+    Run bad = run_cli("batch " + quoted(dir / "bad.json"));
+    CHECK(bad.status == 1);
+    CHECK_THAT(
+        bad.err,
+        Contains((dir / "bad.json").string() + ":" +
+                 where_is(job_text("    {\"scene\": \"" + kBox + "\", \"coverage\": \"fast\"}"), "\"fast\"") +
+                 ": renders[0].coverage: expected 'auto', 'binned', 'atomic' or 'atomic32', found 'fast'"));
 }
