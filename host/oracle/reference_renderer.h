@@ -17,8 +17,8 @@
 #pragma once
 
 #include "clraster_types.h"
-#include "pipeline/renderer.h"
 #include "scene/camera.h"
+#include "settings/render_settings.h"
 #include "scene/scene.h"
 
 // One header per stage, beside its kernels: each states that stage's promise.

@@ -33,11 +33,12 @@
 #include <vector>
 
 #include "output/image_output.h"
-#include "pipeline/renderer.h"
 #include "scene/camera.h"
 #include "scene/scene.h"
 
 namespace clr {
+
+class Renderer;  // pipeline/renderer.h: kept out so batch job headers reach no OpenCL header
 
 enum class AovPass { Depth, Normal, Triangle, Material, Coverage };
 
