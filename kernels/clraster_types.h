@@ -269,4 +269,27 @@ typedef struct {
     clr_u32 flags;
 } TriSetup;
 
+/* The buffers every surface-reading kernel (shading, blending, the alpha test in coverage) takes
+ * first, in this order, defined once: X(qualifiers, element type, name) for each, S() between
+ * two. kernels/surface.cl expands it into the SurfaceInputs struct, the SURFACE_PARAMS parameter
+ * list and the SURFACE_INPUTS initialiser; host/pipeline/pipeline.cpp into set_surface_args, which
+ * passes the Pipeline member of the same name. Adding a buffer is one line here (and the member). */
+#define CLR_SURFACE_BUFFERS(X, S)                    \
+    X(__global const, TriSetup, tri_setup) S()       \
+    X(__global const, DrawRecord, draws) S()         \
+    X(__global const, MaterialRecord, materials) S() \
+    X(__global const, float, clip_pos) S()           \
+    X(__global const, float, world_pos) S()          \
+    X(__global const, float, world_nrm) S()          \
+    X(__global const, float, vtx_light) S()          \
+    X(__global const, float, texcoords) S()          \
+    X(__global const, float, colors) S()             \
+    X(__global const, TextureRecord, textures) S()   \
+    X(__global const, uchar4, texels) S()            \
+    X(__constant const, float, srgb_decode) S()      \
+    X(__global const, LightRecord, lights) S()       \
+    X(__constant, FrameParams, frame)
+#define CLR_LIST_COMMA() ,
+#define CLR_LIST_NOTHING()
+
 #endif

@@ -25,22 +25,11 @@
 #define VERTEX_COLORS(frame) 1
 #endif
 
-/* Every buffer a surface evaluation may read (unused ones are 16-byte placeholders). */
+/* Every buffer a surface evaluation may read (unused ones are 16-byte placeholders), from the one
+ * list in clraster_types.h. */
+#define SURFACE_MEMBER(qualifiers, type, name) qualifiers type* name;
 typedef struct {
-    __global const TriSetup* tri_setup;
-    __global const DrawRecord* draws;
-    __global const MaterialRecord* materials;
-    __global const float* clip_pos;
-    __global const float* world_pos;
-    __global const float* world_nrm;
-    __global const float* vtx_light;
-    __global const float* texcoords;
-    __global const float* colors;
-    __global const TextureRecord* textures;
-    __global const uchar4* texels;
-    __constant const float* srgb_decode;
-    __global const LightRecord* lights;
-    __constant FrameParams* frame;
+    CLR_SURFACE_BUFFERS(SURFACE_MEMBER, CLR_LIST_NOTHING)
 } SurfaceInputs;
 
 /* One triangle at one pixel centre. */
@@ -190,18 +179,12 @@ float3 shade_fragment(const SurfaceInputs* in, const Fragment* f, float4 base) {
     return fmin(fmax(color, 0.0f), 3.0e38f);
 }
 
-/* The buffers every surface-reading kernel takes, in this order (host: set_surface_args). */
-#define SURFACE_PARAMS                                                                                   \
-    __global const TriSetup *tri_setup, __global const DrawRecord *draws,                               \
-        __global const MaterialRecord *materials, __global const float *clip_pos,                       \
-        __global const float *world_pos, __global const float *world_nrm, __global const float *vtx_light, \
-        __global const float *texcoords, __global const float *colors,                                  \
-        __global const TextureRecord *textures, __global const uchar4 *texels,                          \
-        __constant const float *srgb_decode, __global const LightRecord *lights,                        \
-        __constant FrameParams *frame
-#define SURFACE_INPUTS                                                                                \
-    {tri_setup, draws, materials, clip_pos, world_pos, world_nrm, vtx_light, texcoords, colors, textures, \
-     texels, srgb_decode, lights, frame}
+/* The buffers every surface-reading kernel takes first (host: set_surface_args), and the
+ * SurfaceInputs built from them inside the kernel. */
+#define SURFACE_PARAM(qualifiers, type, name) qualifiers type* name
+#define SURFACE_NAME(qualifiers, type, name) name
+#define SURFACE_PARAMS CLR_SURFACE_BUFFERS(SURFACE_PARAM, CLR_LIST_COMMA)
+#define SURFACE_INPUTS {CLR_SURFACE_BUFFERS(SURFACE_NAME, CLR_LIST_COMMA)}
 
 /* Alpha MASK with a texture or vertex colours: does the fragment survive the alpha test? */
 bool alpha_test_passes(const SurfaceInputs* in, uint t, int px, int py) {

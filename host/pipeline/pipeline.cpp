@@ -203,10 +203,11 @@ cl::Event launch_pixels(Pipeline& p, cl::Kernel& kernel, size_t w, size_t h) {
 }
 
 cl_uint set_surface_args(Pipeline& p, cl::Kernel& k, cl_uint i) {
-    for (const cl::Buffer* b :
-         {&p.tri_setup, &p.draws, &p.materials, &p.clip_pos, &p.world_pos, &p.world_nrm, &p.vtx_light,
-          &p.texcoords, &p.colors, &p.textures, &p.texels, &p.srgb_decode, &p.lights, &p.frame})
-        k.setArg(i++, *b);
+    // The kernels' parameter list, expanded from the same table: each buffer is the Pipeline
+    // member named like the parameter, so a missing or renamed one does not compile.
+#define SET_SURFACE_ARG(qualifiers, type, name) k.setArg(i++, p.name);
+    CLR_SURFACE_BUFFERS(SET_SURFACE_ARG, CLR_LIST_NOTHING)
+#undef SET_SURFACE_ARG
     return i;
 }
 

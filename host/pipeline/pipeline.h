@@ -105,8 +105,8 @@ cl_uint set_args(cl::Kernel& kernel, cl_uint first, const Args&... args) {
     return first;
 }
 
-// Sets the SURFACE_PARAMS block (kernels/surface.cl) as arguments first..first+13 of a kernel;
-// returns the index of the next argument.
+// Sets the surface buffers (CLR_SURFACE_BUFFERS in clraster_types.h) as the arguments from
+// `first` on, in their order; returns the index of the next argument.
 cl_uint set_surface_args(Pipeline& p, cl::Kernel& kernel, cl_uint first = 0);
 
 // A buffer of at least `bytes` (OpenCL forbids empty buffers), checked against the device limit.
