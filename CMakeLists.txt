@@ -42,9 +42,11 @@ set(KERNEL_FILES
   kernels/surface.cl
   kernels/vertex_transform.cl
   kernels/setup_triangles.cl
+  kernels/setup_attributes.cl
   kernels/rasterize_atomic.cl
   kernels/rasterize_binned.cl
   kernels/shade_pixels.cl
+  kernels/shade_spans.cl
   kernels/frame_buffer.cl)
 list(TRANSFORM KERNEL_FILES PREPEND ${CMAKE_SOURCE_DIR}/ OUTPUT_VARIABLE KERNEL_PATHS)
 string(REPLACE ";" "|" KERNEL_PATH_LIST "${KERNEL_PATHS}")

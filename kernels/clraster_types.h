@@ -31,6 +31,8 @@
  *                                 diffuse+ambient RGB and specular RGB, front then back face
  *   window_pos  WindowVertex[V]   W project_vertices   R setup_triangles
  *   tri_setup   TriSetup[T]       W setup_triangles    R rasterize_*, shade_pixels
+ *   tri_attrib  TriAttributes[T]  W setup_attributes   R shade_pixels, blend_pixels, rasterize_* (alpha
+ *                                 test)   barycentric planes; not written for culled triangles
  *   tri_bounds  int4[T]           W setup_triangles    R count_bins, scatter_bins   pixel box
  *                                 (min_x, min_y, max_x, max_y) of what the opaque pass draws,
  *                                 empty (1, 1, 0, 0) for culled and blended triangles
@@ -269,6 +271,22 @@ typedef struct {
     clr_u32 flags;
 } TriSetup;
 
+/* The perspective-correct barycentrics of one triangle as planes in pixel coordinates, set up once
+ * per triangle (kernels/setup_attributes.cl). At pixel (px, py), with dx = px - origin_x and
+ * dy = py - origin_y, the unnormalised weights are
+ *     w_i = (bary_origin[i] + bary_dx[i] dx) + bary_dy[i] dy      (i = 0, 1, 2)
+ * and b_i = w_i / (w_0 + w_1 + w_2). [3] of bary_dx and bary_dy is the sum over i, so the screen
+ * derivatives (texture LOD) are d b_i / dx = (bary_dx[i] - b_i bary_dx[3]) / sum(w), and in y.
+ * The origin is the triangle's first pixel (min_x, min_y): offsets stay small, weights exact to a
+ * few roundings wherever the triangle is. */
+typedef struct {
+    clr_f32 bary_dx[4];
+    clr_f32 bary_dy[4];
+    clr_f32 bary_origin[4]; /* [3] unused */
+    clr_i32 origin_x, origin_y;
+    clr_u32 pad0, pad1;
+} TriAttributes;
+
 /* The buffers every surface-reading kernel (shading, blending, the alpha test in coverage) takes
  * first, in this order, defined once: X(qualifiers, element type, name) for each, S() between
  * two. kernels/surface.cl expands it into the SurfaceInputs struct, the SURFACE_PARAMS parameter
@@ -276,6 +294,7 @@ typedef struct {
  * passes the Pipeline member of the same name. Adding a buffer is one line here (and the member). */
 #define CLR_SURFACE_BUFFERS(X, S)                    \
     X(__global const, TriSetup, tri_setup) S()       \
+    X(__global const, TriAttributes, tri_attrib) S() \
     X(__global const, DrawRecord, draws) S()         \
     X(__global const, MaterialRecord, materials) S() \
     X(__global const, float, clip_pos) S()           \

@@ -42,11 +42,8 @@ typedef struct {
     uint flags;
 } Fragment;
 
-/* Perspective-correct barycentrics of a pixel in 2D homogeneous coordinates (Olano & Greer 1997):
- * the weight of vertex i is f_i = (x_ndc, y_ndc, 1) . (r_j x r_k) with r = (x, y, w) in clip space,
- * normalised by their sum. Valid for any w, so clipped triangles need no extra data, and the
- * derivatives are analytic: d(f_i / S) = (df_i - b_i dS) / S. */
-Fragment fragment_at(const SurfaceInputs* in, uint t, int px, int py) {
+/* The triangle's vertices, draw and material, without barycentrics. */
+Fragment fragment_of(const SurfaceInputs* in, uint t) {
     Fragment f;
     __global const TriSetup* s = &in->tri_setup[t];
     f.v = (uint3)(s->vertex[0], s->vertex[1], s->vertex[2]);
@@ -54,6 +51,33 @@ Fragment fragment_at(const SurfaceInputs* in, uint t, int px, int py) {
     f.draw = &in->draws[s->draw];
     f.material = &in->materials[f.draw->material];
     f.src = f.v - (uint3)(f.draw->dst_vertex_offset) + (uint3)(f.draw->src_vertex_offset);
+    return f;
+}
+
+/* Perspective-correct barycentrics at a pixel from the triangle's planes (setup_attributes.cl),
+ * and their derivatives d(w_i / S) = (dw_i - b_i dS) / S. */
+Fragment fragment_at(const SurfaceInputs* in, uint t, int px, int py) {
+    Fragment f = fragment_of(in, t);
+    __global const TriAttributes* a = &in->tri_attrib[t];
+    float4 ox = vload4(0, a->bary_dx), oy = vload4(0, a->bary_dy);
+    float dx = (float)(px - a->origin_x), dy = (float)(py - a->origin_y);
+    float3 w = (vload4(0, a->bary_origin).xyz + ox.xyz * dx) + oy.xyz * dy;
+    float inv_sum = 1.0f / ((w.x + w.y) + w.z);
+    f.b = w * inv_sum;
+#ifdef CLR_TEXTURES
+    /* Only texture filtering needs the derivatives (mip level). */
+    f.db_dx = (ox.xyz - f.b * ox.w) * inv_sum;
+    f.db_dy = (oy.xyz - f.b * oy.w) * inv_sum;
+#endif
+    return f;
+}
+
+/* The same barycentrics straight from clip space (Olano & Greer 1997: the weight of vertex i is
+ * f_i = (x_ndc, y_ndc, 1) . (r_j x r_k) with r = (x, y, w), normalised by their sum), for the alpha
+ * test in coverage, which runs before setup_attributes' planes exist and must decide every pixel
+ * the same way on every coverage path. */
+Fragment fragment_from_clip(const SurfaceInputs* in, uint t, int px, int py) {
+    Fragment f = fragment_of(in, t);
     __constant FrameParams* frame = in->frame;
     float sx = 2.0f / (float)frame->width, sy = 2.0f / (float)frame->height;
     float3 p = (float3)(((float)px + 0.5f) * sx - 1.0f, ((float)py + 0.5f) * sy - 1.0f, 1.0f);
@@ -64,7 +88,6 @@ Fragment fragment_at(const SurfaceInputs* in, uint t, int px, int py) {
     float inv_sum = 1.0f / (w.x + w.y + w.z);
     f.b = w * inv_sum;
 #ifdef CLR_TEXTURES
-    /* Only texture filtering needs the derivatives (mip level). */
     float3 dx = (float3)(k0.x, k1.x, k2.x), dy = (float3)(k0.y, k1.y, k2.y);
     f.db_dx = (dx - f.b * (dx.x + dx.y + dx.z)) * (inv_sum * sx);
     f.db_dy = (dy - f.b * (dy.x + dy.y + dy.z)) * (inv_sum * sy);
@@ -188,6 +211,6 @@ float3 shade_fragment(const SurfaceInputs* in, const Fragment* f, float4 base) {
 
 /* Alpha MASK with a texture or vertex colours: does the fragment survive the alpha test? */
 bool alpha_test_passes(const SurfaceInputs* in, uint t, int px, int py) {
-    Fragment f = fragment_at(in, t, px, py);
+    Fragment f = fragment_from_clip(in, t, px, py);
     return base_color_at(in, &f).w >= f.material->alpha_cutoff;
 }

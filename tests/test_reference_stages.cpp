@@ -494,6 +494,7 @@ TEST_CASE("shading: linear colour matches the oracle's double-precision Blinn-Ph
     float bg = float(clr::reference_background());
     p.params.background[0] = p.params.background[1] = p.params.background[2] = bg;
     clr::write_frame_params(p);
+    clr::enqueue_setup_attributes(p);
     clr::enqueue_shade_pixels(p);
     std::vector<float> color = run.read<float>(p.color, size_t(w) * h * 4);
 

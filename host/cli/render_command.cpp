@@ -53,6 +53,9 @@ const char* kRenderUsage =
     "                        binned: triangles binned to 8x8 tiles, each tile resolved privately\n"
     "                        (auto on CPUs); atomic: one 64-bit atomic min per fragment (auto\n"
     "                        elsewhere); atomic32: the two-pass 32-bit fallback. Same image.\n"
+    "  --shading-width auto|1|8|16\n"
+    "                        pixels per shading work-item: runs of 8 or 16 in SIMD vectors (auto\n"
+    "                        on CPUs), or one (auto elsewhere). Same image.\n"
     "  --aov PASS[,PASS]     render passes beside the colour: depth, normal, triangle, material,\n"
     "                        coverage, or all (see below)\n"
     "  --frames N            render N timed frames after one warm-up frame (default 1)\n"
@@ -91,7 +94,8 @@ int command_render(int argc, char** argv) {
     Args args = parse_args(argc, argv, 2,
                            {"-o", "--output", "--width", "--height", "--camera", "--light", "--device",
                             "--frames", "--synthetic", "--aov", "--coverage", "--shading", "--specular",
-                            "--filter", "--kernels", "--attenuation", "--ambient", "--samples"},
+                            "--filter", "--kernels", "--attenuation", "--ambient", "--samples",
+                            "--shading-width"},
                            {"--stats"});
     if (args.help) {
         std::cout << kRenderUsage;
@@ -119,6 +123,8 @@ int command_render(int argc, char** argv) {
                                                           {"atomic32", clr::CoverageChoice::Atomic32},
                                                           {"binned", clr::CoverageChoice::Binned}},
                clr::CoverageChoice::Auto);
+    settings.shading_width =
+        choice(args, "--shading-width", std::map<std::string, int>{{"auto", 0}, {"1", 1}, {"8", 8}, {"16", 16}}, 0);
     const std::map<std::string, clr::ShadingMode> shading_modes = {
         {"phong", clr::ShadingMode::Phong}, {"gouraud", clr::ShadingMode::Gouraud}, {"flat", clr::ShadingMode::Flat}};
     settings.shading = choice(args, "--shading", shading_modes, clr::ShadingMode::Phong);

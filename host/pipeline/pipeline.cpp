@@ -52,6 +52,7 @@ double build_kernels(Pipeline& p, const std::string& options, bool* from_cache) 
         p.vertex_transform = cl::Kernel(p.program, "vertex_transform");
         p.project_vertices = cl::Kernel(p.program, "project_vertices");
         p.setup_triangles = cl::Kernel(p.program, "setup_triangles");
+        p.setup_attributes = cl::Kernel(p.program, "setup_attributes");
         if (device.int64_atomics) p.rasterize_atomic = cl::Kernel(p.program, "rasterize_atomic");
         p.rasterize_depth32 = cl::Kernel(p.program, "rasterize_depth32");
         p.rasterize_id32 = cl::Kernel(p.program, "rasterize_id32");
@@ -59,6 +60,8 @@ double build_kernels(Pipeline& p, const std::string& options, bool* from_cache) 
         p.count_coverage = cl::Kernel(p.program, "count_coverage");
         p.shade_pixels = cl::Kernel(p.program, "shade_pixels");
         p.shade_pixels_srgb8 = cl::Kernel(p.program, "shade_pixels_srgb8");
+        p.shade_spans = cl::Kernel(p.program, "shade_spans");
+        p.shade_spans_srgb8 = cl::Kernel(p.program, "shade_spans_srgb8");
         p.blend_pixels = cl::Kernel(p.program, "blend_pixels");
         p.sample_texture_points = cl::Kernel(p.program, "sample_texture_points");
         p.encode_srgb8 = cl::Kernel(p.program, "encode_srgb8");
@@ -86,8 +89,8 @@ uint64_t Pipeline::device_bytes() const {
     for (const cl::Buffer* b :
          {&positions, &normals, &texcoords, &colors, &indices, &draws, &materials, &textures, &texels, &frame,
           &lights, &blend_list, &srgb_decode, &srgb8_thresholds, &srgb8_first_code, &clip_pos, &world_pos,
-          &world_nrm, &vtx_light, &window_pos, &tri_setup, &tri_bounds, &visibility, &depth32, &ids32, &coverage,
-          &color, &rgba8, &resolved, &bin_grid, &bin_counts, &tile_totals, &tile_offsets, &bins})
+          &world_nrm, &vtx_light, &window_pos, &tri_setup, &tri_attrib, &tri_bounds, &visibility, &depth32,
+          &ids32, &coverage, &color, &rgba8, &resolved, &bin_grid, &bin_counts, &tile_totals, &tile_offsets, &bins})
         if ((*b)()) total += b->getInfo<CL_MEM_SIZE>();
     return total;
 }
@@ -132,6 +135,8 @@ void allocate_frame_buffers(Pipeline& p, uint32_t vertex_count, uint32_t triangl
     if (triangle_count > p.triangle_capacity) {
         p.tri_setup =
             make_buffer(p, CL_MEM_READ_WRITE, size_t(triangle_count) * sizeof(TriSetup), "triangle setup");
+        p.tri_attrib = make_buffer(p, CL_MEM_READ_WRITE, size_t(triangle_count) * sizeof(TriAttributes),
+                                   "triangle attribute planes");
         p.tri_bounds = make_buffer(p, CL_MEM_READ_WRITE, size_t(triangle_count) * 16, "triangle bounds");
         p.triangle_capacity = triangle_count;
     }
@@ -242,5 +247,6 @@ static_assert(sizeof(TextureRecord) == 96, "TextureRecord layout");
 static_assert(sizeof(LightRecord) == 64, "LightRecord layout");
 static_assert(sizeof(FrameParams) == 160, "FrameParams layout");
 static_assert(sizeof(TriSetup) == 112, "TriSetup layout");
+static_assert(sizeof(TriAttributes) == 64, "TriAttributes layout");
 static_assert(sizeof(BinGrid) == 32, "BinGrid layout");
 static_assert(sizeof(WindowVertex) == 16, "WindowVertex layout");

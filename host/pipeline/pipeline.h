@@ -29,10 +29,10 @@ struct Pipeline {
     // of different specialisations builds (or loads from the disk cache) each one only once.
     std::map<std::string, cl::Program> programs_by_options;
 
-    cl::Kernel vertex_transform, project_vertices, setup_triangles, rasterize_atomic, rasterize_depth32,
-        rasterize_id32, pack_visibility, count_coverage, shade_pixels, shade_pixels_srgb8, blend_pixels,
-        encode_srgb8, sample_texture_points, count_bins, scan_bin_chunks, scan_tiles, scatter_bins,
-        rasterize_tiles, rasterize_small_triangles;
+    cl::Kernel vertex_transform, project_vertices, setup_triangles, setup_attributes, rasterize_atomic,
+        rasterize_depth32, rasterize_id32, pack_visibility, count_coverage, shade_pixels, shade_pixels_srgb8,
+        shade_spans, shade_spans_srgb8, blend_pixels, encode_srgb8, sample_texture_points, count_bins,
+        scan_bin_chunks, scan_tiles, scatter_bins, rasterize_tiles, rasterize_small_triangles;
 
     // Scene data (uploaded once per scene); unused ones are 16-byte placeholders.
     cl::Buffer positions, normals, texcoords, colors, indices, draws, materials, textures, texels;
@@ -41,8 +41,8 @@ struct Pipeline {
     // Written once per pipeline: byte -> linear (textures) and linear -> byte (output) tables.
     cl::Buffer srgb_decode, srgb8_thresholds, srgb8_first_code;
     // Stage outputs.
-    cl::Buffer clip_pos, world_pos, world_nrm, vtx_light, window_pos, tri_setup, tri_bounds, visibility,
-        depth32, ids32, coverage, color, rgba8;
+    cl::Buffer clip_pos, world_pos, world_nrm, vtx_light, window_pos, tri_setup, tri_attrib, tri_bounds,
+        visibility, depth32, ids32, coverage, color, rgba8;
     // Supersampling (samples_per_axis k > 1): visibility and color hold the k x k sample grid
     // (params.width = k x the output width); rgba8 and `resolved` (linear, allocated only when
     // k > 1) hold the output size. The resolve kernels are in kernels/frame_buffer.cl.
@@ -57,6 +57,9 @@ struct Pipeline {
 
     FrameParams params{};  // the host copy of `frame`
     CoveragePath coverage_path = CoveragePath::Atomic64;
+    // Pixels per work-item in shading: 1 runs shade_pixels*, 8 or 16 the SIMD shade_spans* (built
+    // with CLR_SHADE_LANES = 16 for 16).
+    int shading_lanes = 1;
     uint32_t vertex_capacity = 0, triangle_capacity = 0, light_capacity = 0, blend_capacity = 0;
     bool vertex_lighting_allocated = false;
     int pixel_width = 0, pixel_height = 0;  // size the frame buffers were allocated for
@@ -127,6 +130,8 @@ cl::Event launch_pixels(Pipeline& p, cl::Kernel& kernel, size_t width, size_t he
 // Stage launchers; each returns the events of the commands it enqueued, in order.
 std::vector<cl::Event> enqueue_vertex_transform(Pipeline& p);
 std::vector<cl::Event> enqueue_setup_triangles(Pipeline& p);
+// After setup: the barycentric planes of every drawn triangle (tri_attrib), which shading reads.
+std::vector<cl::Event> enqueue_setup_attributes(Pipeline& p);
 std::vector<cl::Event> enqueue_coverage(Pipeline& p);        // clear + rasterize into `visibility`
 std::vector<cl::Event> enqueue_coverage_count(Pipeline& p);  // clear + count into `coverage`
 // The binned path (enqueue_coverage calls it for CoveragePath::Binned). Bins grow only on

@@ -163,6 +163,12 @@ CoveragePath coverage_path_for(CoverageChoice choice, const DeviceInfo& device) 
     return (device.type & CL_DEVICE_TYPE_CPU) ? CoveragePath::Binned : atomic;
 }
 
+int shading_lanes_for(int shading_width, const DeviceInfo& device) {
+    if (shading_width != 0) return shading_width;
+    if (!(device.type & CL_DEVICE_TYPE_CPU)) return 1;  // GPUs: one pixel per work-item
+    return device.device.getInfo<CL_DEVICE_NATIVE_VECTOR_WIDTH_FLOAT>() >= 16 ? 16 : 8;
+}
+
 void Renderer::load(const Scene& scene, const RenderSettings& settings) {
     if (settings.width < 1 || settings.height < 1 || settings.width > CLR_MAX_VIEWPORT ||
         settings.height > CLR_MAX_VIEWPORT)
@@ -178,8 +184,16 @@ void Renderer::load(const Scene& scene, const RenderSettings& settings) {
     const bool scene_lighting = settings.light == LightMode::Scene;
     const SceneFeatures features = scene_features(scene, settings);
 
-    // Specialise the program for what this scene needs.
-    compile_ms_ = build_kernels(p, program_options(features, settings), &program_from_cache_);
+    if (settings.shading_width != 0 && settings.shading_width != 1 && settings.shading_width != 8 &&
+        settings.shading_width != 16)
+        throw Error("shading width " + std::to_string(settings.shading_width) +
+                    ": expected auto, 1, 8 or 16");
+    p.shading_lanes = shading_lanes_for(settings.shading_width, p.device);
+
+    // Specialise the program for what this scene needs (and the shading kernels' vector width).
+    std::string options = program_options(features, settings);
+    if (p.shading_lanes == 16) options += " -DCLR_SHADE_LANES=16";
+    compile_ms_ = build_kernels(p, options, &program_from_cache_);
     p.coverage_path = coverage_path_for(settings.coverage, p.device);
 
     auto start = Clock::now();
@@ -418,7 +432,11 @@ FrameTimes Renderer::render(const View& view) {
         do {
             stages.clear();
             stages.emplace_back("vertex_transform", enqueue_vertex_transform(p));
-            stages.emplace_back("setup_triangles", enqueue_setup_triangles(p));
+            // Setup: edges and depth planes, then the barycentric planes shading reads.
+            std::vector<cl::Event> setup = enqueue_setup_triangles(p),
+                                   attributes = enqueue_setup_attributes(p);
+            setup.insert(setup.end(), attributes.begin(), attributes.end());
+            stages.emplace_back("setup_triangles", setup);
             stages.emplace_back("rasterize", enqueue_coverage(p));
             // Without blending, shading writes 8-bit sRGB directly; the linear colour is shaded again
             // only if someone reads it (read_color_linear).

@@ -43,6 +43,10 @@ struct RenderSettings {
     // at the centres of the sub-cells, k = 1, 2, 4), shaded at every sample (the pipeline renders
     // a k width x k height viewport with the same camera) and box-filtered in linear light.
     int samples = 1;
+    // --shading-width: pixels per work-item in shading. 0 (auto): a SIMD run per work-item on CPU
+    // devices (16 where the device's native float vectors are that wide, else 8), one pixel
+    // elsewhere; or 1, 8, 16 whatever the device. Every width gives the same image.
+    int shading_width = 0;
 };
 
 // k for `samples` = k x k samples per pixel (1, 4, 16; 64 too with allow_64, for the oracle), or
@@ -65,6 +69,8 @@ struct FrameTimes {
 
 // The coverage path a choice means on a device.
 CoveragePath coverage_path_for(CoverageChoice choice, const DeviceInfo& device);
+// Pixels per work-item in shading for a --shading-width (0: auto) on a device: 1, 8 or 16.
+int shading_lanes_for(int shading_width, const DeviceInfo& device);
 
 // The glTF metallic-roughness -> Blinn-Phong mapping of CONVENTIONS.md.
 float specular_from_roughness(float roughness);

@@ -1,15 +1,23 @@
-// shade_pixels.cpp: launches kernels/shade_pixels.cl: shading, one work-item per pixel, then
-// blending of the alpha-BLEND triangles when there are any; or shading fused with the 8-bit
-// encode when there are none.
+// shade_pixels.cpp: launches the shading kernels: one work-item per pixel (kernels/shade_pixels.cl)
+// or, with p.shading_lanes 8 or 16, one per run of that many pixels of a row in vectors
+// (kernels/shade_spans.cl); then blending of the alpha-BLEND triangles, one pixel per work-item,
+// when there are any; or shading fused with the 8-bit encode when there are none.
 #include "pipeline/pipeline.h"
 
 namespace clr {
 
+// The shading kernel's launch: pixels, or runs of p.shading_lanes pixels along x.
+static cl::Event launch_shading(Pipeline& p, cl::Kernel& k) {
+    if (p.shading_lanes <= 1) return launch_pixels(p, k);
+    const size_t lanes = size_t(p.shading_lanes);
+    return launch_pixels(p, k, (size_t(p.params.width) + lanes - 1) / lanes, size_t(p.params.height));
+}
+
 std::vector<cl::Event> enqueue_shade_pixels(Pipeline& p) {
     ensure_color_buffer(p);
-    cl::Kernel& k = p.shade_pixels;
+    cl::Kernel& k = p.shading_lanes > 1 ? p.shade_spans : p.shade_pixels;
     set_args(k, set_surface_args(p, k), p.visibility, p.color);
-    std::vector<cl::Event> events{launch_pixels(p, k)};
+    std::vector<cl::Event> events{launch_shading(p, k)};
     if (p.params.blend_count > 0) {
         cl::Kernel& b = p.blend_pixels;
         set_args(b, set_surface_args(p, b), p.visibility, p.blend_list, p.color);
@@ -19,9 +27,9 @@ std::vector<cl::Event> enqueue_shade_pixels(Pipeline& p) {
 }
 
 std::vector<cl::Event> enqueue_shade_pixels_srgb8(Pipeline& p) {
-    cl::Kernel& k = p.shade_pixels_srgb8;
+    cl::Kernel& k = p.shading_lanes > 1 ? p.shade_spans_srgb8 : p.shade_pixels_srgb8;
     set_args(k, set_surface_args(p, k), p.visibility, p.srgb8_thresholds, p.srgb8_first_code, p.rgba8);
-    return {launch_pixels(p, k)};
+    return {launch_shading(p, k)};
 }
 
 }  // namespace clr

@@ -1,0 +1,461 @@
+/* shade_spans.cl: stage 4 at SIMD width, for CPU devices. One work-item shades a run of
+ * CLR_SHADE_LANES pixels of one row with explicit vector types, a lane per pixel: PoCL's
+ * work-item loop vectoriser gives up on the per-pixel kernels of shade_pixels.cl and runs them
+ * scalar, while explicit vectors reach LLVM as vectors (as in rasterize_tiles).
+ *
+ * A run usually shows one triangle: its vertices, material and planes are fetched once, and
+ * every lane evaluates the same operations as surface.cl does for one pixel, so lanes agree with
+ * the per-pixel kernels to a few roundings (length and sqrt may round differently). A run that
+ * shows several triangles shades once per distinct triangle, each time keeping the lanes that
+ * show it with selects; lanes showing the background or beyond the row keep the background.
+ * Texture filtering and the 8-bit encode look up tables per lane. */
+
+#ifndef CLR_SHADE_LANES
+#define CLR_SHADE_LANES 8
+#endif
+#if CLR_SHADE_LANES == 16
+typedef float16 floatL;
+typedef int16 intL;
+typedef uint16 uintL;
+typedef ulong16 ulongL;
+#define LANE_INDEX ((intL)(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15))
+#define convert_floatL convert_float16
+#define convert_intL convert_int16
+#define convert_uintL convert_uint16
+#define as_floatL as_float16
+#define as_uintL as_uint16
+#define vloadL vload16
+#define vstoreL vstore16
+#elif CLR_SHADE_LANES == 8
+typedef float8 floatL;
+typedef int8 intL;
+typedef uint8 uintL;
+typedef ulong8 ulongL;
+#define LANE_INDEX ((intL)(0, 1, 2, 3, 4, 5, 6, 7))
+#define convert_floatL convert_float8
+#define convert_intL convert_int8
+#define convert_uintL convert_uint8
+#define as_floatL as_float8
+#define as_uintL as_uint8
+#define vloadL vload8
+#define vstoreL vstore8
+#else
+#error "CLR_SHADE_LANES must be 8 or 16"
+#endif
+#define LANES CLR_SHADE_LANES
+
+/* Three or four values per lane, component-wise (structure of arrays). */
+typedef struct {
+    floatL x, y, z;
+} float3L;
+typedef struct {
+    floatL x, y, z, w;
+} float4L;
+
+float3L splat3(float3 v) {
+    float3L r = {(floatL)(v.x), (floatL)(v.y), (floatL)(v.z)};
+    return r;
+}
+float3L add3(float3L a, float3L b) {
+    float3L r = {a.x + b.x, a.y + b.y, a.z + b.z};
+    return r;
+}
+float3L sub3(float3L a, float3L b) {
+    float3L r = {a.x - b.x, a.y - b.y, a.z - b.z};
+    return r;
+}
+float3L scale3(float3L a, floatL s) {
+    float3L r = {a.x * s, a.y * s, a.z * s};
+    return r;
+}
+floatL dot3(float3L a, float3L b) {
+    return (a.x * b.x + a.y * b.y) + a.z * b.z;
+}
+float3L select3(float3L a, float3L b, intL take_b) {
+    float3L r = {select(a.x, b.x, take_b), select(a.y, b.y, take_b), select(a.z, b.z, take_b)};
+    return r;
+}
+float3L min3(float3L a, float hi) {
+    float3L r = {fmin(a.x, hi), fmin(a.y, hi), fmin(a.z, hi)};
+    return r;
+}
+float3L min_max3(float3L a, float lo, float hi) {
+    float3L r = {fmin(fmax(a.x, lo), hi), fmin(fmax(a.y, lo), hi), fmin(fmax(a.z, lo), hi)};
+    return r;
+}
+
+/* The barycentrics of the run's lanes for one triangle and their change per pixel, from its
+ * planes (the operations of fragment_at, lane-wise). */
+typedef struct {
+    floatL b0, b1, b2;
+#ifdef CLR_TEXTURES
+    floatL dx0, dx1, dx2, dy0, dy1, dy2;
+#endif
+} Barycentrics;
+
+Barycentrics barycentrics_at(__global const TriAttributes* a, intL px, int py) {
+    float4 ox = vload4(0, a->bary_dx), oy = vload4(0, a->bary_dy), o = vload4(0, a->bary_origin);
+    floatL dx = convert_floatL(px - a->origin_x);
+    float dy = (float)(py - a->origin_y);
+    floatL w0 = ((floatL)(o.x) + ox.x * dx) + oy.x * dy;
+    floatL w1 = ((floatL)(o.y) + ox.y * dx) + oy.y * dy;
+    floatL w2 = ((floatL)(o.z) + ox.z * dx) + oy.z * dy;
+    floatL inv_sum = 1.0f / ((w0 + w1) + w2);
+    Barycentrics b;
+    b.b0 = w0 * inv_sum;
+    b.b1 = w1 * inv_sum;
+    b.b2 = w2 * inv_sum;
+#ifdef CLR_TEXTURES
+    b.dx0 = (ox.x - b.b0 * ox.w) * inv_sum;
+    b.dx1 = (ox.y - b.b1 * ox.w) * inv_sum;
+    b.dx2 = (ox.z - b.b2 * ox.w) * inv_sum;
+    b.dy0 = (oy.x - b.b0 * oy.w) * inv_sum;
+    b.dy1 = (oy.y - b.b1 * oy.w) * inv_sum;
+    b.dy2 = (oy.z - b.b2 * oy.w) * inv_sum;
+#endif
+    return b;
+}
+
+/* A per-vertex float3 attribute interpolated in every lane. */
+float3L interpolate3_lanes(__global const float* a, uint3 v, const Barycentrics* b) {
+    float3 a0 = vload3(v.x, a), a1 = vload3(v.y, a), a2 = vload3(v.z, a);
+    float3L r = {(a0.x * b->b0 + a1.x * b->b1) + a2.x * b->b2, (a0.y * b->b0 + a1.y * b->b1) + a2.y * b->b2,
+                 (a0.z * b->b0 + a1.z * b->b1) + a2.z * b->b2};
+    return r;
+}
+float3L interpolate3_strided(__global const float* a, uint3 v, uint stride, const Barycentrics* b) {
+    float3 a0 = vload3(0, a + stride * v.x), a1 = vload3(0, a + stride * v.y),
+           a2 = vload3(0, a + stride * v.z);
+    float3L r = {(a0.x * b->b0 + a1.x * b->b1) + a2.x * b->b2, (a0.y * b->b0 + a1.y * b->b1) + a2.y * b->b2,
+                 (a0.z * b->b0 + a1.z * b->b1) + a2.z * b->b2};
+    return r;
+}
+
+#ifdef CLR_TEXTURES
+/* sample_slot for every active lane: UVs and their derivatives in vectors, the filter per lane. */
+float4L sample_slot_lanes(const SurfaceInputs* in, const Fragment* f, const Barycentrics* b,
+                          __global const TextureSlot* slot, intL active) {
+    uint channel = slot->channel * 2;
+    float2 uv0 = vload2(0, in->texcoords + 6 * f->src.x + channel),
+           uv1 = vload2(0, in->texcoords + 6 * f->src.y + channel),
+           uv2 = vload2(0, in->texcoords + 6 * f->src.z + channel);
+    float2 shift = 2.0f * floor(0.5f * uv0);
+    uv0 -= shift;
+    uv1 -= shift;
+    uv2 -= shift;
+    floatL u = (uv0.x * b->b0 + uv1.x * b->b1) + uv2.x * b->b2,
+           v = (uv0.y * b->b0 + uv1.y * b->b1) + uv2.y * b->b2;
+    floatL du_dx = (uv0.x * b->dx0 + uv1.x * b->dx1) + uv2.x * b->dx2;
+    floatL dv_dx = (uv0.y * b->dx0 + uv1.y * b->dx1) + uv2.y * b->dx2;
+    floatL du_dy = (uv0.x * b->dy0 + uv1.x * b->dy1) + uv2.x * b->dy2;
+    floatL dv_dy = (uv0.y * b->dy0 + uv1.y * b->dy1) + uv2.y * b->dy2;
+    __global const TextureRecord* tex = &in->textures[slot->texture];
+    if (tex->wrap_s == CLR_WRAP_CLAMP) u += shift.x;
+    if (tex->wrap_t == CLR_WRAP_CLAMP) v += shift.y;
+    float lu[LANES], lv[LANES], lux[LANES], lvx[LANES], luy[LANES], lvy[LANES], r[LANES], g[LANES], bl[LANES],
+        al[LANES];
+    int on[LANES];
+    vstoreL(u, 0, lu);
+    vstoreL(v, 0, lv);
+    vstoreL(du_dx, 0, lux);
+    vstoreL(dv_dx, 0, lvx);
+    vstoreL(du_dy, 0, luy);
+    vstoreL(dv_dy, 0, lvy);
+    vstoreL(active, 0, on);
+    for (int l = 0; l < LANES; ++l) {
+        /* Inactive lanes may hold any value: they must not index the texels. */
+        float4 c =
+            on[l] ? sample_texture_lod(in->texels, tex, lu[l], lv[l],
+                                       texture_lod(tex, (float2)(lux[l], lvx[l]), (float2)(luy[l], lvy[l])),
+                                       in->srgb_decode, in->frame)
+                  : (float4)(0.0f);
+        r[l] = c.x;
+        g[l] = c.y;
+        bl[l] = c.z;
+        al[l] = c.w;
+    }
+    float4L out = {vloadL(0, r), vloadL(0, g), vloadL(0, bl), vloadL(0, al)};
+    return out;
+}
+#endif
+
+/* base_color_at in every lane. */
+float4L base_color_lanes(const SurfaceInputs* in, const Fragment* f, const Barycentrics* b, intL active) {
+    float4 factor = vload4(0, f->material->base_color);
+    float4L base = {(floatL)(factor.x), (floatL)(factor.y), (floatL)(factor.z), (floatL)(factor.w)};
+#ifdef CLR_TEXTURES
+    if (f->material->base_color_texture.texture >= 0) {
+        float4L t = sample_slot_lanes(in, f, b, &f->material->base_color_texture, active);
+        base.x *= t.x;
+        base.y *= t.y;
+        base.z *= t.z;
+        base.w *= t.w;
+    }
+#endif
+#ifdef CLR_USE_VERTEX_COLORS
+    if (VERTEX_COLORS(in->frame)) {
+        __global const float* c = in->colors;
+        float4 c0 = vload4(f->src.x, c), c1 = vload4(f->src.y, c), c2 = vload4(f->src.z, c);
+        base.x *= (c0.x * b->b0 + c1.x * b->b1) + c2.x * b->b2;
+        base.y *= (c0.y * b->b0 + c1.y * b->b1) + c2.y * b->b2;
+        base.z *= (c0.z * b->b0 + c1.z * b->b1) + c2.z * b->b2;
+        base.w *= (c0.w * b->b0 + c1.w * b->b1) + c2.w * b->b2;
+    }
+#endif
+    return base;
+}
+
+/* pow_unit (lighting.cl) in every lane, with selects for its early returns. */
+floatL pow_unit_lanes(floatL x, floatL y) {
+    uintL bits = as_uintL(x);
+    intL e = convert_intL(bits >> 23) - 127;
+    floatL m = as_floatL((bits & 0x007FFFFFu) | 0x3F800000u);
+    intL big = m > 1.41421356f;
+    m = select(m, m * 0.5f, big);
+    e -= big; /* true is -1 */
+    floatL s = (m - 1.0f) / (m + 1.0f), s2 = s * s, s4 = s2 * s2;
+    floatL series = (0.333333333f + s2 * 0.2f) + s4 * (0.142857143f + s2 * 0.111111111f);
+    floatL v = y * (convert_floatL(e) + (s + s * s2 * series) * 2.88539008f);
+    /* Lanes with v <= -126 return 0 below; the clamp keeps their conversion in range. */
+    intL k = convert_intL(fmax(v, -127.0f) - 0.5f);
+    floatL g = (v - convert_floatL(k)) * 0.693147181f, g2 = g * g, g4 = g2 * g2;
+    floatL p = ((1.0f + g) + g2 * (0.5f + g * 0.166666667f)) +
+               g4 * ((0.0416666667f + g * 0.00833333333f) + g2 * (0.00138888889f + g * 0.000198412698f));
+    floatL r = p * as_floatL(as_uintL(k + 127) << 23);
+    r = select(r, (floatL)(0.0f), !(v > -126.0f));
+    r = select(r, (floatL)(0.0f), !(x >= 0x1p-126f));
+    return select(r, (floatL)(1.0f), !(x < 1.0f));
+}
+
+floatL length3(float3L a) {
+    return sqrt(dot3(a, a));
+}
+
+/* light_direction in every lane: the attenuation, and the direction towards the light in *l. */
+floatL light_direction_lanes(__global const LightRecord* light, float3L p, float3L n, float3L* l) {
+#ifndef CLR_DIRECTIONAL_LIGHTS_ONLY
+    if (light->type != CLR_LIGHT_DIRECTIONAL) {
+        float3L to_light = sub3(splat3(vload3(0, light->position)), p);
+        floatL c = length3(to_light);
+        *l = select3(n, scale3(to_light, 1.0f / c), c > 0.0f);
+        float kc = light->attenuation[0], kl = light->attenuation[1], kq = light->attenuation[2];
+        floatL attenuation = 1.0f / fmax(kc + kl * c + kq * c * c, 1e-6f);
+        if (light->range > 0.0f) {
+            floatL r = c / light->range;
+            attenuation *= clamp(1.0f - r * r * r * r, 0.0f, 1.0f);
+        }
+        if (light->type == CLR_LIGHT_SPOT) {
+            float3 axis = vload3(0, light->direction);
+            floatL cd = (axis.x * -l->x + axis.y * -l->y) + axis.z * -l->z;
+            floatL cone =
+                clamp((cd - light->cos_outer) / fmax(light->cos_inner - light->cos_outer, 1e-4f), 0.0f, 1.0f);
+            attenuation *= cone * cone;
+        }
+        return attenuation;
+    }
+#endif
+    *l = splat3(vload3(0, light->direction));
+    return (floatL)(1.0f);
+}
+
+/* accumulate_lights in every lane. */
+void accumulate_lights_lanes(__global const LightRecord* lights, __constant FrameParams* frame, float3L n,
+                             float3L p, float3L view, floatL shininess, float3L* diffuse, float3L* specular) {
+    float3L d = splat3((float3)(0.0f)), s = d;
+    for (uint i = 0; i < LIGHT_COUNT(frame); ++i) {
+        __global const LightRecord* light = &lights[i];
+        float3L l;
+        floatL attenuation = light_direction_lanes(light, p, n, &l);
+        float3 rad = vload3(0, light->radiance);
+        float3L radiance = {fmin(rad.x * attenuation, 3.0e38f), fmin(rad.y * attenuation, 3.0e38f),
+                            fmin(rad.z * attenuation, 3.0e38f)};
+        floatL ndl = dot3(n, l);
+        d = add3(d, scale3(radiance, fmax(ndl, 0.0f)));
+        intL lit = ndl > 0.0f;
+        if (SPECULAR_ON(frame) && any(lit)) {
+            float3L h = add3(l, view);
+            floatL hl = length3(h);
+            h = select3(n, scale3(h, 1.0f / hl), hl > 0.0f);
+            floatL lobe = select((floatL)(0.0f), pow_unit_lanes(fmax(dot3(n, h), 0.0f), shininess), lit);
+            s = add3(s, scale3(radiance, lobe));
+        }
+    }
+    *diffuse = min3(d, 3.0e38f);
+    *specular = min3(s, 3.0e38f);
+}
+
+/* view_direction in every lane. */
+float3L view_direction_lanes(__constant FrameParams* frame, float3L p, float3L n) {
+    if (frame->orthographic) return splat3(vload3(0, frame->view_dir));
+    float3L v = sub3(splat3(vload3(0, frame->eye)), p);
+    floatL vl = length3(v);
+    return select3(n, scale3(v, 1.0f / vl), vl > 0.0f);
+}
+
+/* shade_fragment in every lane. */
+float3L shade_lanes(const SurfaceInputs* in, const Fragment* f, const Barycentrics* b, float4L base,
+                    intL active) {
+    __constant FrameParams* frame = in->frame;
+    __global const MaterialRecord* material = f->material;
+    float3L base3 = {base.x, base.y, base.z};
+#ifdef CLR_GENERAL
+    if (SCENE_LIGHTING(frame) && (material->flags & CLR_MATERIAL_UNLIT)) return base3;
+#elif defined(CLR_UNLIT)
+    if (material->flags & CLR_MATERIAL_UNLIT) return base3;
+#endif
+    floatL ks = (floatL)(material->specular);
+    float3L color;
+    bool back = (f->flags & CLR_TRI_BACKFACE) != 0;
+    if (SHADING_MODE(frame) == CLR_SHADING_PHONG) {
+        float3L pos = interpolate3_lanes(in->world_pos, f->v, b);
+        float3L n = interpolate3_lanes(in->world_nrm, f->v, b);
+        floatL nl = length3(n);
+        intL broken = !(nl > 1e-20f) | !isfinite(nl);
+        if (any(broken & active)) {
+            /* Zero or broken normals: the geometric normal of the front face instead. */
+            float3 p0 = vload3(f->v.x, in->world_pos);
+            float3 g = cross(vload3(f->v.y, in->world_pos) - p0, vload3(f->v.z, in->world_pos) - p0);
+            float gl = length(g);
+            if (f->draw->flags & CLR_DRAW_MIRRORED) g = -g;
+            n = select3(n, splat3(g), broken);
+            nl = select(nl, (floatL)(gl), broken);
+        }
+        n = select3(splat3((float3)(0.0f, 0.0f, 1.0f)), scale3(n, 1.0f / nl), nl > 0.0f);
+        if (back) n = scale3(n, (floatL)(-1.0f));
+        floatL shininess = (floatL)(material->shininess);
+#ifdef CLR_TEXTURES
+        if (SCENE_LIGHTING(frame) && material->metallic_roughness_texture.texture >= 0) {
+            floatL r = clamp(material->roughness *
+                                 sample_slot_lanes(in, f, b, &material->metallic_roughness_texture, active).y,
+                             0.0f, 1.0f);
+            ks = 0.04f * (1.0f - r);
+            shininess = clamp(2.0f / fmax(r * r * r * r, 1e-8f) - 2.0f, 1.0f, 10000.0f);
+        }
+#endif
+        float3L diffuse, specular;
+        accumulate_lights_lanes(in->lights, frame, n, pos, view_direction_lanes(frame, pos, n), shininess,
+                                &diffuse, &specular);
+        float ambient = frame->ambient;
+        color.x = base.x * (ambient + diffuse.x) + ks * specular.x;
+        color.y = base.y * (ambient + diffuse.y) + ks * specular.y;
+        color.z = base.z * (ambient + diffuse.z) + ks * specular.z;
+    } else {
+        /* Per-vertex lighting from vertex_transform, as shade_fragment reads it. */
+        uint side = back ? 6 : 0;
+        float3L diffuse, specular;
+        if (SHADING_MODE(frame) == CLR_SHADING_FLAT) {
+            diffuse = splat3(vload3(0, in->vtx_light + 12 * f->v.x + side));
+            specular = splat3(vload3(0, in->vtx_light + 12 * f->v.x + side + 3));
+        } else {
+            diffuse = interpolate3_strided(in->vtx_light + side, f->v, 12, b);
+            specular = interpolate3_strided(in->vtx_light + side + 3, f->v, 12, b);
+        }
+        color.x = base.x * diffuse.x + ks * specular.x;
+        color.y = base.y * diffuse.y + ks * specular.y;
+        color.z = base.z * diffuse.z + ks * specular.z;
+    }
+#ifdef CLR_USE_EMISSIVE
+    if (SCENE_LIGHTING(frame)) {
+        float3L emissive = splat3(vload3(0, material->emissive));
+#ifdef CLR_TEXTURES
+        if (material->emissive_texture.texture >= 0) {
+            float4L t = sample_slot_lanes(in, f, b, &material->emissive_texture, active);
+            emissive.x *= t.x;
+            emissive.y *= t.y;
+            emissive.z *= t.z;
+        }
+#endif
+        color = add3(color, emissive);
+    }
+#endif
+    return min_max3(color, 0.0f, 3.0e38f);
+}
+
+/* The linear colours of the run of LANES pixels from (x0, py); lanes beyond the row's end hold
+ * the background. */
+float3L shade_run(const SurfaceInputs* in, __global const ulong* visibility, int x0, int py) {
+    __constant FrameParams* frame = in->frame;
+    int width = frame->width, count = min(LANES, width - x0);
+    __global const ulong* keys = visibility + (size_t)py * width + x0;
+    uint ids[LANES];
+    if (count == LANES) {
+        vstoreL(convert_uintL(vloadL(0, keys)), 0, ids); /* the low 32 bits: the triangle */
+    } else {
+        for (int l = 0; l < LANES; ++l) ids[l] = l < count ? (uint)keys[l] : CLR_NO_TRIANGLE;
+    }
+    uintL tri = vloadL(0, ids);
+    intL todo = tri < frame->triangle_count; /* CLR_NO_TRIANGLE: the background */
+    float3L color = splat3(vload3(0, frame->background));
+    intL px = x0 + LANE_INDEX;
+    while (any(todo)) {
+        /* The triangle of the first lane still to shade, then every lane showing it. */
+        int pending[LANES];
+        vstoreL(todo, 0, pending);
+        uint t = CLR_NO_TRIANGLE;
+        for (int l = LANES - 1; l >= 0; --l)
+            if (pending[l]) t = ids[l];
+        intL lanes = todo & (tri == t);
+        Fragment f = fragment_of(in, t);
+        Barycentrics b = barycentrics_at(&in->tri_attrib[t], px, py);
+        float3L c = shade_lanes(in, &f, &b, base_color_lanes(in, &f, &b, lanes), lanes);
+        color = select3(color, c, lanes);
+        todo &= ~lanes;
+    }
+    return color;
+}
+
+/* srgb8_from_linear (raster_common.cl) in every lane: the interval and threshold tables are
+ * looked up per lane, the comparisons in vectors. */
+uintL srgb8_lanes(floatL c, __constant const float* thresholds, __constant const uchar* first_code) {
+    intL in_table = c >= 0x1p-13f & c < 1.0f;
+    uintL index = (as_uintL(select((floatL)(0x1p-13f), c, in_table)) - CLR_SRGB8_FIRST_BITS) >> 15;
+    uint lane_index[LANES], code[LANES];
+    float next[LANES];
+    vstoreL(index, 0, lane_index);
+    for (int l = 0; l < LANES; ++l) {
+        code[l] = first_code[lane_index[l]];
+        next[l] = thresholds[code[l] + 1];
+    }
+    uintL codes = vloadL(0, code);
+    codes += as_uintL(c >= vloadL(0, next)) & 1u;
+    codes = select(codes, (uintL)(0u), as_uintL(!(c >= 0x1p-13f)));
+    return select(codes, (uintL)(255u), as_uintL(c >= 1.0f));
+}
+
+/* Linear colour into `color_out`, as shade_pixels. A 2D launch: x = run of LANES columns,
+ * y = window row. */
+__kernel void shade_spans(SURFACE_PARAMS, __global const ulong* visibility, __global float4* color_out) {
+    int x0 = get_global_id(0) * LANES, py = get_global_id(1);
+    if (x0 >= frame->width || py >= frame->height) return;
+    SurfaceInputs in = SURFACE_INPUTS;
+    float3L c = shade_run(&in, visibility, x0, py);
+    float r[LANES], g[LANES], b[LANES];
+    vstoreL(c.x, 0, r);
+    vstoreL(c.y, 0, g);
+    vstoreL(c.z, 0, b);
+    __global float4* out = color_out + (size_t)py * frame->width + x0;
+    for (int l = 0, count = min(LANES, frame->width - x0); l < count; ++l)
+        out[l] = (float4)(r[l], g[l], b[l], 1.0f);
+}
+
+/* Shading and the 8-bit encode fused, as shade_pixels_srgb8: the same codes. */
+__kernel void shade_spans_srgb8(SURFACE_PARAMS, __global const ulong* visibility,
+                                __constant const float* srgb8_thresholds,
+                                __constant const uchar* srgb8_first_code, __global uchar4* rgba8) {
+    int x0 = get_global_id(0) * LANES, py = get_global_id(1);
+    if (x0 >= frame->width || py >= frame->height) return;
+    SurfaceInputs in = SURFACE_INPUTS;
+    float3L c = shade_run(&in, visibility, x0, py);
+    uintL rgba = srgb8_lanes(c.x, srgb8_thresholds, srgb8_first_code) |
+                 (srgb8_lanes(c.y, srgb8_thresholds, srgb8_first_code) << 8) |
+                 (srgb8_lanes(c.z, srgb8_thresholds, srgb8_first_code) << 16) | (uintL)(0xFF000000u);
+    __global uint* out = (__global uint*)(rgba8 + (size_t)(frame->height - 1 - py) * frame->width + x0);
+    int count = min(LANES, frame->width - x0);
+    if (count == LANES) {
+        vstoreL(rgba, 0, out);
+    } else {
+        uint words[LANES];
+        vstoreL(rgba, 0, words);
+        for (int l = 0; l < count; ++l) out[l] = words[l];
+    }
+}
