@@ -75,7 +75,8 @@ void check_widths(const clr::Scene& scene, const clr::View& view, const clr::Ren
 TEST_CASE(
     "shading widths: every scene, both light modes, the same visibility and colour as one pixel per item",
     "[shading-width][scenes][oracle]") {
-    const int w = 83, h = 61;
+    // Smaller on the Oclgrind simulator, still not a multiple of a run.
+    const int w = running_on_simulator() ? 29 : 83, h = running_on_simulator() ? 21 : 61;
     std::vector<std::string> files = scene_files();
     REQUIRE(files.size() >= 4);
     for (const std::string& file : files) {
@@ -96,7 +97,7 @@ TEST_CASE(
     "shading widths: synthetic scenes with point and spot lights, every shading mode, textures, "
     "supersampling",
     "[shading-width][synthetic][oracle]") {
-    const int w = 77, h = 45;
+    const int w = running_on_simulator() ? 27 : 77, h = running_on_simulator() ? 19 : 45;
     for (const char* spec : {"sphere:2000", "quads:6:tex", "quads:3"}) {
         clr::Scene scene = clr::make_synthetic_scene(spec, w, h);
         clr::View view = clr::make_view(scene, clr::kAutoCamera, w, h);
