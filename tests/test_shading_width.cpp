@@ -74,7 +74,8 @@ void check_widths(const clr::Scene& scene, const clr::View& view, const clr::Ren
 
 TEST_CASE(
     "shading widths: every scene, both light modes, the same visibility and colour as one pixel per item",
-    "[shading-width][scenes][oracle]") {
+    "[shading-width][scenes]") {
+    // Not tagged [oracle]: too heavy for the per-device entries (Oclgrind); the synthetic test is.
     // Smaller on the Oclgrind simulator, still not a multiple of a run.
     const int w = running_on_simulator() ? 29 : 83, h = running_on_simulator() ? 21 : 61;
     std::vector<std::string> files = scene_files();
