@@ -25,22 +25,11 @@
 #define VERTEX_COLORS(frame) 1
 #endif
 
-/* Every buffer a surface evaluation may read (unused ones are 16-byte placeholders). */
+/* Every buffer a surface evaluation may read (unused ones are 16-byte placeholders), from the one
+ * list in clraster_types.h. */
+#define SURFACE_MEMBER(qualifiers, type, name) qualifiers type* name;
 typedef struct {
-    __global const TriSetup* tri_setup;
-    __global const DrawRecord* draws;
-    __global const MaterialRecord* materials;
-    __global const float* clip_pos;
-    __global const float* world_pos;
-    __global const float* world_nrm;
-    __global const float* vtx_light;
-    __global const float* texcoords;
-    __global const float* colors;
-    __global const TextureRecord* textures;
-    __global const uchar4* texels;
-    __constant const float* srgb_decode;
-    __global const LightRecord* lights;
-    __constant FrameParams* frame;
+    CLR_SURFACE_BUFFERS(SURFACE_MEMBER, CLR_LIST_NOTHING)
 } SurfaceInputs;
 
 /* One triangle at one pixel centre. */
@@ -53,11 +42,8 @@ typedef struct {
     uint flags;
 } Fragment;
 
-/* Perspective-correct barycentrics of a pixel in 2D homogeneous coordinates (Olano & Greer 1997):
- * the weight of vertex i is f_i = (x_ndc, y_ndc, 1) . (r_j x r_k) with r = (x, y, w) in clip space,
- * normalised by their sum. Valid for any w, so clipped triangles need no extra data, and the
- * derivatives are analytic: d(f_i / S) = (df_i - b_i dS) / S. */
-Fragment fragment_at(const SurfaceInputs* in, uint t, int px, int py) {
+/* The triangle's vertices, draw and material, without barycentrics. */
+Fragment fragment_of(const SurfaceInputs* in, uint t) {
     Fragment f;
     __global const TriSetup* s = &in->tri_setup[t];
     f.v = (uint3)(s->vertex[0], s->vertex[1], s->vertex[2]);
@@ -65,6 +51,33 @@ Fragment fragment_at(const SurfaceInputs* in, uint t, int px, int py) {
     f.draw = &in->draws[s->draw];
     f.material = &in->materials[f.draw->material];
     f.src = f.v - (uint3)(f.draw->dst_vertex_offset) + (uint3)(f.draw->src_vertex_offset);
+    return f;
+}
+
+/* Perspective-correct barycentrics at a pixel from the triangle's planes (setup_attributes.cl),
+ * and their derivatives d(w_i / S) = (dw_i - b_i dS) / S. */
+Fragment fragment_at(const SurfaceInputs* in, uint t, int px, int py) {
+    Fragment f = fragment_of(in, t);
+    __global const TriAttributes* a = &in->tri_attrib[t];
+    float4 ox = vload4(0, a->bary_dx), oy = vload4(0, a->bary_dy);
+    float dx = (float)(px - a->origin_x), dy = (float)(py - a->origin_y);
+    float3 w = (vload4(0, a->bary_origin).xyz + ox.xyz * dx) + oy.xyz * dy;
+    float inv_sum = 1.0f / ((w.x + w.y) + w.z);
+    f.b = w * inv_sum;
+#ifdef CLR_TEXTURES
+    /* Only texture filtering needs the derivatives (mip level). */
+    f.db_dx = (ox.xyz - f.b * ox.w) * inv_sum;
+    f.db_dy = (oy.xyz - f.b * oy.w) * inv_sum;
+#endif
+    return f;
+}
+
+/* The same barycentrics straight from clip space (Olano & Greer 1997: the weight of vertex i is
+ * f_i = (x_ndc, y_ndc, 1) . (r_j x r_k) with r = (x, y, w), normalised by their sum), for the alpha
+ * test in coverage, which runs before setup_attributes' planes exist and must decide every pixel
+ * the same way on every coverage path. */
+Fragment fragment_from_clip(const SurfaceInputs* in, uint t, int px, int py) {
+    Fragment f = fragment_of(in, t);
     __constant FrameParams* frame = in->frame;
     float sx = 2.0f / (float)frame->width, sy = 2.0f / (float)frame->height;
     float3 p = (float3)(((float)px + 0.5f) * sx - 1.0f, ((float)py + 0.5f) * sy - 1.0f, 1.0f);
@@ -75,7 +88,6 @@ Fragment fragment_at(const SurfaceInputs* in, uint t, int px, int py) {
     float inv_sum = 1.0f / (w.x + w.y + w.z);
     f.b = w * inv_sum;
 #ifdef CLR_TEXTURES
-    /* Only texture filtering needs the derivatives (mip level). */
     float3 dx = (float3)(k0.x, k1.x, k2.x), dy = (float3)(k0.y, k1.y, k2.y);
     f.db_dx = (dx - f.b * (dx.x + dx.y + dx.z)) * (inv_sum * sx);
     f.db_dy = (dy - f.b * (dy.x + dy.y + dy.z)) * (inv_sum * sy);
@@ -190,21 +202,15 @@ float3 shade_fragment(const SurfaceInputs* in, const Fragment* f, float4 base) {
     return fmin(fmax(color, 0.0f), 3.0e38f);
 }
 
-/* The buffers every surface-reading kernel takes, in this order (host: set_surface_args). */
-#define SURFACE_PARAMS                                                                                   \
-    __global const TriSetup *tri_setup, __global const DrawRecord *draws,                               \
-        __global const MaterialRecord *materials, __global const float *clip_pos,                       \
-        __global const float *world_pos, __global const float *world_nrm, __global const float *vtx_light, \
-        __global const float *texcoords, __global const float *colors,                                  \
-        __global const TextureRecord *textures, __global const uchar4 *texels,                          \
-        __constant const float *srgb_decode, __global const LightRecord *lights,                        \
-        __constant FrameParams *frame
-#define SURFACE_INPUTS                                                                                \
-    {tri_setup, draws, materials, clip_pos, world_pos, world_nrm, vtx_light, texcoords, colors, textures, \
-     texels, srgb_decode, lights, frame}
+/* The buffers every surface-reading kernel takes first (host: set_surface_args), and the
+ * SurfaceInputs built from them inside the kernel. */
+#define SURFACE_PARAM(qualifiers, type, name) qualifiers type* name
+#define SURFACE_NAME(qualifiers, type, name) name
+#define SURFACE_PARAMS CLR_SURFACE_BUFFERS(SURFACE_PARAM, CLR_LIST_COMMA)
+#define SURFACE_INPUTS {CLR_SURFACE_BUFFERS(SURFACE_NAME, CLR_LIST_COMMA)}
 
 /* Alpha MASK with a texture or vertex colours: does the fragment survive the alpha test? */
 bool alpha_test_passes(const SurfaceInputs* in, uint t, int px, int py) {
-    Fragment f = fragment_at(in, t, px, py);
+    Fragment f = fragment_from_clip(in, t, px, py);
     return base_color_at(in, &f).w >= f.material->alpha_cutoff;
 }

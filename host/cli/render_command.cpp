@@ -54,6 +54,9 @@ const char* kRenderUsage =
     "                        binned: triangles binned to 8x8 tiles, each tile resolved privately\n"
     "                        (auto on CPUs); atomic: one 64-bit atomic min per fragment (auto\n"
     "                        elsewhere); atomic32: the two-pass 32-bit fallback. Same image.\n"
+    "  --shading-width auto|1|8|16\n"
+    "                        pixels per shading work-item: runs of 8 or 16 in SIMD vectors (auto\n"
+    "                        on CPUs), or one (auto elsewhere). Same image.\n"
     "  --aov PASS[,PASS]     render passes beside the colour: depth, normal, triangle, material,\n"
     "                        coverage, or all (see below)\n"
     "  --frames N            render N timed frames after one warm-up frame (default 1)\n"
@@ -80,7 +83,8 @@ int command_render(int argc, char** argv) {
     Args args = parse_args(argc, argv, 2,
                            {"-o", "--output", "--width", "--height", "--camera", "--light", "--device",
                             "--frames", "--synthetic", "--aov", "--coverage", "--shading", "--specular",
-                            "--filter", "--kernels", "--attenuation", "--ambient", "--samples"},
+                            "--filter", "--kernels", "--attenuation", "--ambient", "--samples",
+                            "--shading-width"},
                            {"--stats"});
     if (args.help) {
         std::cout << kRenderUsage;

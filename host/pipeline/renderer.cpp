@@ -156,6 +156,12 @@ CoveragePath coverage_path_for(CoverageChoice choice, const DeviceInfo& device) 
     return (device.type & CL_DEVICE_TYPE_CPU) ? CoveragePath::Binned : atomic;
 }
 
+int shading_lanes_for(int shading_width, const DeviceInfo& device) {
+    if (shading_width != 0) return shading_width;
+    if (!(device.type & CL_DEVICE_TYPE_CPU)) return 1;  // GPUs: one pixel per work-item
+    return device.device.getInfo<CL_DEVICE_NATIVE_VECTOR_WIDTH_FLOAT>() >= 16 ? 16 : 8;
+}
+
 // What is wrong with rendering at these settings, as one line; before anything is uploaded.
 static void validate_settings(const RenderSettings& settings) {
     if (settings.width < 1 || settings.height < 1 || settings.width > CLR_MAX_VIEWPORT ||
@@ -165,6 +171,9 @@ static void validate_settings(const RenderSettings& settings) {
     const std::string samples_error = samples_problem(settings.samples, settings.width, settings.height);
     if (!samples_error.empty())
         throw Error("samples " + std::to_string(settings.samples) + ": " + samples_error);
+    if (settings.shading_width != 0 && settings.shading_width != 1 && settings.shading_width != 8 &&
+        settings.shading_width != 16)
+        throw Error("shading width " + std::to_string(settings.shading_width) + ": expected auto, 1, 8 or 16");
 }
 
 void Renderer::load(const Scene& scene, const RenderSettings& settings) {
@@ -172,6 +181,7 @@ void Renderer::load(const Scene& scene, const RenderSettings& settings) {
     validate_scene(scene);
     settings_ = settings;
     const SceneFeatures features = scene_features(scene, settings);
+    pipeline_.shading_lanes = shading_lanes_for(settings.shading_width, pipeline_.device);
     compile_ms_ = build_kernels(pipeline_, choose_program(features), &program_from_cache_);
     pipeline_.coverage_path = coverage_path_for(settings.coverage, pipeline_.device);
 
@@ -188,13 +198,15 @@ void Renderer::load(const Scene& scene, const RenderSettings& settings) {
 // cached general program to compiling the specialisation (the image is the same either way).
 std::string Renderer::choose_program(const SceneFeatures& features) {
     general_program_ = settings_.general_kernels;
-    const std::string specialised = program_options(features, settings_);
+    // The shading kernels' vector width is a build option too.
+    const std::string lanes = pipeline_.shading_lanes == 16 ? " -DCLR_SHADE_LANES=16" : "";
+    const std::string specialised = program_options(features, settings_) + lanes;
     if (general_program_ || policy_ != ProgramPolicy::PreferCached ||
         pipeline_.programs_by_options.count(specialised) || program_is_cached(pipeline_.device, specialised))
         return specialised;
     RenderSettings general = settings_;
     general.general_kernels = true;
-    const std::string general_options = program_options(features, general);
+    const std::string general_options = program_options(features, general) + lanes;
     if (!program_is_cached(pipeline_.device, general_options)) return specialised;
     general_program_ = true;
     return general_options;
@@ -309,7 +321,11 @@ FrameTimes Renderer::render(const View& view) {
             stages.clear();
             p.launched_kernels.clear();
             stages.emplace_back("vertex_transform", enqueue_vertex_transform(p));
-            stages.emplace_back("setup_triangles", enqueue_setup_triangles(p));
+            // Setup: edges and depth planes, then the barycentric planes shading reads.
+            std::vector<cl::Event> setup = enqueue_setup_triangles(p),
+                                   attributes = enqueue_setup_attributes(p);
+            setup.insert(setup.end(), attributes.begin(), attributes.end());
+            stages.emplace_back("setup_triangles", setup);
             stages.emplace_back("rasterize", enqueue_coverage(p));
             // Without blending, shading writes 8-bit sRGB directly; the linear colour is shaded again
             // only if someone reads it (read_color_linear).

@@ -20,6 +20,8 @@ struct TextureUpload;
 
 // The coverage path a choice means on a device.
 CoveragePath coverage_path_for(CoverageChoice choice, const DeviceInfo& device);
+// Pixels per work-item in shading for a --shading-width (0: auto) on a device: 1, 8 or 16.
+int shading_lanes_for(int shading_width, const DeviceInfo& device);
 
 // Throws clr::Error("<scene>: <problem>") for anything the device must never see: indices out of
 // range, attribute arrays of the wrong length, bad material or mesh references, too many

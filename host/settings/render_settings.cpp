@@ -199,6 +199,15 @@ std::vector<SettingOption> make_options() {
     };
     samples.format = [](const RenderSettings& s) { return std::to_string(s.samples); };
     options.push_back(samples);
+    options.push_back(word_option(
+        "shading-width",
+        "pixels per work-item in shading: a SIMD run of 8 or 16 on CPUs and 1 elsewhere (auto), or "
+        "one width whatever the device. Same visibility; colour within the oracle's bound.",
+        words_of(shading_width_words()),
+        [](const std::string& t, RenderSettings& s) {
+            return parse_word(shading_width_words(), t, &s.shading_width);
+        },
+        [](const RenderSettings& s) { return word_of(shading_width_words(), s.shading_width); }));
     return options;
 }
 
@@ -239,6 +248,11 @@ const WordTable<bool>& specular_words() {
 
 const WordTable<bool>& kernel_words() {
     static const WordTable<bool> words = {{"specialized", false}, {"general", true}};
+    return words;
+}
+
+const WordTable<int>& shading_width_words() {
+    static const WordTable<int> words = {{"auto", 0}, {"1", 1}, {"8", 8}, {"16", 16}};
     return words;
 }
 

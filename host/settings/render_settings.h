@@ -44,6 +44,11 @@ struct RenderSettings {
     // at the centres of the sub-cells, k = 1, 2, 4), shaded at every sample (the pipeline renders
     // a k width x k height viewport with the same camera) and box-filtered in linear light.
     int samples = 1;
+    // --shading-width: pixels per work-item in shading. 0 (auto): a SIMD run per work-item on CPU
+    // devices (16 where the device's native float vectors are that wide, else 8), one pixel
+    // elsewhere; or 1, 8, 16 whatever the device. Every width gives the same visibility, and
+    // colour within the oracle's bound.
+    int shading_width = 0;
 };
 
 // Every field of RenderSettings with the name of its option (--NAME on the command line, "NAME"
@@ -60,7 +65,8 @@ struct RenderSettings {
     X(attenuation, "attenuation")     \
     X(coverage, "coverage")           \
     X(general_kernels, "kernels")     \
-    X(samples, "samples")
+    X(samples, "samples")             \
+    X(shading_width, "shading-width")
 
 namespace settings_detail {
 // Converts to anything, so T{AnyField, ...} compiles for as many fields as the aggregate T has.
@@ -118,6 +124,7 @@ const WordTable<FilterChoice>& filter_words();
 const WordTable<CoverageChoice>& coverage_words();
 const WordTable<bool>& specular_words();  // on, off
 const WordTable<bool>& kernel_words();    // specialized, general (general_kernels)
+const WordTable<int>& shading_width_words();  // auto (0), 1, 8, 16
 
 // "'phong', 'gouraud' or 'flat'": the allowed words, for messages.
 std::string allowed_words(const std::vector<std::string>& words);
