@@ -570,6 +570,7 @@ TEST_CASE("batch: every render option through a job gives the image the command 
         {"coverage", {"atomic", "\"atomic\""}},
         {"kernels", {"general", "\"general\""}},
         {"samples", {"4", "4"}},
+        {"shading-width", {"1", "\"1\""}},
     };
     // Every option of the table is exercised.
     REQUIRE(values.size() == clr::setting_options().size());

@@ -14,7 +14,7 @@ namespace {
 
 // The kernels each stage must list for a coverage path on this device.
 std::vector<std::pair<std::string, std::set<std::string>>> expected_kernels(clr::CoveragePath path,
-                                                                            bool int64_atomics) {
+                                                                            bool int64_atomics, int shading_lanes) {
     std::set<std::string> rasterize;
     switch (path) {
         case clr::CoveragePath::Atomic64:
@@ -30,9 +30,9 @@ std::vector<std::pair<std::string, std::set<std::string>>> expected_kernels(clr:
             break;
     }
     return {{"vertex_transform", {"vertex_transform"}},
-            {"setup_triangles", {"project_vertices", "setup_triangles"}},
+            {"setup_triangles", {"project_vertices", "setup_triangles", "setup_attributes"}},
             {"rasterize", rasterize},
-            {"shade_pixels", {"shade_pixels_srgb8"}}};
+            {"shade_pixels", {shading_lanes == 1 ? "shade_pixels_srgb8" : "shade_spans_srgb8"}}};
 }
 
 }  // namespace
@@ -56,7 +56,8 @@ TEST_CASE("frame stats: each stage lists its kernels, each time >= 0, summing to
         renderer.render(view);
         const clr::FrameTimes times = renderer.render(view);
 
-        const auto expected = expected_kernels(path, device.int64_atomics);
+        const auto expected =
+            expected_kernels(path, device.int64_atomics, clr::shading_lanes_for(settings.shading_width, device));
         REQUIRE(times.stages.size() == expected.size());
         for (size_t i = 0; i < expected.size(); ++i) {
             const clr::StageTime& stage = times.stages[i];
@@ -110,8 +111,11 @@ TEST_CASE("render --stats: the per-kernel breakdown in the text and the json for
     test_support::CliRun text_run = test_support::run_cli(render + " --frames 2 --stats");
     REQUIRE(text_run.status == 0);
     for (const char* kernel : {"vertex_transform", "project_vertices", "scan_tiles", "scatter_bins",
-                               "rasterize_tiles", "shade_pixels_srgb8"}) {
+                               "rasterize_tiles"}) {
         INFO("kernel " << kernel);
         CHECK(text_run.out.find(std::string("    ") + kernel + " ") != std::string::npos);
     }
+    // Fused shading and encode: a pixel per work-item, or a SIMD run (CPUs, by default).
+    CHECK((text_run.out.find("    shade_pixels_srgb8 ") != std::string::npos ||
+           text_run.out.find("    shade_spans_srgb8 ") != std::string::npos));
 }
