@@ -31,6 +31,7 @@ find_package(Threads REQUIRED)
 # fails hard even when QUIET), so OpenImageIO is found through its pkg-config file.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
+find_package(nlohmann_json 3 REQUIRED)
 
 # Kernels are embedded into the binary at build time (embedded_kernels.cpp is generated in the build tree),
 # so the CLI runs from any directory.
@@ -62,7 +63,7 @@ add_library(clraster_lib STATIC ${LIB_SOURCES} ${EMBEDDED_KERNELS})
 target_include_directories(clraster_lib PUBLIC ${CMAKE_SOURCE_DIR}/host ${CMAKE_SOURCE_DIR}/kernels)
 target_compile_definitions(clraster_lib PUBLIC CLRASTER_VERSION="${PROJECT_VERSION}")
 target_link_libraries(clraster_lib PUBLIC OpenCL::OpenCL glm::glm TinyGLTF::TinyGLTF PkgConfig::OIIO
-                      Threads::Threads)
+                      Threads::Threads nlohmann_json::nlohmann_json)
 if(TARGET OpenCL::HeadersCpp)
   target_link_libraries(clraster_lib PUBLIC OpenCL::HeadersCpp)
 endif()

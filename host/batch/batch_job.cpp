@@ -17,6 +17,7 @@
 #include "output/image_output.h"
 #include "pipeline/opencl_device.h"
 #include "scene/synthetic_scenes.h"
+#include "batch/slurm_shard.h"
 
 namespace clr::batch {
 
@@ -682,13 +683,16 @@ RunSummary run_job(const Job& job, const RunOptions& options, Observer& observer
     const auto run_start = Clock::now();
     RunSummary summary;
     summary.shard = options.shard;
-    std::tie(summary.first_frame, summary.last_frame) = shard_range(job.frames.size(), options.shard);
+    summary.order = options.order;
+    const std::vector<size_t> shard = shard_frames(job.frames.size(), options.shard, options.order);
+    summary.first_frame = shard.empty() ? 0 : shard.front();
+    summary.last_frame = shard.empty() ? 0 : shard.back() + 1;
     const DeviceInfo device = select_device(options.device);
     summary.device = device.label();
 
     // --resume: frames whose files are all there are done already.
     std::vector<size_t> to_render;
-    for (size_t i = summary.first_frame; i < summary.last_frame; ++i) {
+    for (size_t i : shard) {
         FrameResult r;
         r.job_frame = i;
         if (options.resume && all_exist(job.frames[i].files))
@@ -776,7 +780,10 @@ RunSummary run_job(const Job& job, const RunOptions& options, Observer& observer
         summary.scene_loads.push_back(load);
 
         for (size_t i : group.frames) {
-            FrameResult& r = summary.results[i - summary.first_frame];
+            // results are in ascending job order, one per frame of the shard
+            FrameResult& r = *std::lower_bound(
+                summary.results.begin(), summary.results.end(), i,
+                [](const FrameResult& result, size_t job_frame) { return result.job_frame < job_frame; });
             const FrameTask& task = job.frames[i];
             const RenderSpec& spec = job.renders[size_t(task.render)];
             const auto start = Clock::now();
@@ -819,6 +826,7 @@ json::Value make_report(const Job& job, const RunSummary& summary) {
     report.set("device", Value::string(summary.device));
     report.set("shard", Value::string(std::to_string(summary.shard.index) + "/" +
                                       std::to_string(summary.shard.count)));
+    report.set("shard_order", Value::string(shard_order_name(summary.order)));
     report.set("job_frames", Value::number(double(job.frames.size())));
     report.set("shard_frames", Value::number(double(summary.results.size())));
     report.set("rendered", Value::number(double(summary.rendered)));

@@ -138,8 +138,11 @@ struct SceneLoad {
     std::string error;  // why the scene could not be loaded or uploaded
 };
 
+enum class ShardOrder;  // slurm_shard.h
+
 struct RunOptions {
     Shard shard;
+    ShardOrder order{};  // contiguous unless set
     bool resume = false;  // skip frames whose files all exist
     std::string device;   // as --device
 };
@@ -156,7 +159,8 @@ class Observer {
 struct RunSummary {
     std::string device;
     Shard shard;
-    size_t first_frame = 0, last_frame = 0;  // the shard's frames in Job::frames: [first, last)
+    ShardOrder order{};
+    size_t first_frame = 0, last_frame = 0;  // the shard's first and last + 1 frames in Job::frames
     std::vector<FrameResult> results;        // the shard's frames, in job order
     std::vector<SceneLoad> scene_loads;      // in the order they happened
     size_t rendered = 0, skipped = 0, failed = 0;

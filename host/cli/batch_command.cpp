@@ -11,6 +11,8 @@
 #include <vector>
 
 #include "batch/batch_job.h"
+#include "batch/slurm_shard.h"
+#include "batch/stop_request.h"
 #include "cli/cli_common.h"
 #include "common/atomic_file.h"
 #include "common/error.h"
@@ -25,12 +27,17 @@ namespace fs = std::filesystem;
 namespace {
 
 const char* kBatchUsage =
-    "usage: clraster batch JOB.json [--shard I/N] [--resume] [--report FILE.json] [--quiet] [--device D]\n"
+    "usage: clraster batch JOB.json [--shard I/N|slurm] [--shard-order contiguous|interleaved] [--resume]\n"
+    "                      [--report FILE.json] [--quiet] [--device D]\n"
     "\n"
     "  JOB.json            the renders: scenes, cameras, image sizes, shading, passes and output\n"
     "                      file patterns (see README.md, 'Batch jobs', and scenes/batch-example.json)\n"
     "  --shard I/N         render only the I-th of N contiguous, equal shares of the job's frames\n"
-    "                      (in job order), so any scheduler can split a job across machines\n"
+    "                      (in job order), so any scheduler can split a job across machines;\n"
+    "                      'slurm': the share of this Slurm array task (SLURM_ARRAY_TASK_ID of\n"
+    "                      the array's range: --array=0-7, 1-8 and 0-14:2 all work)\n"
+    "  --shard-order O     contiguous (default): runs of consecutive frames; interleaved: frame i\n"
+    "                      goes to share (i mod N) + 1, so a share that never ran leaves no long gap\n"
     "  --resume            skip frames whose output files all exist\n"
     "  --report FILE.json  write what happened to every frame: scene, camera, outputs, per-stage\n"
     "                      times, total time and status (ok, skipped, failed with the error)\n"
@@ -42,7 +49,8 @@ const char* kBatchUsage =
     "and the exit status is 1. A frame that fails at run time (a missing glTF camera, an unreadable\n"
     "scene) is reported and the rest are rendered; the exit status is then 1, with the failures\n"
     "listed at the end. Images are written to a temporary name and renamed, so an interrupted batch\n"
-    "leaves no partial file and --resume continues it.\n"
+    "leaves no partial file and --resume continues it. SIGTERM or SIGINT (a cancelled Slurm task)\n"
+    "stops the batch after the frame being written; the exit status is then 128 + the signal.\n"
     "\n"
     "job file (scene and output paths relative to it):\n"
     "  {\"defaults\": {SETTINGS},\n"
@@ -72,6 +80,12 @@ std::string describe_frame(const batch::Job& job, size_t job_frame) {
            " frame " + std::to_string(task.frame) + " -> " + task.output;
 }
 
+// Thrown out of the batch when a stop signal arrived (batch/stop_request.h).
+struct Stopped {
+    int signal;
+    size_t frames_done;
+};
+
 // Progress on stderr: a bar redrawn in place on a terminal, one line per frame otherwise.
 class Progress : public batch::Observer {
   public:
@@ -93,6 +107,8 @@ class Progress : public batch::Observer {
 
     void frame_done(const batch::FrameResult& r) override {
         ++done_;
+        // Between frames: the one just done is complete on disk, none has started.
+        if (const int signal = batch::stop_signal()) throw Stopped{signal, done_};
         if (r.status != batch::FrameStatus::Skipped) ++attempted_;
         if (r.status == batch::FrameStatus::Failed) ++failed_;
         if (quiet_) return;
@@ -218,7 +234,7 @@ int command_batch(int argc, char** argv) {
             ++it;
         }
     }
-    Args args = parse_args(int(rest.size()), rest.data(), 2, {"--shard", "--report", "--device"}, {});
+    Args args = parse_args(int(rest.size()), rest.data(), 2, {"--shard", "--shard-order", "--report", "--device"}, {});
     if (args.help) {
         std::cout << kBatchUsage;
         return 0;
@@ -226,7 +242,10 @@ int command_batch(int argc, char** argv) {
     if (args.positional.size() != 1) throw Error("batch: expected one JOB.json file (see --help)");
     batch::RunOptions options;
     options.resume = resume;
-    if (args.options.count("--shard")) options.shard = batch::parse_shard(args.options["--shard"]);
+    if (args.options.count("--shard"))
+        options.shard = args.options["--shard"] == "slurm" ? batch::shard_from_slurm_environment()
+                                                           : batch::parse_shard(args.options["--shard"]);
+    if (args.options.count("--shard-order")) options.order = batch::parse_shard_order(args.options["--shard-order"]);
     if (args.options.count("--device")) options.device = args.options["--device"];
     const std::string report_path = args.options.count("--report") ? args.options["--report"] : "";
     if (!report_path.empty()) check_report_path(report_path);
@@ -240,7 +259,16 @@ int command_batch(int argc, char** argv) {
     }
 
     Progress progress(job, quiet, isatty(STDERR_FILENO) == 1);
-    batch::RunSummary summary = batch::run_job(job, options, progress);
+    batch::install_stop_handlers();
+    batch::RunSummary summary;
+    try {
+        summary = batch::run_job(job, options, progress);
+    } catch (const Stopped& stopped) {
+        progress.finish();
+        std::cerr << "clraster: batch " << job.path << ": stopped by signal " << stopped.signal << " after "
+                  << stopped.frames_done << " frames; --resume continues it\n";
+        return 128 + stopped.signal;
+    }
     progress.finish();
 
     if (!report_path.empty())

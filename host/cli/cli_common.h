@@ -42,6 +42,7 @@ std::string json_escape(const std::string& s);
 // The commands; each returns the exit status.
 int command_render(int argc, char** argv);
 int command_batch(int argc, char** argv);
+int command_merge_reports(int argc, char** argv);
 int command_info(int argc, char** argv);
 int command_devices(int argc, char** argv);
 int command_check_devices(int argc, char** argv);

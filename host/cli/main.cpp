@@ -14,6 +14,7 @@ const char* kUsage =
     "commands:\n"
     "  render SCENE -o OUT   render a glTF scene (.gltf/.glb) to an image\n"
     "  batch JOB.json        render every frame of a job file (scenes, cameras, outputs)\n"
+    "  merge-reports JOB.json REPORT...  one report of a job from its shards' reports\n"
     "  info SCENE            triangles, meshes, materials, textures, cameras, lights, bounds\n"
     "  devices               OpenCL platforms and devices and what the pipeline needs of them\n"
     "  check-devices SCENE...  render on every device and compare against the first\n"
@@ -40,6 +41,7 @@ int main(int argc, char** argv) {
         }
         if (command == "render") return cli::command_render(argc, argv);
         if (command == "batch") return cli::command_batch(argc, argv);
+        if (command == "merge-reports") return cli::command_merge_reports(argc, argv);
         if (command == "info") return cli::command_info(argc, argv);
         if (command == "devices") return cli::command_devices(argc, argv);
         if (command == "check-devices") return cli::command_check_devices(argc, argv);

@@ -1,0 +1,97 @@
+// merge_reports_command.cpp: clraster merge-reports JOB.json: one report of a whole job from the
+// reports its shares wrote (host/batch/report_merge.h); scripts/slurm-render runs it after a
+// Slurm job array.
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "batch/batch_job.h"
+#include "batch/report_merge.h"
+#include "cli/cli_common.h"
+#include "common/atomic_file.h"
+#include "common/error.h"
+
+namespace cli {
+
+using clr::Error;
+namespace batch = clr::batch;
+namespace fs = std::filesystem;
+
+namespace {
+
+const char* kMergeUsage =
+    "usage: clraster merge-reports JOB.json [REPORT.json... | --reports DIR] [-o MERGED.json]\n"
+    "       clraster merge-reports JOB.json --print-run-dir\n"
+    "\n"
+    "  REPORT.json         reports written by 'clraster batch JOB.json --shard ... --report'\n"
+    "  --reports DIR       every *.json in DIR (default: RUN_DIR/reports)\n"
+    "  -o MERGED.json      the merged report (default: RUN_DIR/report.json)\n"
+    "  --print-run-dir     print RUN_DIR and exit: the folder beside the job's outputs where\n"
+    "                      scripts/slurm-render keeps logs and reports (the deepest folder holding\n"
+    "                      every output, then slurm-<job file stem>)\n"
+    "\n"
+    "Every frame of the job appears once, in job order: ok (some report rendered it or found it\n"
+    "done, and its files exist), failed (with the error), or missing (in no report: its task was\n"
+    "cancelled or never ran). Reports of several submissions (a run and its --resume) merge. The\n"
+    "exit status is 1 when any frame failed or is missing, with their job-frame indices listed.\n";
+
+}  // namespace
+
+int command_merge_reports(int argc, char** argv) {
+    std::vector<char*> rest(argv, argv + argc);
+    bool print_run_dir = false;
+    for (auto it = rest.begin() + 2; it != rest.end();) {
+        if (std::string(*it) == "--print-run-dir") {
+            print_run_dir = true;
+            it = rest.erase(it);
+        } else {
+            ++it;
+        }
+    }
+    Args args = parse_args(int(rest.size()), rest.data(), 2, {"--reports", "-o", "--output"}, {});
+    if (args.help) {
+        std::cout << kMergeUsage;
+        return 0;
+    }
+    if (args.positional.empty()) throw Error("merge-reports: expected JOB.json (see --help)");
+    batch::Job job;
+    try {
+        job = batch::load_job(args.positional[0]);
+    } catch (const batch::JobError& e) {
+        for (const std::string& problem : e.problems) std::cerr << "clraster: " << problem << "\n";
+        return 1;
+    }
+    const fs::path run_dir = batch::job_run_directory(job);
+    if (print_run_dir) {
+        if (args.positional.size() > 1 || !args.options.empty())
+            throw Error("merge-reports: --print-run-dir takes only JOB.json");
+        std::cout << run_dir.string() << "\n";
+        return 0;
+    }
+    std::vector<fs::path> reports(args.positional.begin() + 1, args.positional.end());
+    if (args.options.count("--reports")) {
+        if (!reports.empty()) throw Error("merge-reports: give report files or --reports DIR, not both");
+        reports = batch::reports_in(args.options["--reports"]);
+    } else if (reports.empty()) {
+        reports = batch::reports_in(run_dir / "reports");
+    }
+    std::string output = (run_dir / "report.json").string();
+    if (args.options.count("-o")) output = args.options["-o"];
+    if (args.options.count("--output")) output = args.options["--output"];
+
+    const batch::MergedReport merged = batch::merge_reports(job, reports);
+    clr::write_text_atomically(output, merged.report.dump(2) + "\n", "merge-reports -o ");
+    std::cout << "merged " << reports.size() << (reports.size() == 1 ? " report" : " reports") << " of "
+              << job.path << ": " << job.frames.size() << " frames: " << merged.ok << " ok, " << merged.failed
+              << " failed, " << merged.missing << " missing -> " << output << "\n";
+    if (merged.failed)
+        std::cerr << "clraster: " << merged.failed
+                  << " frames failed: " << batch::index_ranges(merged.failed_frames) << "\n";
+    if (merged.missing)
+        std::cerr << "clraster: " << merged.missing
+                  << " frames missing: " << batch::index_ranges(merged.missing_frames)
+                  << " (resubmit with --resume)\n";
+    return merged.failed || merged.missing ? 1 : 0;
+}
+
+}  // namespace cli
