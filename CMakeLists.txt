@@ -86,6 +86,16 @@ add_dependencies(clraster_tests clraster)
 include(Catch)
 catch_discover_tests(clraster_tests PROPERTIES TIMEOUT 300)
 
+# The Slurm tests: share arithmetic and merge-reports (slurm.units), and scripts/slurm-render on a
+# one-node cluster that the tests start and stop themselves (slurm.cluster, hidden from the
+# discovered tests; skipped, exit 77, where Slurm, MUNGE or root rights are missing).
+add_test(NAME slurm.units COMMAND clraster_tests "[slurm]")
+add_test(NAME slurm.cluster
+         COMMAND sh -c "\"$0\" available || exit 77; exec \"$1\" \"[slurm-cluster]\""
+                 ${CMAKE_SOURCE_DIR}/scripts/slurm-cluster $<TARGET_FILE:clraster_tests>)
+set_tests_properties(slurm.units PROPERTIES LABELS slurm TIMEOUT 120)
+set_tests_properties(slurm.cluster PROPERTIES LABELS slurm SKIP_RETURN_CODE 77 TIMEOUT 400 COST 5000)
+
 # The kernel-level tests once per OpenCL device. Each entry runs the Catch tags below
 # with CLRASTER_TEST_DEVICE selecting the device; `ctest -L device` runs them all, `ctest -L
 # oclgrind` (or pocl-basic, pocl-pthread) one. Another device (an NVIDIA GPU through its ICD)
