@@ -2,7 +2,8 @@
 // tagged [slurm-cluster] (hidden: the ctest entry slurm.cluster runs them, skipped without Slurm),
 // scripts/slurm-render on a real one-node cluster that scripts/slurm-cluster starts in a temporary
 // folder: images bit for bit those of one `clraster batch` run, a cancelled task resumed, a
-// failing frame in the merged report and the exit status.
+// failing frame in the merged report and the exit status, a task cancelled mid-render leaving only
+// whole images.
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -506,4 +507,60 @@ TEST_CASE("slurm cluster: a frame that fails shows in the merged report and the 
     CHECK(wait_for_job(c, array, 10) != "TIMEOUT-WAITING");
     ShellRun task = shell(c.env + " scontrol show job -o " + last_task);
     CHECK_THAT(task.out, Contains("JobState=FAILED"));
+}
+
+TEST_CASE(
+    "slurm cluster: a task cancelled while it renders stops after a whole frame, and --resume completes it",
+    "[.][slurm-cluster]") {
+    REQUIRE_CLUSTER();
+    // Frames large enough that the task is still rendering when it is cancelled.
+    const std::string job_text =
+        "{\"defaults\": {\"width\": 640, \"height\": 480, \"output\": "
+        "\"out/{frame:03}.png\"},\n \"renders\": [{\"scene\": \"" +
+        kScenes + "/Duck/Duck.gltf\", \"camera\": {\"orbit\": {\"frames\": 80}}}]}\n";
+    const auto reference = reference_images(c, c.dir / "reference-cancel", job_text);
+    REQUIRE(reference.size() == 80);
+    const fs::path job = c.dir / "cancel/job.json";
+    write_text(job, job_text);
+    const std::string render = c.env + " timeout 180 " + shell_word(kSource + "/scripts/slurm-render") + " " +
+                               shell_word(job) + " --tasks 1";
+    ShellRun first = shell(render);
+    INFO(first.out << first.err);
+    REQUIRE(first.status == 0);
+    const long array = job_id_after(first.out, "array");
+    const fs::path log = c.dir / "cancel/out/slurm-job/logs" / (std::to_string(array) + "_0.out");
+    size_t frames_logged = 0;
+    for (int i = 0; i < 240 && frames_logged < 3; ++i) {
+        const std::string text = slurp(log);
+        frames_logged = 0;
+        for (size_t at = text.find("] ok "); at != std::string::npos; at = text.find("] ok ", at + 1))
+            ++frames_logged;
+        if (frames_logged < 3) std::this_thread::sleep_for(std::chrono::milliseconds(250));
+    }
+    REQUIRE(frames_logged >= 3);
+    REQUIRE(shell(c.env + " scancel " + std::to_string(array) + "_0").status == 0);
+    CHECK(wait_for_job(c, array, 60) == "CANCELLED");
+    CHECK_THAT(slurp(log), Contains("stopped by signal 15"));
+
+    // Whole images only: none hidden (a temporary file), each one the reference's bytes.
+    const auto partial = images_in(c.dir / "cancel/out");
+    CHECK(partial.size() >= frames_logged);
+    CHECK(partial.size() < reference.size());
+    for (const auto& [name, bytes] : partial) {
+        INFO(name);
+        CHECK(name[0] != '.');
+        REQUIRE(reference.count(name) == 1);
+        CHECK(bytes == reference.at(name));
+    }
+
+    ShellRun resumed = shell(render + " --resume --wait");
+    INFO(resumed.out << resumed.err);
+    CHECK(resumed.status == 0);
+    const auto images = images_in(c.dir / "cancel/out");
+    CHECK(images == reference);
+    const json task_report =
+        json::parse(slurp(c.dir / "cancel/out/slurm-job/reports" /
+                          (std::to_string(job_id_after(resumed.out, "array")) + "_0.json")));
+    CHECK(task_report["skipped"].get<size_t>() == partial.size());
+    CHECK(task_report["rendered"].get<size_t>() == reference.size() - partial.size());
 }
