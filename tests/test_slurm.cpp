@@ -266,6 +266,21 @@ TEST_CASE("slurm: merge-reports lists every frame once, failed and missing ones 
     CHECK(indices_of(again["missing_frames"]) == std::vector<size_t>{0});
     CHECK(indices_of(again["failed_frames"]) == expect_failed);
 
+    // Rendered again: of two renderings the later report's counts (reports merge oldest first).
+    const test_support::CliRun rerun =
+        test_support::run_cli("batch " + shell_word(dir / "job.json") +
+                              " --quiet --resume --shard-order interleaved --shard 1/3 --report " +
+                              shell_word(dir / "reports/1-again.json"));
+    CHECK(rerun.status == (failing % 3 == 0 ? 1 : 0));
+    merged = test_support::run_cli("merge-reports " + shell_word(dir / "job.json") + " --reports " +
+                                   shell_word(dir / "reports") + " -o " + shell_word(dir / "merged.json"));
+    CHECK(merged.status == 1);  // the failing frame is still failing
+    const json third = json::parse(slurp(dir / "merged.json"));
+    CHECK(third["missing"].get<size_t>() == 0);
+    CHECK(third["frames"][0]["status"] == "ok");
+    CHECK(third["frames"][0]["report"] == (dir / "reports/1-again.json").string());
+    CHECK(third["frames"][3]["report"] == (dir / "reports/1.json").string());
+
     // Bad input: one line naming the file, exit 1, no merged report written.
     write_text(dir / "bad/broken.json", "{\"job_frames\": ");
     const fs::path none = dir / "none.json";

@@ -109,10 +109,11 @@ MergedReport merge_reports(const Job& job, const std::vector<fs::path>& paths) {
                       {"frame", task.frame},
                       {"output", task.output},
                       {"files", task.files}};
-        // The record that rendered the frame (its times) wins over one that found it done.
+        // The record that rendered the frame (its times) wins over one that found it done; reports
+        // come oldest first.
         const Sighting *rendered = nullptr, *skipped = nullptr, *failed = nullptr;
         for (const Sighting& s : sightings[i]) {
-            if (s.status == "ok" && !rendered) rendered = &s;
+            if (s.status == "ok") rendered = &s;  // the last rendering wrote the file there now
             if (s.status == "skipped" && !skipped) skipped = &s;
             if (s.status == "failed") failed = &s;
         }
@@ -201,7 +202,11 @@ std::vector<fs::path> reports_in(const fs::path& folder) {
             e.path().filename().string()[0] != '.')
             reports.push_back(e.path());
     if (ec) throw Error(folder.string() + ": cannot list the folder: " + ec.message());
-    std::sort(reports.begin(), reports.end());
+    // Oldest first (submission order), by name among reports written at the same time.
+    std::vector<std::pair<fs::file_time_type, fs::path>> dated;
+    for (const fs::path& report : reports) dated.emplace_back(fs::last_write_time(report, ec), report);
+    std::sort(dated.begin(), dated.end());
+    for (size_t i = 0; i < dated.size(); ++i) reports[i] = dated[i].second;
     return reports;
 }
 

@@ -26,14 +26,16 @@ struct MergedReport {
 };
 
 // Reads and checks each report (JSON, the fields batch writes, the same job: frame count and
-// outputs) and merges them. Throws clr::Error naming the report file and the problem.
+// outputs) and merges them, in the order given: of two renderings of a frame the later one counts.
+// Throws clr::Error naming the report file and the problem.
 MergedReport merge_reports(const Job& job, const std::vector<std::filesystem::path>& reports);
 
 // The folder beside a job's outputs that holds its cluster runs' logs and reports: the deepest
 // folder containing every output, then "slurm-<job file stem>".
 std::filesystem::path job_run_directory(const Job& job);
 
-// The *.json files of a folder, by name. Throws clr::Error when it is no folder.
+// The *.json files of a folder, oldest first (merge_reports keeps the last rendering of a frame).
+// Throws clr::Error when it is no folder.
 std::vector<std::filesystem::path> reports_in(const std::filesystem::path& folder);
 
 // "0-3, 7, 9-12": indices (ascending) as ranges.
