@@ -579,3 +579,37 @@ TEST_CASE(
     CHECK(task_report["skipped"].get<size_t>() == partial.size());
     CHECK(task_report["rendered"].get<size_t>() == reference.size() - partial.size());
 }
+
+TEST_CASE(
+    "slurm: batch --shard slurm outside an array task and a bad --shard-order fail in one line, rendering "
+    "nothing",
+    "[slurm]") {
+    TempDir dir;
+    write_text(dir / "job.json", three_scene_job());
+    const std::string batch = "batch " + shell_word(dir / "job.json");
+    test_support::CliRun outside = test_support::run_cli_with_env(
+        "env -u SLURM_ARRAY_TASK_ID SLURM_JOB_ID=12", batch + " --shard slurm");
+    CHECK(outside.status == 1);
+    CHECK_THAT(outside.err, Contains("--shard slurm: SLURM_ARRAY_TASK_ID is not set"));
+    CHECK(std::count(outside.err.begin(), outside.err.end(), '\n') == 1);
+    test_support::CliRun order = test_support::run_cli(batch + " --shard 1/2 --shard-order striped");
+    CHECK(order.status == 1);
+    CHECK_THAT(order.err, Contains("--shard-order 'striped'"));
+    CHECK(std::count(order.err.begin(), order.err.end(), '\n') == 1);
+    CHECK_FALSE(fs::exists(dir / "out"));
+    // Inside one: task 5 of --array=1-8 renders share 5 of 8, contiguous.
+    test_support::CliRun inside = test_support::run_cli_with_env(
+        "SLURM_ARRAY_TASK_ID=5 SLURM_ARRAY_TASK_MIN=1 SLURM_ARRAY_TASK_MAX=8 SLURM_ARRAY_TASK_STEP=1 "
+        "SLURM_ARRAY_TASK_COUNT=8",
+        batch + " --quiet --shard slurm --report " + shell_word(dir / "report.json"));
+    INFO(inside.err);
+    CHECK(inside.status == 0);
+    const json report = json::parse(slurp(dir / "report.json"));
+    CHECK(report["shard"] == "5/8");
+    const auto [first, last] = clr::batch::shard_range(report["job_frames"].get<size_t>(), {5, 8});
+    std::vector<size_t> expected;
+    for (size_t f = first; f < last; ++f) expected.push_back(f);
+    std::vector<size_t> got;
+    for (const json& f : report["frames"]) got.push_back(f["index"].get<size_t>());
+    CHECK(got == expected);
+}

@@ -13,11 +13,11 @@
 #include <optional>
 #include <sstream>
 
+#include "batch/slurm_shard.h"
 #include "scene/gltf_loader.h"
 #include "output/image_output.h"
 #include "pipeline/opencl_device.h"
 #include "scene/synthetic_scenes.h"
-#include "batch/slurm_shard.h"
 
 namespace clr::batch {
 

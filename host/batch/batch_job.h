@@ -142,7 +142,7 @@ enum class ShardOrder;  // slurm_shard.h
 
 struct RunOptions {
     Shard shard;
-    ShardOrder order{};  // contiguous unless set
+    ShardOrder order{};   // contiguous unless set
     bool resume = false;  // skip frames whose files all exist
     std::string device;   // as --device
 };

@@ -234,7 +234,8 @@ int command_batch(int argc, char** argv) {
             ++it;
         }
     }
-    Args args = parse_args(int(rest.size()), rest.data(), 2, {"--shard", "--shard-order", "--report", "--device"}, {});
+    Args args = parse_args(int(rest.size()), rest.data(), 2,
+                           {"--shard", "--shard-order", "--report", "--device"}, {});
     if (args.help) {
         std::cout << kBatchUsage;
         return 0;
@@ -245,7 +246,8 @@ int command_batch(int argc, char** argv) {
     if (args.options.count("--shard"))
         options.shard = args.options["--shard"] == "slurm" ? batch::shard_from_slurm_environment()
                                                            : batch::parse_shard(args.options["--shard"]);
-    if (args.options.count("--shard-order")) options.order = batch::parse_shard_order(args.options["--shard-order"]);
+    if (args.options.count("--shard-order"))
+        options.order = batch::parse_shard_order(args.options["--shard-order"]);
     if (args.options.count("--device")) options.device = args.options["--device"];
     const std::string report_path = args.options.count("--report") ? args.options["--report"] : "";
     if (!report_path.empty()) check_report_path(report_path);
