@@ -92,6 +92,10 @@ ShellRun shell(const std::string& command) {
     r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
     r.out = slurp(out);
     r.err = slurp(err);
+    std::error_code ignored;
+    fs::remove(out, ignored);
+    fs::remove(err, ignored);
+    fs::remove(dir, ignored);  // once empty
     return r;
 }
 
