@@ -33,6 +33,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
 # PNG output: libspng (Debian ships no CMake package file for it, only pkg-config).
 pkg_check_modules(SPNG REQUIRED IMPORTED_TARGET spng)
+find_package(nlohmann_json 3 REQUIRED)
 
 # Kernels are embedded into the binary at build time (embedded_kernels.cpp is generated in the build tree),
 # so the CLI runs from any directory.
@@ -66,7 +67,7 @@ add_library(clraster_lib STATIC ${LIB_SOURCES} ${EMBEDDED_KERNELS})
 target_include_directories(clraster_lib PUBLIC ${CMAKE_SOURCE_DIR}/host ${CMAKE_SOURCE_DIR}/kernels)
 target_compile_definitions(clraster_lib PUBLIC CLRASTER_VERSION="${PROJECT_VERSION}")
 target_link_libraries(clraster_lib PUBLIC OpenCL::OpenCL glm::glm TinyGLTF::TinyGLTF PkgConfig::OIIO
-                      PkgConfig::SPNG Threads::Threads)
+                      PkgConfig::SPNG Threads::Threads nlohmann_json::nlohmann_json)
 if(TARGET OpenCL::HeadersCpp)
   target_link_libraries(clraster_lib PUBLIC OpenCL::HeadersCpp)
 endif()
@@ -88,6 +89,16 @@ target_compile_definitions(clraster_tests PRIVATE
 add_dependencies(clraster_tests clraster)
 include(Catch)
 catch_discover_tests(clraster_tests PROPERTIES TIMEOUT 300)
+
+# The Slurm tests: share arithmetic and merge-reports (slurm.units), and scripts/slurm-render on a
+# one-node cluster that the tests start and stop themselves (slurm.cluster, hidden from the
+# discovered tests; skipped, exit 77, where Slurm, MUNGE or root rights are missing).
+add_test(NAME slurm.units COMMAND clraster_tests "[slurm]")
+add_test(NAME slurm.cluster
+         COMMAND sh -c "\"$0\" available || exit 77; exec \"$1\" \"[slurm-cluster]\""
+                 ${CMAKE_SOURCE_DIR}/scripts/slurm-cluster $<TARGET_FILE:clraster_tests>)
+set_tests_properties(slurm.units PROPERTIES LABELS slurm TIMEOUT 120)
+set_tests_properties(slurm.cluster PROPERTIES LABELS slurm SKIP_RETURN_CODE 77 TIMEOUT 400 COST 5000)
 
 # The kernel-level tests once per OpenCL device. Each entry runs the Catch tags below
 # with CLRASTER_TEST_DEVICE selecting the device; `ctest -L device` runs them all, `ctest -L

@@ -56,6 +56,7 @@ Json make_report(const Job& job, const RunSummary& summary) {
     report["device"] = summary.device;
     report["shard"] = std::to_string(summary.shard.index) + "/" + std::to_string(summary.shard.count);
     report["job_frames"] = job.frames.size();
+    report["shard_order"] = shard_order_name(summary.order);
     report["shard_frames"] = summary.results.size();
     report["rendered"] = summary.rendered;
     report["skipped"] = summary.skipped;

@@ -42,7 +42,7 @@ struct Group {
 // Returns the frames left to render.
 std::vector<size_t> start_results(const Job& job, const RunOptions& options, RunSummary& summary) {
     std::vector<size_t> to_render;
-    for (size_t i = summary.first_frame; i < summary.last_frame; ++i) {
+    for (size_t i : shard_frames(job.frames.size(), options.shard, options.order)) {
         FrameResult r;
         r.job_frame = i;
         if (options.resume && all_exist(job.frames[i].files))
@@ -143,7 +143,10 @@ void render_group(const Job& job, const Group& group, const std::string& group_e
                   const Scene& scene, const std::optional<SceneAovTables>& tables, const DeviceInfo& device,
                   RunSummary& summary, Observer& observer) {
     for (size_t i : group.frames) {
-        FrameResult& r = summary.results[i - summary.first_frame];
+        // Results are in ascending job order, one per frame of the shard.
+        FrameResult& r = *std::lower_bound(
+            summary.results.begin(), summary.results.end(), i,
+            [](const FrameResult& result, size_t job_frame) { return result.job_frame < job_frame; });
         const auto start = Clock::now();
         try {
             if (!group_error.empty()) throw Error(group_error);
@@ -181,11 +184,13 @@ RunSummary run_job(const Job& job, const RunOptions& options, Observer& observer
     const auto run_start = Clock::now();
     RunSummary summary;
     summary.shard = options.shard;
-    std::tie(summary.first_frame, summary.last_frame) = shard_range(job.frames.size(), options.shard);
+    summary.order = options.order;
     const DeviceInfo device = select_device(options.device);
     summary.device = device.label();
 
     const std::vector<size_t> to_render = start_results(job, options, summary);
+    summary.first_frame = summary.results.empty() ? 0 : summary.results.front().job_frame;
+    summary.last_frame = summary.results.empty() ? 0 : summary.results.back().job_frame + 1;
     observer.started(summary.results.size(), to_render.size());
     for (const FrameResult& r : summary.results)
         if (r.status == FrameStatus::Skipped) {

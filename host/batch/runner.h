@@ -7,6 +7,7 @@
 
 #include "batch/job.h"
 #include "batch/shard.h"
+#include "batch/slurm_shard.h"
 #include "pipeline/frame_times.h"
 
 namespace clr::batch {
@@ -35,6 +36,7 @@ struct SceneLoad {
 
 struct RunOptions {
     Shard shard;
+    ShardOrder order = ShardOrder::Contiguous;
     bool resume = false;  // skip frames whose files all exist
     std::string device;   // as --device
 };
@@ -51,7 +53,8 @@ class Observer {
 struct RunSummary {
     std::string device;
     Shard shard;
-    size_t first_frame = 0, last_frame = 0;  // the shard's frames in Job::frames: [first, last)
+    ShardOrder order = ShardOrder::Contiguous;
+    size_t first_frame = 0, last_frame = 0;  // the shard's first and last + 1 frames in Job::frames
     std::vector<FrameResult> results;        // the shard's frames, in job order
     std::vector<SceneLoad> scene_loads;      // in the order they happened
     size_t rendered = 0, skipped = 0, failed = 0;

@@ -41,6 +41,7 @@ double median(std::vector<double> v);
 // The commands; each returns the exit status.
 int command_render(int argc, char** argv);
 int command_batch(int argc, char** argv);
+int command_merge_reports(int argc, char** argv);
 int command_info(int argc, char** argv);
 int command_devices(int argc, char** argv);
 int command_check_devices(int argc, char** argv);
