@@ -43,6 +43,7 @@ struct RenderSpec {
     RenderSettings settings;
     std::vector<AovPass> aovs;
     std::string output_pattern;
+    ImageWriteOptions image_options;  // "png_compression", "exr_compression"
 
     std::string scene_name() const { return synthetic.empty() ? scene_path : synthetic; }
 };

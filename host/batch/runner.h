@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstddef>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -20,8 +21,10 @@ struct FrameResult {
     FrameStatus status = FrameStatus::Ok;
     std::string error;  // why it failed
     FrameTimes times;   // device stages and the frame's wall time
-    double readback_ms = 0.0, write_ms = 0.0;
-    double total_ms = 0.0;  // view, render, readback and writing
+    double readback_ms = 0.0;
+    double write_ms = 0.0;       // encoding and writing its files, on a writer thread
+    double write_wait_ms = 0.0;  // how long the renderer waited for room in the writer queue
+    double total_ms = 0.0;       // view, render, readback and handing it to a writer (or writing it)
 };
 
 // One scene load and upload, shared by the frames rendered after it.
@@ -38,6 +41,11 @@ struct RunOptions {
     Shard shard;
     ShardOrder order = ShardOrder::Contiguous;
     bool resume = false;  // skip frames whose files all exist
+    bool write_outputs = true;    // false (--no-output): render and read back every frame, write nothing
+    unsigned writer_threads = 0;  // image writer threads; 0: FrameWriter::default_threads()
+    // Override every render's "png_compression" / "exr_compression" (--png-compression, ...).
+    std::optional<int> png_compression;
+    std::optional<std::string> exr_compression;
     std::string device;   // as --device
 };
 
