@@ -172,7 +172,7 @@ TEST_CASE("frame writer: every frame written once with its own pixels, results o
     std::vector<clr::FrameWriter::Done> done;
     {
         // A bound of two frames: submit must wait for writers, and nothing is lost.
-        clr::FrameWriter writer(2, 2 * expected[0].bytes(), clr::ImageWriteOptions{});
+        clr::FrameWriter writer(2, 2 * expected[0].bytes());
         for (int f = 0; f < frames; ++f) {
             CHECK(writer.submit(size_t(f), expected[size_t(f)]) >= 0.0);
             for (auto& d : writer.take_done()) done.push_back(d);
@@ -206,7 +206,7 @@ TEST_CASE("frame writer: a frame that cannot be written is reported on its own, 
                                               dir.file("ok/e.png")};
     std::vector<clr::FrameWriter::Done> done;
     {
-        clr::FrameWriter writer(1, size_t(1) << 30, clr::ImageWriteOptions{});
+        clr::FrameWriter writer(1, size_t(1) << 30);
         for (size_t f = 0; f < outputs.size(); ++f) writer.submit(f, frame_of(outputs[f], w, h, uint32_t(f)));
         done = writer.finish();
     }

@@ -220,12 +220,13 @@ struct SettingsSpec {
     RenderSettings settings;
     std::vector<AovPass> aovs;
     std::string output_pattern;
+    ImageWriteOptions image_options;
 };
 
 std::vector<std::string> setting_keys() {
     std::vector<std::string> keys;
     for (const SettingOption& o : setting_options()) keys.push_back(o.name);
-    keys.insert(keys.end(), {"aov", "output"});
+    keys.insert(keys.end(), {"aov", "output", "png_compression", "exr_compression"});
     return keys;
 }
 
@@ -258,6 +259,14 @@ void apply_settings(const Json& object, const Where& where, SettingsSpec& spec, 
             apply_option(*option, v, at, spec.settings, problems);
         } else if (key == "aov") {
             apply_aov(v, at, spec, problems);
+        } else if (key == "png_compression") {
+            get_integer(v, at, 0, 9, problems, &spec.image_options.png_compression);
+        } else if (key == "exr_compression") {
+            const std::vector<std::string>& names = exr_compressions();
+            if (!v.is_string() || std::find(names.begin(), names.end(), v.get<std::string>()) == names.end())
+                problems.add(at, "expected " + allowed_words(names) + found(v));
+            else
+                spec.image_options.exr_compression = v.get<std::string>();
         } else if (key == "output") {
             if (!v.is_string() || v.get<std::string>().empty())
                 problems.add(
@@ -460,6 +469,7 @@ bool parse_render(const Json& item, const Where& at, const SettingsSpec& default
     spec.settings = settings.settings;
     spec.aovs = settings.aovs;
     spec.output_pattern = settings.output_pattern;
+    spec.image_options = settings.image_options;
     const Where samples_at = item.contains("samples") ? at.member("samples") : at;
     const auto [option, problem] = settings_problem(spec.settings);
     if (!option.empty()) problems.add({at.member(option).path, samples_at.pointer}, problem);

@@ -8,6 +8,7 @@
 
 #include "batch/output_pattern.h"
 #include "output/aov.h"
+#include "output/frame_writer.h"
 #include "pipeline/opencl_device.h"
 #include "pipeline/renderer.h"
 #include "scene/gltf_loader.h"
@@ -37,6 +38,13 @@ struct Group {
     std::string scene, settings;
     std::vector<size_t> frames;  // indices into Job::frames
 };
+
+// The result of job frame `job_frame`: results are in ascending job order, one per frame of the
+// shard.
+FrameResult& result_of(RunSummary& summary, size_t job_frame) {
+    return *std::lower_bound(summary.results.begin(), summary.results.end(), job_frame,
+                             [](const FrameResult& result, size_t frame) { return result.job_frame < frame; });
+}
 
 // One result per frame of the shard; with --resume, frames whose files all exist are skipped.
 // Returns the frames left to render.
@@ -122,37 +130,69 @@ std::string upload_scene(Renderer& renderer, const LoadedScene& loaded, const Re
     return "";
 }
 
-void render_frame(const Job& job, size_t job_frame, Renderer& renderer, const Scene& scene,
-                  const SceneAovTables& tables, FrameResult& r) {
+// Where a rendered frame's images go: to the writer threads, or nowhere with --no-output.
+struct FrameSink {
+    const RunOptions& options;
+    FrameWriter* writer;  // null with --no-output
+};
+
+// Finishes the results of frames whose files the writers have written (or failed to write).
+void frames_written(const std::vector<FrameWriter::Done>& done, RunSummary& summary, Observer& observer) {
+    for (const FrameWriter::Done& d : done) {
+        FrameResult& r = result_of(summary, d.frame);
+        r.write_ms = d.write_ms;
+        if (d.error.empty()) {
+            r.status = FrameStatus::Ok;
+            ++summary.rendered;
+        } else {
+            r.status = FrameStatus::Failed;
+            r.error = d.error;
+            ++summary.failed;
+        }
+        observer.frame_done(r);
+    }
+}
+
+ImageWriteOptions image_options_for(const RenderSpec& spec, const RunOptions& options) {
+    ImageWriteOptions image = spec.image_options;
+    if (options.png_compression) image.png_compression = *options.png_compression;
+    if (options.exr_compression) image.exr_compression = *options.exr_compression;
+    return image;
+}
+
+// Renders and reads back one frame, and hands its images to a writer. Returns whether the frame
+// is finished (nothing to write) rather than queued.
+bool render_frame(const Job& job, size_t job_frame, Renderer& renderer, const Scene& scene,
+                  const SceneAovTables& tables, const FrameSink& sink, FrameResult& r) {
     const FrameTask& task = job.frames[job_frame];
     const RenderSpec& spec = job.renders[size_t(task.render)];
     const View view =
         make_frame_view(scene, spec.camera, task.frame, spec.settings.width, spec.settings.height);
     r.times = renderer.render(view);
+    const auto readback_start = Clock::now();
+    FrameImages images = read_frame_images(renderer, view, tables, spec.aovs, task.output);
+    r.readback_ms = ms_since(readback_start);
+    if (!sink.writer) return true;
     const fs::path dir = fs::path(task.output).parent_path();
     std::error_code ec;
     if (!dir.empty()) fs::create_directories(dir, ec);
     if (ec) throw Error(task.output + ": cannot create directory '" + dir.string() + "': " + ec.message());
-    const OutputTimes out = write_frame_outputs(renderer, view, tables, spec.aovs, task.output);
-    r.readback_ms = out.readback_ms;
-    r.write_ms = out.write_ms;
+    r.write_wait_ms = sink.writer->submit(job_frame, std::move(images), image_options_for(spec, sink.options));
+    return false;
 }
 
 // Every frame of a group, each failure recorded in its own result.
 void render_group(const Job& job, const Group& group, const std::string& group_error, Renderer& renderer,
                   const Scene& scene, const std::optional<SceneAovTables>& tables, const DeviceInfo& device,
-                  RunSummary& summary, Observer& observer) {
+                  const FrameSink& sink, RunSummary& summary, Observer& observer) {
     for (size_t i : group.frames) {
-        // Results are in ascending job order, one per frame of the shard.
-        FrameResult& r = *std::lower_bound(
-            summary.results.begin(), summary.results.end(), i,
-            [](const FrameResult& result, size_t job_frame) { return result.job_frame < job_frame; });
+        FrameResult& r = result_of(summary, i);
         const auto start = Clock::now();
+        bool finished = true;
         try {
             if (!group_error.empty()) throw Error(group_error);
-            render_frame(job, i, renderer, scene, *tables, r);
+            finished = render_frame(job, i, renderer, scene, *tables, sink, r);
             r.status = FrameStatus::Ok;
-            ++summary.rendered;
         } catch (const cl::Error& e) {
             r.status = FrameStatus::Failed;
             r.error = describe_cl_error(e, device);
@@ -160,9 +200,12 @@ void render_group(const Job& job, const Group& group, const std::string& group_e
             r.status = FrameStatus::Failed;
             r.error = e.what();
         }
-        if (r.status == FrameStatus::Failed) ++summary.failed;
         r.total_ms = ms_since(start);
-        observer.frame_done(r);
+        if (finished || r.status == FrameStatus::Failed) {
+            ++(r.status == FrameStatus::Failed ? summary.failed : summary.rendered);
+            observer.frame_done(r);
+        }
+        if (sink.writer) frames_written(sink.writer->take_done(), summary, observer);
     }
 }
 
@@ -199,6 +242,14 @@ RunSummary run_job(const Job& job, const RunOptions& options, Observer& observer
         }
 
     const std::vector<Group> groups = group_frames(job, to_render);
+    // Frames waiting for a writer are bounded in bytes: a job that renders faster than it can
+    // encode waits for the writers instead of holding every frame.
+    constexpr size_t kMaxPendingImageBytes = size_t(256) << 20;
+    std::optional<FrameWriter> writer;
+    if (options.write_outputs && !groups.empty())
+        writer.emplace(options.writer_threads ? options.writer_threads : FrameWriter::default_threads(),
+                       kMaxPendingImageBytes);
+    const FrameSink sink{options, writer ? &*writer : nullptr};
     std::optional<Renderer> renderer;
     if (!groups.empty()) renderer.emplace(device);
     LoadedScene loaded;
@@ -213,8 +264,9 @@ RunSummary run_job(const Job& job, const RunOptions& options, Observer& observer
         std::optional<SceneAovTables> tables;
         load.error = upload_scene(*renderer, loaded, first, device, load, tables);
         summary.scene_loads.push_back(load);
-        render_group(job, group, load.error, *renderer, loaded.scene, tables, device, summary, observer);
+        render_group(job, group, load.error, *renderer, loaded.scene, tables, device, sink, summary, observer);
     }
+    if (writer) frames_written(writer->finish(), summary, observer);
     summary.total_ms = ms_since(run_start);
     return summary;
 }

@@ -18,21 +18,20 @@ double ms_since(Clock::time_point start) {
 
 unsigned FrameWriter::default_threads() { return std::max(1u, std::thread::hardware_concurrency() / 2); }
 
-FrameWriter::FrameWriter(unsigned threads, size_t max_pending_bytes, ImageWriteOptions options)
-    : options_(std::move(options)), max_pending_bytes_(max_pending_bytes) {
+FrameWriter::FrameWriter(unsigned threads, size_t max_pending_bytes) : max_pending_bytes_(max_pending_bytes) {
     for (unsigned t = 0; t < std::max(threads, 1u); ++t) threads_.emplace_back([this] { run(); });
 }
 
 FrameWriter::~FrameWriter() { finish(); }
 
-double FrameWriter::submit(size_t frame, FrameImages images) {
+double FrameWriter::submit(size_t frame, FrameImages images, const ImageWriteOptions& options) {
     const size_t bytes = images.bytes();
     const auto start = Clock::now();
     std::unique_lock<std::mutex> lock(mutex_);
     space_free_.wait(lock, [&] { return pending_bytes_ == 0 || pending_bytes_ + bytes <= max_pending_bytes_; });
     const double waited = ms_since(start);
     pending_bytes_ += bytes;
-    queue_.push_back({frame, std::move(images), bytes});
+    queue_.push_back({frame, std::move(images), options, bytes});
     work_ready_.notify_one();
     return waited;
 }
@@ -70,7 +69,7 @@ void FrameWriter::run() {
         done.frame = job.frame;
         const auto start = Clock::now();
         try {
-            write_frame_images(job.images, options_);
+            write_frame_images(job.images, job.options);
         } catch (const std::exception& e) {
             done.error = e.what();
         }

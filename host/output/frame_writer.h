@@ -27,13 +27,13 @@ class FrameWriter {
 
     // threads >= 1; max_pending_bytes: frames queued beyond this make submit wait (at least one
     // frame is always accepted).
-    FrameWriter(unsigned threads, size_t max_pending_bytes, ImageWriteOptions options);
+    FrameWriter(unsigned threads, size_t max_pending_bytes);
     ~FrameWriter();  // finishes the queue
     FrameWriter(const FrameWriter&) = delete;
     FrameWriter& operator=(const FrameWriter&) = delete;
 
     // Queues a frame's images, waiting while the queue is full; returns the milliseconds waited.
-    double submit(size_t frame, FrameImages images);
+    double submit(size_t frame, FrameImages images, const ImageWriteOptions& options = {});
     // Frames finished since the last call, in the order they finished.
     std::vector<Done> take_done();
     // Waits for every queued frame and stops the threads; returns what take_done has not.
@@ -48,9 +48,9 @@ class FrameWriter {
     struct Pending {
         size_t frame;
         FrameImages images;
+        ImageWriteOptions options;
         size_t bytes;
     };
-    ImageWriteOptions options_;
     size_t max_pending_bytes_;
     std::mutex mutex_;
     std::condition_variable work_ready_, space_free_;
