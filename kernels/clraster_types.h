@@ -38,8 +38,8 @@
  *                                 (rasterize_tiles writes every pixel once instead: no clear)
  * The binned coverage path (kernels/rasterize_binned.cl; N = tiles, C = bin_grid->chunks):
  *   bin_grid    BinGrid[1]        host per size    R count_bins, scan_*, scatter_bins, rasterize_tiles
- *   bin_counts  uint[N * C]       W count_bins (zeroed by the host), scan_bin_chunks, scatter_bins
- *                                 R scan_bin_chunks, scatter_bins   per (tile, chunk), tile-major
+ *   bin_counts  uint[N * C]       W count_bins (which clears it), scan_bin_chunks, scatter_bins
+ *                                 R scan_bin_chunks, scatter_bins   per (chunk, tile), chunk-major
  *   tile_totals uint[N]           W scan_bin_chunks    R scan_tiles
  *   tile_offsets uint[N + 1]      W scan_tiles         R scatter_bins, rasterize_tiles, host (last)
  *   bins        uint[capacity]    W scatter_bins       R rasterize_tiles   triangle indices by tile

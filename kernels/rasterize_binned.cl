@@ -3,8 +3,9 @@
  * work-item, which resolves depth for its 64 pixels in private memory with 8-wide vectors (one
  * pixel row per vector) and writes each pixel once: no atomics, no visibility clear.
  *
- *   count_bins       one work-item per chunk of triangles counts, per tile, the triangles of its
- *                    chunk that may cover a pixel of the tile (bin_counts[tile * chunks + chunk])
+ *   count_bins       one work-item per chunk of triangles clears its row of bin_counts and counts,
+ *                    per tile, the triangles of its chunk that may cover a pixel of the tile
+ *                    (bin_counts[chunk * tiles + tile]: each chunk owns one contiguous row)
  *   scan_bin_chunks  per tile: chunk counts -> offsets within the tile's bin, and the tile total
  *   scan_tiles       one work-group: tile totals -> tile offsets (exclusive scan; the last
  *                    entry is the number of bin entries of the frame)
@@ -91,25 +92,29 @@ bool in_one_tile(int4 box) {
 
 __kernel void count_bins(__global const TriSetup* tri_setup, __global const int4* tri_bounds, __constant FrameParams* frame,
                          __constant BinGrid* grid, __global uint* bin_counts) {
-    uint chunk = get_global_id(0), first, end;
+    uint chunk = get_global_id(0), first, end, tiles = grid->tiles_x * grid->tiles_y;
     if (chunk >= grid->chunks) return;
+    /* The chunk's own row, cleared here rather than by a fill command before the kernel. */
+    __global uint* counts = bin_counts + (size_t)chunk * tiles;
+    for (uint tile = 0; tile < tiles; ++tile) counts[tile] = 0;
     chunk_triangles(grid, frame, chunk, &first, &end);
     for (uint t = first; t < end; ++t) {
         int4 box = tri_bounds[t];
         if (box.x > box.z || small_triangle(box)) continue; /* culled, blended or small */
-        FOR_EACH_TILE_OF(box, t, tx, ty) ++bin_counts[(size_t)(ty * grid->tiles_x + tx) * grid->chunks + chunk];
+        FOR_EACH_TILE_OF(box, t, tx, ty) ++counts[ty * grid->tiles_x + tx];
     }
 }
 
 /* Per tile: each chunk's count becomes its offset within the tile's bin (chunks in order). */
 __kernel void scan_bin_chunks(__constant BinGrid* grid, __global uint* bin_counts, __global uint* tile_totals) {
-    uint tile = get_global_id(0);
-    if (tile >= grid->tiles_x * grid->tiles_y) return;
-    __global uint* counts = bin_counts + (size_t)tile * grid->chunks;
+    uint tile = get_global_id(0), tiles = grid->tiles_x * grid->tiles_y;
+    if (tile >= tiles) return;
+    /* Neighbouring work-items read neighbouring counts of each chunk's row. */
+    __global uint* counts = bin_counts + tile;
     uint sum = 0;
     for (uint c = 0; c < grid->chunks; ++c) {
-        uint n = counts[c];
-        counts[c] = sum;
+        uint n = counts[(size_t)c * tiles];
+        counts[(size_t)c * tiles] = sum;
         sum += n;
     }
     tile_totals[tile] = sum;
@@ -147,9 +152,10 @@ __kernel void scan_tiles(__constant BinGrid* grid, __global const uint* tile_tot
 __kernel void scatter_bins(__global const TriSetup* tri_setup, __global const int4* tri_bounds, __constant FrameParams* frame,
                            __constant BinGrid* grid, __global uint* bin_counts,
                            __global const uint* tile_offsets, __global uint* bins) {
-    uint chunk = get_global_id(0), first, end;
+    uint chunk = get_global_id(0), first, end, tiles = grid->tiles_x * grid->tiles_y;
     if (chunk >= grid->chunks) return;
-    if (tile_offsets[grid->tiles_x * grid->tiles_y] > grid->capacity) return; /* the host grows the bins */
+    if (tile_offsets[tiles] > grid->capacity) return; /* the host grows the bins */
+    __global uint* cursors = bin_counts + (size_t)chunk * tiles;
     chunk_triangles(grid, frame, chunk, &first, &end);
     for (uint t = first; t < end; ++t) {
         int4 box = tri_bounds[t];
@@ -157,7 +163,7 @@ __kernel void scatter_bins(__global const TriSetup* tri_setup, __global const in
         /* This chunk owns its (tile, chunk) cursors: plain increments, no atomics. */
         FOR_EACH_TILE_OF(box, t, tx, ty) {
             uint tile = ty * grid->tiles_x + tx;
-            bins[tile_offsets[tile] + bin_counts[(size_t)tile * grid->chunks + chunk]++] = t;
+            bins[tile_offsets[tile] + cursors[tile]++] = t;
         }
     }
 }

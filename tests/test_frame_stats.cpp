@@ -24,8 +24,7 @@ std::vector<std::pair<std::string, std::set<std::string>>> expected_kernels(clr:
             rasterize = {"fill_buffer", "rasterize_depth32", "rasterize_id32", "pack_visibility"};
             break;
         case clr::CoveragePath::Binned:
-            rasterize = {"fill_buffer", "count_bins",   "scan_bin_chunks",
-                         "scan_tiles",  "scatter_bins", "rasterize_tiles"};
+            rasterize = {"count_bins", "scan_bin_chunks", "scan_tiles", "scatter_bins", "rasterize_tiles"};
             if (int64_atomics) rasterize.insert("rasterize_small_triangles");
             break;
     }

@@ -11,7 +11,7 @@ namespace clr {
 namespace {
 
 // Chunks of triangles binned by one work-item each: four per compute unit spread the work over
-// the device's threads; bin_counts (tiles x chunks, cleared every frame) stays within 64 MiB.
+// the device's threads; bin_counts (chunks x tiles, cleared every frame) stays within 64 MiB.
 uint32_t chunk_count(uint32_t tiles, uint32_t triangles, uint32_t compute_units) {
     uint32_t by_memory = std::max<uint32_t>(1, (16u << 20) / std::max<uint32_t>(tiles, 1));
     return std::max<uint32_t>(
@@ -69,10 +69,9 @@ std::vector<cl::Event> enqueue_binned_coverage(Pipeline& p) {
     prepare_binned_coverage(p);  // allocates only when the frame outgrows what is there
     const BinGrid& g = p.bin_grid_params;
     const size_t tiles = size_t(g.tiles_x) * g.tiles_y;
-    std::vector<cl::Event> events(1);
-    p.queue.enqueueFillBuffer(p.bin_counts, cl_uint(0), 0, tiles * g.chunks * 4, nullptr, &events[0]);
+    std::vector<cl::Event> events;
 
-    cl::Kernel& count = p.count_bins;
+    cl::Kernel& count = p.count_bins;  // clears bin_counts itself: no fill command
     set_args(count, 0, p.tri_setup, p.tri_bounds, p.frame, p.bin_grid, p.bin_counts);
     events.push_back(launch_chunks(p, count));
 
