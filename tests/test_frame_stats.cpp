@@ -39,8 +39,10 @@ std::vector<std::pair<std::string, std::set<std::string>>> expected_kernels(clr:
 TEST_CASE("frame stats: each stage lists its kernels, each time >= 0, summing to the stage time",
           "[stats][pipeline]") {
     const clr::DeviceInfo device = test_support::test_device();
-    const int w = 96, h = 64;
-    clr::Scene scene = clr::make_synthetic_scene("sphere:2000", w, h);
+    // Small on the simulator: the breakdown, not the work, is under test.
+    const bool simulator = test_support::running_on_simulator();
+    const int w = simulator ? 24 : 96, h = simulator ? 16 : 64;
+    clr::Scene scene = clr::make_synthetic_scene(simulator ? "sphere:200" : "sphere:2000", w, h);
     clr::View view = clr::make_view(scene, clr::kAutoCamera, w, h);
     for (clr::CoverageChoice choice :
          {clr::CoverageChoice::Atomic, clr::CoverageChoice::Atomic32, clr::CoverageChoice::Binned}) {
