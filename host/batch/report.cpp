@@ -44,6 +44,7 @@ Json frame_entry(const Job& job, const FrameResult& r) {
     entry["frame_ms"] = round_ms(r.times.frame_ms);
     entry["readback_ms"] = round_ms(r.readback_ms);
     entry["write_ms"] = round_ms(r.write_ms);
+    entry["write_wait_ms"] = round_ms(r.write_wait_ms);
     entry["total_ms"] = round_ms(r.total_ms);
     return entry;
 }
