@@ -60,7 +60,7 @@ __kernel void blend_pixels(SURFACE_PARAMS, __global const ulong* visibility, __g
         TriSetup s = *g;
         bool inside = true;
         for (int e = 0; e < 4; ++e)
-            inside &= s.edge_c[e] + 256L * ((long)s.edge_a[e] * px + (long)s.edge_b[e] * py) >= 0;
+            inside &= EDGE_FUNCTION(s, e, px, py) >= 0;
         float z = depth_at(&s, px, py);
         if (!inside || !(z < 1.0f) || as_uint(z) >= opaque_bits) continue;
         Fragment f = fragment_at(&in, t, px, py);
