@@ -42,8 +42,9 @@ struct Group {
 // The result of job frame `job_frame`: results are in ascending job order, one per frame of the
 // shard.
 FrameResult& result_of(RunSummary& summary, size_t job_frame) {
-    return *std::lower_bound(summary.results.begin(), summary.results.end(), job_frame,
-                             [](const FrameResult& result, size_t frame) { return result.job_frame < frame; });
+    return *std::lower_bound(
+        summary.results.begin(), summary.results.end(), job_frame,
+        [](const FrameResult& result, size_t frame) { return result.job_frame < frame; });
 }
 
 // One result per frame of the shard; with --resume, frames whose files all exist are skipped.
@@ -177,7 +178,8 @@ bool render_frame(const Job& job, size_t job_frame, Renderer& renderer, const Sc
     std::error_code ec;
     if (!dir.empty()) fs::create_directories(dir, ec);
     if (ec) throw Error(task.output + ": cannot create directory '" + dir.string() + "': " + ec.message());
-    r.write_wait_ms = sink.writer->submit(job_frame, std::move(images), image_options_for(spec, sink.options));
+    r.write_wait_ms =
+        sink.writer->submit(job_frame, std::move(images), image_options_for(spec, sink.options));
     return false;
 }
 
@@ -212,15 +214,9 @@ void render_group(const Job& job, const Group& group, const std::string& group_e
 }  // namespace
 
 const char* status_name(FrameStatus status) {
-    switch (status) {
-        case FrameStatus::Ok:
-            return "ok";
-        case FrameStatus::Skipped:
-            return "skipped";
-        case FrameStatus::Failed:
-            return "failed";
-    }
-    return "?";
+    static const char* const names[] = {"ok", "skipped", "failed"};
+    static_assert(sizeof names / sizeof names[0] == size_t(FrameStatus::Failed) + 1, "a name per status");
+    return names[size_t(status)];
 }
 
 RunSummary run_job(const Job& job, const RunOptions& options, Observer& observer) {
@@ -264,7 +260,8 @@ RunSummary run_job(const Job& job, const RunOptions& options, Observer& observer
         std::optional<SceneAovTables> tables;
         load.error = upload_scene(*renderer, loaded, first, device, load, tables);
         summary.scene_loads.push_back(load);
-        render_group(job, group, load.error, *renderer, loaded.scene, tables, device, sink, summary, observer);
+        render_group(job, group, load.error, *renderer, loaded.scene, tables, device, sink, summary,
+                     observer);
     }
     if (writer) frames_written(writer->finish(), summary, observer);
     summary.total_ms = ms_since(run_start);

@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "common/srgb.h"
+#include "scene/textures.h"
 
 namespace clr {
 
@@ -53,31 +54,9 @@ glm::dvec4 sample_level(const ReferenceTexture& tex, size_t level_index, double 
 ReferenceTexture reference_texture(const Texture& texture, bool srgb) {
     ReferenceTexture r;
     r.srgb = srgb;
-    r.wrap_s = texture.wrap_s == WrapMode::ClampToEdge      ? CLR_WRAP_CLAMP
-               : texture.wrap_s == WrapMode::MirroredRepeat ? CLR_WRAP_MIRROR
-                                                            : CLR_WRAP_REPEAT;
-    r.wrap_t = texture.wrap_t == WrapMode::ClampToEdge      ? CLR_WRAP_CLAMP
-               : texture.wrap_t == WrapMode::MirroredRepeat ? CLR_WRAP_MIRROR
-                                                            : CLR_WRAP_REPEAT;
-    switch (texture.min_filter) {
-        case Filter::Nearest:
-            r.min_filter = CLR_FILTER_NEAREST;
-            break;
-        case Filter::Linear:
-            r.min_filter = CLR_FILTER_LINEAR;
-            break;
-        case Filter::NearestMipmapNearest:
-            r.min_filter = CLR_FILTER_NEAREST_MIPMAP_NEAREST;
-            break;
-        case Filter::LinearMipmapNearest:
-            r.min_filter = CLR_FILTER_LINEAR_MIPMAP_NEAREST;
-            break;
-        case Filter::NearestMipmapLinear:
-            r.min_filter = CLR_FILTER_NEAREST_MIPMAP_LINEAR;
-            break;
-        default:
-            r.min_filter = CLR_FILTER_LINEAR_MIPMAP_LINEAR;
-    }
+    r.wrap_s = wrap_code(texture.wrap_s);
+    r.wrap_t = wrap_code(texture.wrap_t);
+    r.min_filter = filter_code(texture.min_filter);
     r.mag_filter = texture.mag_filter == Filter::Nearest ? CLR_FILTER_NEAREST : CLR_FILTER_LINEAR;
     r.levels.push_back({texture.width, texture.height, texture.rgba});
     while (r.levels.back().width > 1 || r.levels.back().height > 1) {

@@ -2,7 +2,6 @@
 // 16-bit PNG files.
 #include "output/aov.h"
 
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -101,19 +100,9 @@ std::vector<uint32_t> as_bits(const T* values, size_t count, size_t stride) {
 }  // namespace
 
 const char* aov_name(AovPass pass) {
-    switch (pass) {
-        case AovPass::Depth:
-            return "depth";
-        case AovPass::Normal:
-            return "normal";
-        case AovPass::Triangle:
-            return "triangle";
-        case AovPass::Material:
-            return "material";
-        case AovPass::Coverage:
-            return "coverage";
-    }
-    return "?";
+    static const char* const names[] = {"depth", "normal", "triangle", "material", "coverage"};
+    static_assert(sizeof names / sizeof names[0] == size_t(AovPass::Coverage) + 1, "a name per pass");
+    return names[size_t(pass)];
 }
 
 std::vector<AovPass> parse_aov_list(const std::string& list) {
@@ -275,7 +264,8 @@ void write_exr_with_passes(const FrameImages& images, const ImageWriteOptions& o
     const size_t pixels = size_t(images.width) * size_t(images.height);
     std::vector<ImageChannel> channels;
     const char* rgba[4] = {"R", "G", "B", "A"};
-    for (size_t c = 0; c < 4; ++c) channels.push_back({rgba[c], false, as_bits(images.linear.data() + c, pixels, 4)});
+    for (size_t c = 0; c < 4; ++c)
+        channels.push_back({rgba[c], false, as_bits(images.linear.data() + c, pixels, 4)});
     const bool f = false, u = true;
     for (AovPass pass : images.passes) {
         switch (pass) {
@@ -348,7 +338,8 @@ void write_pass_pngs(const FrameImages& images, const ImageWriteOptions& options
                 break;
             }
             case AovPass::Coverage:
-                for (size_t i = 0; i < pixels; ++i) plane[i] = uint16_t(std::min<uint32_t>(aov.coverage[i], 65535u));
+                for (size_t i = 0; i < pixels; ++i)
+                    plane[i] = uint16_t(std::min<uint32_t>(aov.coverage[i], 65535u));
                 write_image_u16(png_beside(output, "coverage"), w, h, 1, plane.data(), options);
                 break;
         }

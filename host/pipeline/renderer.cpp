@@ -173,7 +173,8 @@ static void validate_settings(const RenderSettings& settings) {
         throw Error("samples " + std::to_string(settings.samples) + ": " + samples_error);
     if (settings.shading_width != 0 && settings.shading_width != 1 && settings.shading_width != 8 &&
         settings.shading_width != 16)
-        throw Error("shading width " + std::to_string(settings.shading_width) + ": expected auto, 1, 8 or 16");
+        throw Error("shading width " + std::to_string(settings.shading_width) +
+                    ": expected auto, 1, 8 or 16");
 }
 
 void Renderer::load(const Scene& scene, const RenderSettings& settings) {
@@ -212,7 +213,8 @@ std::string Renderer::choose_program(const SceneFeatures& features) {
     return general_options;
 }
 
-void Renderer::upload_scene(const PackedScene& packed, const TextureUpload& textures, const std::string& source) {
+void Renderer::upload_scene(const PackedScene& packed, const TextureUpload& textures,
+                            const std::string& source) {
     Pipeline& p = pipeline_;
     auto upload = [&](cl::Buffer& buffer, const auto& data, const char* what) {
         using T = typename std::decay_t<decltype(data)>::value_type;
@@ -231,8 +233,8 @@ void Renderer::upload_scene(const PackedScene& packed, const TextureUpload& text
         upload(p.materials, packed.materials, "materials");
         upload(p.textures, textures.records, "texture descriptors");
         upload(p.texels, textures.texels, "texels");
-        allocate_frame_buffers(p, packed.vertex_total, packed.triangle_total, settings_.width, settings_.height,
-                               uint32_t(std::max<size_t>(packed.lights.size(), 1)),
+        allocate_frame_buffers(p, packed.vertex_total, packed.triangle_total, settings_.width,
+                               settings_.height, uint32_t(std::max<size_t>(packed.lights.size(), 1)),
                                settings_.shading != ShadingMode::Phong || general_program_,
                                samples_per_axis(settings_.samples));
         p.queue.finish();
@@ -365,14 +367,21 @@ FrameTimes Renderer::render(const View& view) {
     return times;
 }
 
+// Runs `enqueue`, turning an OpenCL failure into one line: "<what>: <call> on <device>: CL_...".
+template <typename Enqueue>
+static void with_device_errors(const Pipeline& p, const char* what, Enqueue&& enqueue) {
+    try {
+        enqueue();
+    } catch (const cl::Error& e) {
+        throw Error(std::string(what) + ": " + describe_cl_error(e, p.device));
+    }
+}
+
 template <typename T>
 static std::vector<T> read_buffer(Pipeline& p, const cl::Buffer& buffer, size_t count) {
     std::vector<T> out(count);
-    try {
-        p.queue.enqueueReadBuffer(buffer, CL_TRUE, 0, count * sizeof(T), out.data());
-    } catch (const cl::Error& e) {
-        throw Error("readback: " + describe_cl_error(e, p.device));
-    }
+    with_device_errors(p, "readback",
+                       [&] { p.queue.enqueueReadBuffer(buffer, CL_TRUE, 0, count * sizeof(T), out.data()); });
     return out;
 }
 
@@ -384,28 +393,19 @@ std::vector<float> Renderer::read_color_linear() {
     if (pipeline_.samples_per_axis > 1) {
         // The samples' linear colour is current after every frame; the filter runs on demand.
         if (!resolved_current_) {
-            try {
-                enqueue_resolve_samples(pipeline_);
-            } catch (const cl::Error& e) {
-                throw Error("render: " + describe_cl_error(e, pipeline_.device));
-            }
+            with_device_errors(pipeline_, "render", [&] { enqueue_resolve_samples(pipeline_); });
             resolved_current_ = true;
         }
-        std::vector<float> window = read_buffer<float>(pipeline_, pipeline_.resolved,
-                                                       pipeline_.output_pixel_count() * 4);
+        std::vector<float> window =
+            read_buffer<float>(pipeline_, pipeline_.resolved, pipeline_.output_pixel_count() * 4);
         return flip_rows(window, settings_.width, settings_.height, 4);
     }
     if (!linear_color_current_) {
         // The same kernels on the same visibility buffer: the colours the 8-bit frame encoded.
-        try {
-            enqueue_shade_pixels(pipeline_);
-        } catch (const cl::Error& e) {
-            throw Error("render: " + describe_cl_error(e, pipeline_.device));
-        }
+        with_device_errors(pipeline_, "render", [&] { enqueue_shade_pixels(pipeline_); });
         linear_color_current_ = true;
     }
-    std::vector<float> window =
-        read_buffer<float>(pipeline_, pipeline_.color, pipeline_.pixel_count() * 4);
+    std::vector<float> window = read_buffer<float>(pipeline_, pipeline_.color, pipeline_.pixel_count() * 4);
     return flip_rows(window, pipeline_.params.width, pipeline_.params.height, 4);
 }
 
@@ -414,11 +414,7 @@ std::vector<uint64_t> Renderer::read_visibility() {
 }
 
 std::vector<uint32_t> Renderer::read_coverage_counts() {
-    try {
-        enqueue_coverage_count(pipeline_);
-    } catch (const cl::Error& e) {
-        throw Error("coverage count: " + describe_cl_error(e, pipeline_.device));
-    }
+    with_device_errors(pipeline_, "coverage count", [&] { enqueue_coverage_count(pipeline_); });
     return read_buffer<uint32_t>(pipeline_, pipeline_.coverage, pipeline_.pixel_count());
 }
 

@@ -20,6 +20,8 @@
 #include <new>
 #include <sstream>
 #include <string>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "common/error.h"
@@ -211,76 +213,60 @@ int component_size(int component_type) {
     }
 }
 
+// Accessor types: their names, and their components as a vertex attribute (0: matrices, which
+// are not vertex attributes).
+struct AccessorType {
+    int type;
+    const char* name;
+    int components;
+};
+constexpr AccessorType kAccessorTypes[] = {
+    {TINYGLTF_TYPE_SCALAR, "SCALAR", 1}, {TINYGLTF_TYPE_VEC2, "VEC2", 2}, {TINYGLTF_TYPE_VEC3, "VEC3", 3},
+    {TINYGLTF_TYPE_VEC4, "VEC4", 4},     {TINYGLTF_TYPE_MAT2, "MAT2", 0}, {TINYGLTF_TYPE_MAT3, "MAT3", 0},
+    {TINYGLTF_TYPE_MAT4, "MAT4", 0}};
+
+const AccessorType* accessor_type(int type) {
+    for (const AccessorType& t : kAccessorTypes)
+        if (t.type == type) return &t;
+    return nullptr;
+}
+
 int component_count(int type) {
-    switch (type) {
-        case TINYGLTF_TYPE_SCALAR:
-            return 1;
-        case TINYGLTF_TYPE_VEC2:
-            return 2;
-        case TINYGLTF_TYPE_VEC3:
-            return 3;
-        case TINYGLTF_TYPE_VEC4:
-            return 4;
-        default:
-            return 0;  // matrices are not vertex attributes
-    }
+    const AccessorType* t = accessor_type(type);
+    return t ? t->components : 0;
 }
 
 const char* type_name(int type) {
-    switch (type) {
-        case TINYGLTF_TYPE_SCALAR:
-            return "SCALAR";
-        case TINYGLTF_TYPE_VEC2:
-            return "VEC2";
-        case TINYGLTF_TYPE_VEC3:
-            return "VEC3";
-        case TINYGLTF_TYPE_VEC4:
-            return "VEC4";
-        case TINYGLTF_TYPE_MAT2:
-            return "MAT2";
-        case TINYGLTF_TYPE_MAT3:
-            return "MAT3";
-        case TINYGLTF_TYPE_MAT4:
-            return "MAT4";
-        default:
-            return "unknown type";
-    }
+    const AccessorType* t = accessor_type(type);
+    return t ? t->name : "unknown type";
 }
 
-// Normalized integers per CONVENTIONS.md: max(c/127, -1), c/255, max(c/32767, -1), c/65535.
+// One component of type T; normalized integers per CONVENTIONS.md: max(c/127, -1), c/255,
+// max(c/32767, -1), c/65535.
+template <typename T>
+float component_value(const unsigned char* bytes, bool normalized) {
+    T value;
+    std::memcpy(&value, bytes, sizeof value);
+    const float f = static_cast<float>(value);
+    if (!normalized || !std::is_integral_v<T>) return f;
+    const float scale = static_cast<float>(std::numeric_limits<T>::max());
+    return std::is_signed_v<T> ? std::max(f / scale, -1.0f) : f / scale;
+}
+
 float component_as_float(const unsigned char* bytes, int component_type, bool normalized) {
     switch (component_type) {
-        case TINYGLTF_COMPONENT_TYPE_BYTE: {
-            int8_t value;
-            std::memcpy(&value, bytes, 1);
-            return normalized ? std::max(static_cast<float>(value) / 127.0f, -1.0f)
-                              : static_cast<float>(value);
-        }
-        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: {
-            const uint8_t value = bytes[0];
-            return normalized ? static_cast<float>(value) / 255.0f : static_cast<float>(value);
-        }
-        case TINYGLTF_COMPONENT_TYPE_SHORT: {
-            int16_t value;
-            std::memcpy(&value, bytes, 2);
-            return normalized ? std::max(static_cast<float>(value) / 32767.0f, -1.0f)
-                              : static_cast<float>(value);
-        }
-        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
-            uint16_t value;
-            std::memcpy(&value, bytes, 2);
-            return normalized ? static_cast<float>(value) / 65535.0f : static_cast<float>(value);
-        }
-        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: {
-            uint32_t value;
-            std::memcpy(&value, bytes, 4);
-            return static_cast<float>(value);
-        }
-        default: {
-            float value;
-            std::memcpy(&value, bytes, 4);
-            return value;
-        }
+        case TINYGLTF_COMPONENT_TYPE_BYTE:
+            return component_value<int8_t>(bytes, normalized);
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE:
+            return component_value<uint8_t>(bytes, normalized);
+        case TINYGLTF_COMPONENT_TYPE_SHORT:
+            return component_value<int16_t>(bytes, normalized);
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT:
+            return component_value<uint16_t>(bytes, normalized);
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT:
+            return component_value<uint32_t>(bytes, false);  // never normalized in glTF
+        default:
+            return component_value<float>(bytes, false);
     }
 }
 
@@ -305,19 +291,15 @@ bool is_finite(const glm::vec3& p) {
     return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z);
 }
 
+// The primitive modes the pipeline does not draw, for their warning.
 const char* mode_name(int mode) {
-    switch (mode) {
-        case TINYGLTF_MODE_POINTS:
-            return "POINTS";
-        case TINYGLTF_MODE_LINE:
-            return "LINES";
-        case TINYGLTF_MODE_LINE_LOOP:
-            return "LINE_LOOP";
-        case TINYGLTF_MODE_LINE_STRIP:
-            return "LINE_STRIP";
-        default:
-            return "unknown";
-    }
+    static const std::pair<int, const char*> names[] = {{TINYGLTF_MODE_POINTS, "POINTS"},
+                                                        {TINYGLTF_MODE_LINE, "LINES"},
+                                                        {TINYGLTF_MODE_LINE_LOOP, "LINE_LOOP"},
+                                                        {TINYGLTF_MODE_LINE_STRIP, "LINE_STRIP"}};
+    for (const auto& [value, name] : names)
+        if (value == mode) return name;
+    return "unknown";
 }
 
 WrapMode wrap_mode(int gl_wrap) {
@@ -375,7 +357,7 @@ struct UvTransform {
 
 struct PrimitiveAttributes {
     std::vector<glm::vec3> positions, normals;
-    std::vector<glm::vec2> texcoords[3];  // base colour, emissive, metallicRoughness slots
+    std::vector<glm::vec2> texcoords[3];             // base colour, emissive, metallicRoughness slots
     std::vector<glm::vec2> untransformed_texcoords;  // base colour slot, when it has a transform
     std::vector<glm::vec4> colors;
 };
@@ -402,7 +384,7 @@ class SceneBuilder {
 
     // How one texture slot of a material reads its UVs.
     struct SlotUv {
-        int texcoord = -1;  // TEXCOORD_n the slot samples, -1 without a texture
+        int texcoord = -1;                    // TEXCOORD_n the slot samples, -1 without a texture
         int texcoord_without_transform = -1;  // textureInfo.texCoord, before KHR_texture_transform
         UvTransform transform;
     };
@@ -891,8 +873,9 @@ class SceneBuilder {
         material.base_color_texture = convert_slot(pbr.baseColorTexture.index, pbr.baseColorTexture.texCoord,
                                                    pbr.baseColorTexture.extensions, what, uv.slot[0]);
         material.base_color_texcoord = std::max(uv.slot[0].texcoord, 0);
-        material.emissive_texture = convert_slot(source.emissiveTexture.index, source.emissiveTexture.texCoord,
-                                                 source.emissiveTexture.extensions, what, uv.slot[1]);
+        material.emissive_texture =
+            convert_slot(source.emissiveTexture.index, source.emissiveTexture.texCoord,
+                         source.emissiveTexture.extensions, what, uv.slot[1]);
         material.metallic_roughness_texture =
             convert_slot(pbr.metallicRoughnessTexture.index, pbr.metallicRoughnessTexture.texCoord,
                          pbr.metallicRoughnessTexture.extensions, what, uv.slot[2]);
@@ -923,7 +906,8 @@ class SceneBuilder {
                 }
             }
             uv.transform.rotation = number_or(ext, "rotation", 0.0);
-            if (ext.Has("texCoord") && ext.Get("texCoord").IsNumber()) texcoord = ext.Get("texCoord").GetNumberAsInt();
+            if (ext.Has("texCoord") && ext.Get("texCoord").IsNumber())
+                texcoord = ext.Get("texCoord").GetNumberAsInt();
         }
         if (texture >= 0 && texcoord >= 0) uv.texcoord = texcoord;
         if (texture >= 0) uv.texcoord_without_transform = std::max(texture_info_texcoord, 0);
@@ -939,8 +923,7 @@ class SceneBuilder {
         const tinygltf::Texture& source = model_.textures[t];
         const std::string what = "texture " + std::to_string(t);
         if (source.source < 0) {
-            warn(what + " has no image in a format tinygltf decodes; " + owner +
-                 " ignores that texture");
+            warn(what + " has no image in a format tinygltf decodes; " + owner + " ignores that texture");
             return texture_ids_[t] = -1;
         }
         if (size_t(source.source) >= model_.images.size()) {
@@ -1099,9 +1082,11 @@ class SceneBuilder {
                 for (glm::vec2& texcoord : out) texcoord = slot_uv.transform.apply(texcoord);
                 // CONVENTIONS.md's reference (--light headlight) ignores KHR_texture_transform:
                 // keep the base colour slot's untransformed set for it.
-                const int raw = attribute(primitive, "TEXCOORD_" + std::to_string(slot_uv.texcoord_without_transform));
+                const int raw =
+                    attribute(primitive, "TEXCOORD_" + std::to_string(slot_uv.texcoord_without_transform));
                 if (slot == 0 && raw >= 0) {
-                    in.untransformed_texcoords = read_vectors<glm::vec2>(raw, what + " untransformed TEXCOORD");
+                    in.untransformed_texcoords =
+                        read_vectors<glm::vec2>(raw, what + " untransformed TEXCOORD");
                     check_count(in.untransformed_texcoords.size(), "TEXCOORD");
                 }
             }
@@ -1186,8 +1171,8 @@ class SceneBuilder {
         const size_t corner_total = triangles.size();
         out.positions.resize(corner_total);
         out.normals.resize(corner_total);
-        std::vector<glm::vec2>* uv_out[4] = {&out.texcoords, &out.emissive_texcoords, &out.roughness_texcoords,
-                                             &out.untransformed_texcoords};
+        std::vector<glm::vec2>* uv_out[4] = {&out.texcoords, &out.emissive_texcoords,
+                                             &out.roughness_texcoords, &out.untransformed_texcoords};
         const std::vector<glm::vec2>* uv_in[4] = {&in.texcoords[0], &in.texcoords[1], &in.texcoords[2],
                                                   &in.untransformed_texcoords};
         for (int slot = 0; slot < 4; ++slot)

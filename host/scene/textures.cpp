@@ -1,44 +1,56 @@
 // textures.cpp: mip chains and the texture descriptor table.
 #include "scene/textures.h"
 
-#include "common/error.h"
-#include "common/srgb.h"
-
 #include <algorithm>
 #include <cmath>
+
+#include "common/error.h"
+#include "common/srgb.h"
 
 namespace clr {
 
 namespace {
 
-uint8_t linear_to_srgb8(double c) { return uint8_t(std::floor(srgb_encode(c) * 255.0 + 0.5)); }
+uint8_t linear_to_srgb8(double c) {
+    return uint8_t(std::floor(srgb_encode(c) * 255.0 + 0.5));
+}
+
+}  // namespace
 
 uint32_t wrap_code(WrapMode w) {
     switch (w) {
-        case WrapMode::ClampToEdge: return CLR_WRAP_CLAMP;
-        case WrapMode::MirroredRepeat: return CLR_WRAP_MIRROR;
-        default: return CLR_WRAP_REPEAT;
+        case WrapMode::ClampToEdge:
+            return CLR_WRAP_CLAMP;
+        case WrapMode::MirroredRepeat:
+            return CLR_WRAP_MIRROR;
+        default:
+            return CLR_WRAP_REPEAT;
     }
 }
 
 uint32_t filter_code(Filter f) {
     switch (f) {
-        case Filter::Nearest: return CLR_FILTER_NEAREST;
-        case Filter::Linear: return CLR_FILTER_LINEAR;
-        case Filter::NearestMipmapNearest: return CLR_FILTER_NEAREST_MIPMAP_NEAREST;
-        case Filter::LinearMipmapNearest: return CLR_FILTER_LINEAR_MIPMAP_NEAREST;
-        case Filter::NearestMipmapLinear: return CLR_FILTER_NEAREST_MIPMAP_LINEAR;
-        default: return CLR_FILTER_LINEAR_MIPMAP_LINEAR;
+        case Filter::Nearest:
+            return CLR_FILTER_NEAREST;
+        case Filter::Linear:
+            return CLR_FILTER_LINEAR;
+        case Filter::NearestMipmapNearest:
+            return CLR_FILTER_NEAREST_MIPMAP_NEAREST;
+        case Filter::LinearMipmapNearest:
+            return CLR_FILTER_LINEAR_MIPMAP_NEAREST;
+        case Filter::NearestMipmapLinear:
+            return CLR_FILTER_NEAREST_MIPMAP_LINEAR;
+        default:
+            return CLR_FILTER_LINEAR_MIPMAP_LINEAR;
     }
 }
 
-}  // namespace
-
 std::vector<MipLevel> build_mip_chain(const Texture& texture, bool srgb) {
-    if (texture.width < 1 || texture.height < 1 || texture.rgba.size() != size_t(texture.width) * texture.height * 4)
+    if (texture.width < 1 || texture.height < 1 ||
+        texture.rgba.size() != size_t(texture.width) * texture.height * 4)
         throw Error("texture '" + texture.name + "': " + std::to_string(texture.width) + "x" +
-                    std::to_string(texture.height) + " does not match its " + std::to_string(texture.rgba.size()) +
-                    " bytes");
+                    std::to_string(texture.height) + " does not match its " +
+                    std::to_string(texture.rgba.size()) + " bytes");
     double decode[256];
     for (int b = 0; b < 256; ++b) decode[b] = srgb_decode(b / 255.0);
     std::vector<MipLevel> levels(1);
@@ -60,7 +72,8 @@ std::vector<MipLevel> build_mip_chain(const Texture& texture, bool srgb) {
                 uint8_t* out = &dst.rgba[(size_t(y) * dst.width + x) * 4];
                 for (int c = 0; c < 4; ++c) {
                     if (srgb && c < 3) {
-                        double mean = (decode[t[0][c]] + decode[t[1][c]] + decode[t[2][c]] + decode[t[3][c]]) / 4.0;
+                        double mean =
+                            (decode[t[0][c]] + decode[t[1][c]] + decode[t[2][c]] + decode[t[3][c]]) / 4.0;
                         out[c] = linear_to_srgb8(mean);
                     } else {
                         out[c] = uint8_t((t[0][c] + t[1][c] + t[2][c] + t[3][c] + 2) / 4);
@@ -78,8 +91,9 @@ TextureUpload build_texture_upload(const Scene& scene, const std::vector<std::pa
         const Texture& texture = scene.textures.at(size_t(index));
         std::vector<MipLevel> levels = build_mip_chain(texture, srgb);
         if (levels.size() > CLR_MAX_MIP_LEVELS)
-            throw Error(scene.source + ": texture '" + texture.name + "' is " + std::to_string(texture.width) + "x" +
-                        std::to_string(texture.height) + ", larger than the 32768 texels a side supported");
+            throw Error(scene.source + ": texture '" + texture.name + "' is " +
+                        std::to_string(texture.width) + "x" + std::to_string(texture.height) +
+                        ", larger than the 32768 texels a side supported");
         TextureRecord r{};
         r.width = texture.width;
         r.height = texture.height;

@@ -21,6 +21,10 @@ struct MipLevel {
 // each texel averages the four level-k texels (2x+i, 2y+j) with coordinates clamped to the last
 // row/column. srgb: RGB averaged in linear light (exact decode, mean, exact encode, rounded);
 // alpha (and all channels of linear textures) averaged as integers, (a0+a1+a2+a3+2)/4.
+// The kernels' CLR_WRAP_* and CLR_FILTER_* codes of a glTF sampler's modes.
+uint32_t wrap_code(WrapMode wrap);
+uint32_t filter_code(Filter filter);
+
 std::vector<MipLevel> build_mip_chain(const Texture& texture, bool srgb);
 
 struct TextureUpload {

@@ -85,14 +85,15 @@ SettingOption basic_option(std::string name, SettingOption::Kind kind, std::stri
     return o;
 }
 
-SettingOption word_option(std::string name, std::string help, std::vector<std::string> words,
-                          std::string (*parse)(const std::string&, RenderSettings&),
-                          std::string (*format)(const RenderSettings&)) {
+// An option whose value is one word of `table`, held in `field`.
+template <typename T, T RenderSettings::*field, const WordTable<T>& (*table)()>
+SettingOption word_option(std::string name, std::string help) {
+    std::vector<std::string> words = words_of(table());
     SettingOption o =
         basic_option(std::move(name), SettingOption::Kind::Word, joined_words(words, "|"), std::move(help));
     o.words = std::move(words);
-    o.parse = parse;
-    o.format = format;
+    o.parse = [](const std::string& t, RenderSettings& s) { return parse_word(table(), t, &(s.*field)); };
+    o.format = [](const RenderSettings& s) { return word_of(table(), s.*field); };
     return o;
 }
 
@@ -109,31 +110,20 @@ std::vector<SettingOption> make_options() {
     height.parse = [](const std::string& t, RenderSettings& s) { return parse_size(t, &s.height); };
     height.format = [](const RenderSettings& s) { return std::to_string(s.height); };
     options.push_back(height);
-    options.push_back(word_option(
+    options.push_back(word_option<LightMode, &RenderSettings::light, light_words>(
         "light",
         "scene: the scene's lights (a headlight if none), vertex colours and emissive (default); "
-        "headlight: exactly the reference conventions",
-        words_of(light_words()),
-        [](const std::string& t, RenderSettings& s) { return parse_word(light_words(), t, &s.light); },
-        [](const RenderSettings& s) { return word_of(light_words(), s.light); }));
-    options.push_back(word_option(
+        "headlight: exactly the reference conventions"));
+    options.push_back(word_option<ShadingMode, &RenderSettings::shading, shading_words>(
         "shading",
         "per-fragment lighting (default), per-vertex lighting interpolated, or per-vertex lighting of "
-        "each triangle's first vertex",
-        words_of(shading_words()),
-        [](const std::string& t, RenderSettings& s) { return parse_word(shading_words(), t, &s.shading); },
-        [](const RenderSettings& s) { return word_of(shading_words(), s.shading); }));
-    options.push_back(word_option(
-        "specular", "off: Lambert only (default on)", words_of(specular_words()),
-        [](const std::string& t, RenderSettings& s) { return parse_word(specular_words(), t, &s.specular); },
-        [](const RenderSettings& s) { return word_of(specular_words(), s.specular); }));
-    options.push_back(word_option(
+        "each triangle's first vertex"));
+    options.push_back(word_option<bool, &RenderSettings::specular, specular_words>(
+        "specular", "off: Lambert only (default on)"));
+    options.push_back(word_option<FilterChoice, &RenderSettings::filter, filter_words>(
         "filter",
         "texture filtering: the glTF samplers' (default; trilinear with --light headlight), or one "
-        "filter for every texture",
-        words_of(filter_words()),
-        [](const std::string& t, RenderSettings& s) { return parse_word(filter_words(), t, &s.filter); },
-        [](const RenderSettings& s) { return word_of(filter_words(), s.filter); }));
+        "filter for every texture"));
     SettingOption ambient = basic_option("ambient", Kind::Number, "A", "ambient factor (default 0.1)");
     ambient.parse = [](const std::string& t, RenderSettings& s) -> std::string {
         float v = 0.0f;
@@ -166,23 +156,15 @@ std::vector<SettingOption> make_options() {
                float_text(s.attenuation.z);
     };
     options.push_back(attenuation);
-    options.push_back(word_option(
+    options.push_back(word_option<CoverageChoice, &RenderSettings::coverage, coverage_words>(
         "coverage",
         "binned: triangles binned to 8x8 tiles, each tile resolved privately (auto on CPUs); atomic: one "
         "64-bit atomic min per fragment (auto elsewhere); atomic32: the two-pass 32-bit fallback. Same "
-        "image.",
-        words_of(coverage_words()),
-        [](const std::string& t, RenderSettings& s) { return parse_word(coverage_words(), t, &s.coverage); },
-        [](const RenderSettings& s) { return word_of(coverage_words(), s.coverage); }));
-    options.push_back(word_option(
+        "image."));
+    options.push_back(word_option<bool, &RenderSettings::general_kernels, kernel_words>(
         "kernels",
         "kernels built for what the scene needs (default), or one program with every feature decided "
-        "at run time (same image)",
-        words_of(kernel_words()),
-        [](const std::string& t, RenderSettings& s) {
-            return parse_word(kernel_words(), t, &s.general_kernels);
-        },
-        [](const RenderSettings& s) { return word_of(kernel_words(), s.general_kernels); }));
+        "at run time (same image)"));
     SettingOption samples =
         basic_option("samples", Kind::Integer, "1|4|16",
                      "samples per pixel on an ordered 1x1, 2x2 or 4x4 grid, each shaded and box-filtered "
@@ -199,62 +181,42 @@ std::vector<SettingOption> make_options() {
     };
     samples.format = [](const RenderSettings& s) { return std::to_string(s.samples); };
     options.push_back(samples);
-    options.push_back(word_option(
+    options.push_back(word_option<int, &RenderSettings::shading_width, shading_width_words>(
         "shading-width",
         "pixels per work-item in shading: a SIMD run of 8 or 16 on CPUs and 1 elsewhere (auto), or "
-        "one width whatever the device. Same visibility; colour within the oracle's bound.",
-        words_of(shading_width_words()),
-        [](const std::string& t, RenderSettings& s) {
-            return parse_word(shading_width_words(), t, &s.shading_width);
-        },
-        [](const RenderSettings& s) { return word_of(shading_width_words(), s.shading_width); }));
+        "one width whatever the device. Same visibility; colour within the oracle's bound."));
     return options;
 }
 
 }  // namespace
 
-const WordTable<LightMode>& light_words() {
-    static const WordTable<LightMode> words = {{"scene", LightMode::Scene},
-                                               {"headlight", LightMode::Headlight}};
-    return words;
-}
+// Each table is a function-local static, built on first use whatever the order of static
+// initialisation.
+#define CLR_DEFINE_WORDS(T, function, ...)               \
+    const WordTable<T>& function() {                     \
+        static const WordTable<T> words = {__VA_ARGS__}; \
+        return words;                                    \
+    }
 
-const WordTable<ShadingMode>& shading_words() {
-    static const WordTable<ShadingMode> words = {
-        {"phong", ShadingMode::Phong}, {"gouraud", ShadingMode::Gouraud}, {"flat", ShadingMode::Flat}};
-    return words;
-}
+CLR_DEFINE_WORDS(LightMode, light_words, {"scene", LightMode::Scene}, {"headlight", LightMode::Headlight})
 
-const WordTable<FilterChoice>& filter_words() {
-    static const WordTable<FilterChoice> words = {{"sampler", FilterChoice::Sampler},
-                                                  {"nearest", FilterChoice::Nearest},
-                                                  {"bilinear", FilterChoice::Bilinear},
-                                                  {"trilinear", FilterChoice::Trilinear}};
-    return words;
-}
+CLR_DEFINE_WORDS(ShadingMode, shading_words, {"phong", ShadingMode::Phong}, {"gouraud", ShadingMode::Gouraud},
+                 {"flat", ShadingMode::Flat})
 
-const WordTable<CoverageChoice>& coverage_words() {
-    static const WordTable<CoverageChoice> words = {{"auto", CoverageChoice::Auto},
-                                                    {"binned", CoverageChoice::Binned},
-                                                    {"atomic", CoverageChoice::Atomic},
-                                                    {"atomic32", CoverageChoice::Atomic32}};
-    return words;
-}
+CLR_DEFINE_WORDS(FilterChoice, filter_words, {"sampler", FilterChoice::Sampler},
+                 {"nearest", FilterChoice::Nearest}, {"bilinear", FilterChoice::Bilinear},
+                 {"trilinear", FilterChoice::Trilinear})
 
-const WordTable<bool>& specular_words() {
-    static const WordTable<bool> words = {{"on", true}, {"off", false}};
-    return words;
-}
+CLR_DEFINE_WORDS(CoverageChoice, coverage_words, {"auto", CoverageChoice::Auto},
+                 {"binned", CoverageChoice::Binned}, {"atomic", CoverageChoice::Atomic},
+                 {"atomic32", CoverageChoice::Atomic32})
 
-const WordTable<bool>& kernel_words() {
-    static const WordTable<bool> words = {{"specialized", false}, {"general", true}};
-    return words;
-}
+CLR_DEFINE_WORDS(bool, specular_words, {"on", true}, {"off", false})
 
-const WordTable<int>& shading_width_words() {
-    static const WordTable<int> words = {{"auto", 0}, {"1", 1}, {"8", 8}, {"16", 16}};
-    return words;
-}
+CLR_DEFINE_WORDS(bool, kernel_words, {"specialized", false}, {"general", true})
+
+CLR_DEFINE_WORDS(int, shading_width_words, {"auto", 0}, {"1", 1}, {"8", 8}, {"16", 16})
+#undef CLR_DEFINE_WORDS
 
 std::string allowed_words(const std::vector<std::string>& words) {
     std::string out;
