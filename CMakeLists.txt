@@ -72,18 +72,24 @@ if(TARGET OpenCL::HeadersCpp)
   target_link_libraries(clraster_lib PUBLIC OpenCL::HeadersCpp)
 endif()
 
+# The commands' definitions are a library of their own, so the tests can walk the CLI11 app
+# (every option of every command in its --help).
+find_package(CLI11 CONFIG REQUIRED)
 file(GLOB CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/cli/*.cpp)
-add_executable(clraster ${CLI_SOURCES})
+list(FILTER CLI_SOURCES EXCLUDE REGEX "/host/cli/main.cpp$")
+add_library(clraster_cli STATIC ${CLI_SOURCES})
+target_link_libraries(clraster_cli PUBLIC clraster_lib CLI11::CLI11)
+add_executable(clraster ${CMAKE_SOURCE_DIR}/host/cli/main.cpp)
 if(CLRASTER_FUZZ)
   add_subdirectory(fuzz)
 endif()
-target_link_libraries(clraster PRIVATE clraster_lib)
+target_link_libraries(clraster PRIVATE clraster_cli)
 
 enable_testing()
 find_package(Catch2 REQUIRED)
 file(GLOB TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/*.cpp)
 add_executable(clraster_tests ${TEST_SOURCES})
-target_link_libraries(clraster_tests PRIVATE clraster_lib Catch2::Catch2)
+target_link_libraries(clraster_tests PRIVATE clraster_cli Catch2::Catch2)
 target_compile_definitions(clraster_tests PRIVATE
   CLRASTER_SOURCE_DIR="${CMAKE_SOURCE_DIR}" CLRASTER_BINARY="$<TARGET_FILE:clraster>")
 add_dependencies(clraster_tests clraster)

@@ -26,25 +26,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const char* kBatchUsage =
-    "usage: clraster batch JOB.json [--shard I/N|slurm] [--shard-order contiguous|interleaved] [--resume]\n"
-    "                      [--report FILE.json] [--quiet] [--device D]\n"
-    "\n"
-    "  JOB.json            the renders: scenes, cameras, image sizes, shading, passes and output\n"
-    "                      file patterns (see README.md, 'Batch jobs', and scenes/batch-example.json)\n"
-    "  --shard I/N         render only the I-th of N contiguous, equal shares of the job's frames\n"
-    "                      (in job order), so any scheduler can split a job across machines;\n"
-    "                      'slurm': the share of this Slurm array task (SLURM_ARRAY_TASK_ID of\n"
-    "                      the array's range: --array=0-7, 1-8 and 0-14:2 all work)\n"
-    "  --shard-order O     contiguous (default): runs of consecutive frames; interleaved: frame i\n"
-    "                      goes to share (i mod N) + 1, so a share that never ran leaves no long gap\n"
-    "  --resume            skip frames whose output files all exist\n"
-    "  --report FILE.json  write what happened to every frame: scene, camera, outputs, per-stage\n"
-    "                      times, total time and status (ok, skipped, failed with the error)\n"
-    "  --quiet             no progress and no summary (failures and scene warnings are still\n"
-    "                      printed)\n"
-    "  --device D          OpenCL device: index or part of its name (see 'clraster devices')\n"
-    "\n"
+const char* kBatchHelp =
     "The whole job is checked before anything is rendered: every problem is listed, one per line,\n"
     "and the exit status is 1. A frame that fails at run time (a missing glTF camera, an unreadable\n"
     "scene) is reported and the rest are rendered; the exit status is then 1, with the failures\n"
@@ -60,8 +42,15 @@ const char* kBatchUsage =
     "                          | {\"orbit\": {\"frames\": N, \"elevation_degrees\": E,\n"
     "                                       \"distance_scale\": S}},\n"
     "                SETTINGS}, ...]}\n"
-    "  SETTINGS: width, height, shading, light, filter, specular, ambient, aov (as render's\n"
-    "  options) and output, a pattern with {scene} {camera} {frame} {frame:04} {render}\n";
+    "  SETTINGS: every render option ('clraster render --help') by its name, aov, and output, a\n"
+    "  pattern with {scene} {camera} {frame} {frame:04} {render}";
+
+// Everything `batch` reads from the command line.
+struct BatchArgs {
+    std::string job;
+    TextOption shard, shard_order, report, device, png_compression, exr_compression, writers;
+    bool resume = false, quiet = false, no_output = false;
+};
 
 std::string clock_text(double seconds) {
     long s = long(seconds + 0.5);
@@ -219,42 +208,28 @@ void write_report(const std::string& path, const std::string& text) {
     clr::write_text_atomically(path, text, "--report ");
 }
 
-}  // namespace
-
-int command_batch(int argc, char** argv) {
-    // --resume and --quiet take no value; parse_args knows only options with values.
-    std::vector<char*> rest(argv, argv + argc);
-    bool resume = false, quiet = false;
-    for (auto it = rest.begin() + 2; it != rest.end();) {
-        const std::string a = *it;
-        if (a == "--resume" || a == "--quiet") {
-            (a == "--resume" ? resume : quiet) = true;
-            it = rest.erase(it);
-        } else {
-            ++it;
-        }
-    }
-    Args args = parse_args(int(rest.size()), rest.data(), 2,
-                           {"--shard", "--shard-order", "--report", "--device"}, {});
-    if (args.help) {
-        std::cout << kBatchUsage;
-        return 0;
-    }
-    if (args.positional.size() != 1) throw Error("batch: expected one JOB.json file (see --help)");
+int run_batch(const BatchArgs& args) {
+    if (args.job.empty()) throw Error("batch: expected one JOB.json file (see --help)");
     batch::RunOptions options;
-    options.resume = resume;
-    if (args.options.count("--shard"))
-        options.shard = args.options["--shard"] == "slurm" ? batch::shard_from_slurm_environment()
-                                                           : batch::parse_shard(args.options["--shard"]);
-    if (args.options.count("--shard-order"))
-        options.order = batch::parse_shard_order(args.options["--shard-order"]);
-    if (args.options.count("--device")) options.device = args.options["--device"];
-    const std::string report_path = args.options.count("--report") ? args.options["--report"] : "";
+    options.resume = args.resume;
+    options.write_outputs = !args.no_output;
+    if (args.shard.given())
+        options.shard = args.shard.text == "slurm" ? batch::shard_from_slurm_environment()
+                                                   : batch::parse_shard(args.shard.text);
+    if (args.shard_order.given()) options.order = batch::parse_shard_order(args.shard_order.text);
+    if (args.device.given()) options.device = args.device.text;
+    if (args.png_compression.given())
+        options.png_compression = parse_int(args.png_compression.text, "--png-compression", 0, 9);
+    if (args.exr_compression.given()) options.exr_compression = exr_compression(args.exr_compression.text);
+    if (args.writers.given())
+        options.writer_threads = unsigned(parse_int(args.writers.text, "--writers", 1, 256));
+    const bool quiet = args.quiet;
+    const std::string report_path = args.report.given() ? args.report.text : "";
     if (!report_path.empty()) check_report_path(report_path);
 
     batch::Job job;
     try {
-        job = batch::load_job(args.positional[0]);
+        job = batch::load_job(args.job);
     } catch (const batch::JobError& e) {
         for (const std::string& problem : e.problems) std::cerr << "clraster: " << problem << "\n";
         return 1;
@@ -289,6 +264,45 @@ int command_batch(int argc, char** argv) {
     }
     print_failures(job, summary);
     return summary.failed > 0 ? 1 : 0;
+}
+
+}  // namespace
+
+CommandRun define_batch(CLI::App& command) {
+    auto args = std::make_shared<BatchArgs>();
+    command
+        .add_option("JOB.json", args->job,
+                    "the renders: scenes, cameras, image sizes, shading, passes and output file patterns "
+                    "(see README.md, 'Batch rendering', and scenes/batch-example.json)")
+        ->type_name("");
+    add_text_option(
+        command, args->shard, "--shard", "I/N|slurm",
+        "render only the I-th of N equal shares of the job's frames, so any scheduler can split a "
+        "job across machines; 'slurm': the share of this Slurm array task (SLURM_ARRAY_TASK_ID of "
+        "the array's range: --array=0-7, 1-8 and 0-14:2 all work)");
+    add_text_option(
+        command, args->shard_order, "--shard-order", "contiguous|interleaved",
+        "contiguous (default): runs of consecutive frames in job order; interleaved: frame i goes "
+        "to share (i mod N) + 1, so a share that never ran leaves no long gap");
+    command.add_flag("--resume", args->resume, "skip frames whose output files all exist");
+    add_text_option(command, args->report, "--report", "FILE.json",
+                    "write what happened to every frame: scene, camera, outputs, per-stage times, total time "
+                    "and status (ok, skipped, failed with the error)");
+    command.add_flag("--quiet", args->quiet,
+                     "no progress and no summary (failures and scene warnings are still printed)");
+    add_text_option(command, args->device, "--device", "D",
+                    "OpenCL device: index or part of its name (see 'clraster devices')");
+    command.add_flag("--no-output", args->no_output,
+                     "render and read back every frame but write no file (measures the render alone)");
+    add_text_option(
+        command, args->writers, "--writers", "N",
+        "threads encoding and writing images beside the renderer (default: chosen from the cores)");
+    add_text_option(command, args->png_compression, "--png-compression", "0..9",
+                    "zlib level of every PNG output, overriding the job's png_compression");
+    add_text_option(command, args->exr_compression, "--exr-compression", exr_compression_form(),
+                    "compression of every EXR output, overriding the job's exr_compression");
+    command.footer(kBatchHelp);
+    return [args] { return run_batch(*args); };
 }
 
 }  // namespace cli

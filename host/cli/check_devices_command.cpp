@@ -25,31 +25,19 @@ using clr::Error;
 
 namespace {
 
-const char* kCheckDevicesUsage =
-    "usage: clraster check-devices SCENE... [--synthetic SPEC] [options]\n"
-    "\n"
-    "  renders each scene on every OpenCL device (or those of --devices) and prints, per device:\n"
-    "  compile time, median frame time, and the difference against the first device: pixels\n"
-    "  whose 8-bit sRGB colour differs, the largest difference in code values, and whether the\n"
-    "  visibility buffers are bit-identical. Exits 1 when a device fails, its visibility buffer\n"
-    "  differs, or its colour differs by more than --tolerance.\n"
-    "\n"
-    "  SCENE                 .gltf/.glb file, or a directory: the .gltf/.glb files in it (or, if\n"
-    "                        none, in each of its subdirectories, as in scenes/)\n"
-    "  --synthetic SPEC      also a built-in scene: sphere:N, quads:L (CONVENTIONS.md)\n"
-    "  --width W --height H  image size (default 320 x 240, small enough for the Oclgrind simulator)\n"
-    "  --frames N            timed frames after one warm-up frame (default 3)\n"
-    "  --devices LIST        comma-separated device indices or name substrings (see 'clraster\n"
-    "                        devices'); default every device. --device is the same option.\n"
-    "  --tolerance T         largest colour difference allowed, in 8-bit code values (default 1:\n"
-    "                        visibility is exact integer and float-bit work, so it must match bit\n"
-    "                        for bit; shading calls pow, sqrt and divisions whose last-ulp results\n"
-    "                        may differ between OpenCL implementations: a few ulps are far below\n"
-    "                        the spacing of the 8-bit levels, so they move a channel across at most\n"
-    "                        one rounding boundary)\n"
-    "  --no-cache            compile every program from source (real compile times): no clraster\n"
-    "                        program cache, and no PoCL kernel cache (POCL_KERNEL_CACHE=0)\n"
-    "  --json                one JSON object instead of the table\n";
+const char* kCheckDevicesHelp =
+    "Renders each scene on every OpenCL device (or those of --devices) and prints, per device: compile\n"
+    "time, median frame time, and the difference against the first device: pixels whose 8-bit sRGB\n"
+    "colour differs, the largest difference in code values, and whether the visibility buffers are\n"
+    "bit-identical. Exits 1 when a device fails, its visibility buffer differs, or its colour differs\n"
+    "by more than --tolerance.";
+
+struct CheckDevicesArgs {
+    std::vector<std::string> scenes;
+    std::string synthetic;
+    TextOption width, height, frames, devices, device, tolerance;
+    bool json = false, no_cache = false;
+};
 
 constexpr int kDefaultTolerance = 1;
 
@@ -103,10 +91,10 @@ std::vector<std::filesystem::path> gltf_files_in(const std::filesystem::path& di
 
 // Files given directly; for a directory, the .gltf/.glb files inside it or, when it has none,
 // inside each of its subdirectories (scenes/ holds one folder per scene).
-std::vector<SceneSource> scene_sources(const Args& args) {
+std::vector<SceneSource> scene_sources(const CheckDevicesArgs& args) {
     namespace fs = std::filesystem;
     std::vector<SceneSource> out;
-    for (const std::string& arg : args.positional) {
+    for (const std::string& arg : args.scenes) {
         std::error_code ec;
         if (!fs::is_directory(arg, ec)) {
             out.push_back({fs::path(arg).filename().string(), arg, ""});
@@ -125,10 +113,7 @@ std::vector<SceneSource> scene_sources(const Args& args) {
             throw Error(arg + ": no .gltf or .glb file in this directory or its subdirectories");
         for (const fs::path& f : files) out.push_back({f.filename().string(), f.string(), ""});
     }
-    if (args.options.count("--synthetic")) {
-        const std::string& spec = args.options.at("--synthetic");
-        out.push_back({spec, "", spec});
-    }
+    if (!args.synthetic.empty()) out.push_back({args.synthetic, "", args.synthetic});
     if (out.empty()) throw Error("check-devices: no SCENE given (see --help)");
     return out;
 }
@@ -287,47 +272,21 @@ void print_json(const std::vector<DeviceRun>& runs, int width, int height, int f
     std::cout << clr::json::dump(out, -1) << "\n";
 }
 
-}  // namespace
-
-int command_check_devices(int argc, char** argv) {
-    // parse_args knows options with a value; --json and --no-cache take none, so they are
-    // picked out first (a following SCENE must not be taken for their value).
-    std::vector<char*> rest(argv, argv + argc);
-    bool json = false, no_cache = false;
-    rest.erase(std::remove_if(rest.begin() + 2, rest.end(),
-                              [&](char* a) {
-                                  std::string s = a;
-                                  if (s == "--json") json = true;
-                                  if (s == "--no-cache") no_cache = true;
-                                  return s == "--json" || s == "--no-cache";
-                              }),
-               rest.end());
-    Args args = parse_args(
-        int(rest.size()), rest.data(), 2,
-        {"--synthetic", "--width", "--height", "--frames", "--devices", "--device", "--tolerance"}, {});
-    if (args.help) {
-        std::cout << kCheckDevicesUsage;
-        return 0;
-    }
+int run_check_devices(const CheckDevicesArgs& args) {
     clr::RenderSettings settings;
-    settings.width = args.options.count("--width")
-                         ? parse_int(args.options["--width"], "--width", 1, CLR_MAX_VIEWPORT)
-                         : 320;
-    settings.height = args.options.count("--height")
-                          ? parse_int(args.options["--height"], "--height", 1, CLR_MAX_VIEWPORT)
-                          : 240;
-    int frames =
-        args.options.count("--frames") ? parse_int(args.options["--frames"], "--frames", 1, 100000) : 3;
-    int tolerance = args.options.count("--tolerance")
-                        ? parse_int(args.options["--tolerance"], "--tolerance", 0, 255)
-                        : kDefaultTolerance;
-    if (args.options.count("--devices") && args.options.count("--device"))
+    settings.width = args.width.given() ? parse_int(args.width.text, "--width", 1, CLR_MAX_VIEWPORT) : 320;
+    settings.height =
+        args.height.given() ? parse_int(args.height.text, "--height", 1, CLR_MAX_VIEWPORT) : 240;
+    const int frames = args.frames.given() ? parse_int(args.frames.text, "--frames", 1, 100000) : 3;
+    const int tolerance =
+        args.tolerance.given() ? parse_int(args.tolerance.text, "--tolerance", 0, 255) : kDefaultTolerance;
+    if (args.devices.given() && args.device.given())
         throw Error("give either --devices or --device, not both");
-    std::string device_list =
-        args.options.count("--devices") ? args.options["--devices"] : args.options["--device"];
+    const std::string device_list = args.devices.given() ? args.devices.text : args.device.text;
+    const bool json = args.json;
     // An empty cache directory turns clraster's program cache off (host/pipeline/opencl_device.cpp), and
     // PoCL keeps a kernel cache of its own; both are read when OpenCL is first used, below.
-    if (no_cache) {
+    if (args.no_cache) {
         setenv("CLRASTER_CACHE_DIR", "", 1);
         setenv("POCL_KERNEL_CACHE", "0", 1);
     }
@@ -365,6 +324,46 @@ int command_check_devices(int argc, char** argv) {
             std::printf("%zu of %zu runs failed or differ beyond the tolerance\n", bad, runs.size());
     }
     return bad == 0 ? 0 : 1;
+}
+
+}  // namespace
+
+CommandRun define_check_devices(CLI::App& command) {
+    auto args = std::make_shared<CheckDevicesArgs>();
+    command.footer(kCheckDevicesHelp);
+    command
+        .add_option(
+            "SCENE", args->scenes,
+            ".gltf/.glb file, or a directory: the .gltf/.glb files in it (or, if none, in each of its "
+            "subdirectories, as in scenes/)")
+        ->type_name("");
+    command
+        .add_option("--synthetic", args->synthetic,
+                    "also a built-in scene: sphere:N, quads:L (CONVENTIONS.md)")
+        ->type_name("SPEC");
+    add_text_option(command, args->width, "--width", "W",
+                    "image width (default 320, small enough for the Oclgrind simulator)");
+    add_text_option(command, args->height, "--height", "H", "image height (default 240)");
+    add_text_option(command, args->frames, "--frames", "N",
+                    "timed frames after one warm-up frame (default 3)");
+    add_text_option(
+        command, args->devices, "--devices", "LIST",
+        "comma-separated device indices or name substrings (see 'clraster devices'); default every "
+        "device");
+    add_text_option(command, args->device, "--device", "LIST", "the same as --devices");
+    add_text_option(
+        command, args->tolerance, "--tolerance", "T",
+        "largest colour difference allowed, in 8-bit code values (default 1: visibility is exact "
+        "integer and float-bit work, so it must match bit for bit; shading calls pow, sqrt and "
+        "divisions whose last-ulp results may differ between OpenCL implementations: a few ulps are "
+        "far below the spacing of the 8-bit levels, so they move a channel across at most one "
+        "rounding boundary)");
+    command.add_flag(
+        "--no-cache", args->no_cache,
+        "compile every program from source (real compile times): no clraster program cache, and no "
+        "PoCL kernel cache (POCL_KERNEL_CACHE=0)");
+    command.add_flag("--json", args->json, "one JSON object instead of the table");
+    return [args] { return run_check_devices(*args); };
 }
 
 }  // namespace cli

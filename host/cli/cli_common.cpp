@@ -1,4 +1,5 @@
-// cli_common.cpp: option parsing and scene loading for the clraster commands.
+// cli_common.cpp: the settings-table options, value parsing and scene loading shared by the
+// clraster commands.
 #include "cli/cli_common.h"
 
 #include <algorithm>
@@ -16,26 +17,40 @@ namespace cli {
 
 using clr::Error;
 
-Args parse_args(int argc, char** argv, int first, const std::vector<std::string>& with_value,
-                const std::vector<std::string>& optional_value) {
-    Args args;
-    for (int i = first; i < argc; ++i) {
-        std::string a = argv[i];
-        if (a == "--help" || a == "-h") {
-            args.help = true;
-        } else if (std::find(with_value.begin(), with_value.end(), a) != with_value.end()) {
-            if (i + 1 >= argc) throw Error("option " + a + ": needs a value");
-            args.options[a] = argv[++i];
-        } else if (std::find(optional_value.begin(), optional_value.end(), a) != optional_value.end()) {
-            bool has_value = i + 1 < argc && argv[i + 1][0] != '-';
-            args.options[a] = has_value ? argv[++i] : "";
-        } else if (a.size() > 1 && a[0] == '-') {
-            throw Error("option " + a + ": unknown (see --help)");
-        } else {
-            args.positional.push_back(a);
-        }
+void add_text_option(CLI::App& command, TextOption& into, const std::string& names,
+                     const std::string& value_form, const std::string& help) {
+    into.option = command.add_option(names, into.text, help)->type_name(value_form);
+}
+
+void add_settings_options(CLI::App& command, SettingsOptions& options, const std::vector<std::string>& only) {
+    for (const clr::SettingOption& entry : clr::setting_options()) {
+        if (!only.empty() && std::find(only.begin(), only.end(), entry.name) == only.end()) continue;
+        add_text_option(command, options.values[entry.name], "--" + entry.name, entry.value_form, entry.help);
     }
-    return args;
+    add_text_option(command, options.camera, "--camera", "auto|N",
+                    "auto-fit camera (default) or the scene's glTF camera N");
+}
+
+int read_settings_options(const SettingsOptions& options, clr::RenderSettings& settings) {
+    for (const clr::SettingOption& entry : clr::setting_options()) {
+        auto value = options.values.find(entry.name);
+        if (value == options.values.end() || !value->second.given()) continue;
+        const std::string& text = value->second.text;
+        std::string problem = entry.parse(text, settings);
+        if (!problem.empty() && entry.name == "samples")
+            problem = clr::samples_problem(0, 1, 1, options.allow_64_samples);
+        if (!problem.empty()) throw Error("--" + entry.name + " '" + text + "': " + problem);
+    }
+    const auto [name, problem] = clr::settings_problem(settings, options.allow_64_samples);
+    if (!name.empty()) {
+        auto value = options.values.find(name);
+        const std::string text = value != options.values.end() && value->second.given()
+                                     ? value->second.text
+                                     : clr::find_setting_option(name)->format(settings);
+        throw Error("--" + name + " '" + text + "': " + problem);
+    }
+    if (!options.camera.given() || options.camera.text == "auto") return clr::kAutoCamera;
+    return parse_int(options.camera.text, "--camera", 0, 1 << 30);
 }
 
 int parse_int(const std::string& text, const std::string& what, long lo, long hi) {
@@ -55,40 +70,32 @@ float parse_float(const std::string& text, const std::string& what) {
     return v;
 }
 
-std::string output_path(const Args& args, const std::string& command) {
-    auto o = args.options.find("-o");
-    std::string output = o != args.options.end()          ? o->second
-                         : args.options.count("--output") ? args.options.at("--output")
-                                                          : std::string();
+std::string exr_compression(const std::string& name) {
+    const std::vector<std::string>& names = clr::exr_compressions();
+    if (std::find(names.begin(), names.end(), name) == names.end())
+        throw Error("--exr-compression '" + name + "': expected " + clr::allowed_words(names));
+    return name;
+}
+
+std::string exr_compression_form() {
+    std::string form;
+    for (const std::string& name : clr::exr_compressions()) form += (form.empty() ? "" : "|") + name;
+    return form;
+}
+
+std::string checked_output_path(const std::string& output, const std::string& command) {
     if (output.empty()) throw Error(command + ": no output file (-o OUT)");
     clr::check_output_path(output);
     return output;
 }
 
-int parse_frame_options(const Args& args, clr::RenderSettings& settings, bool allow_64_samples) {
-    // Every render option the command accepted (parse_args refused the others), from the table
-    // batch jobs read too.
-    for (const clr::SettingOption& option : clr::setting_options()) {
-        auto given = args.options.find("--" + option.name);
-        if (given == args.options.end()) continue;
-        std::string problem = option.parse(given->second, settings);
-        if (!problem.empty() && option.name == "samples")
-            problem = clr::samples_problem(0, 1, 1, allow_64_samples);
-        if (!problem.empty()) throw Error("--" + option.name + " '" + given->second + "': " + problem);
+clr::Scene load_scene(const std::string& scene_path, const std::string& synthetic, int width, int height) {
+    if (!synthetic.empty()) {
+        if (!scene_path.empty()) throw Error("give either SCENE or --synthetic, not both");
+        return clr::make_synthetic_scene(synthetic, width, height);
     }
-    const auto [option, problem] = clr::settings_problem(settings, allow_64_samples);
-    if (!option.empty()) throw Error("--" + option + " '" + args.options.at("--" + option) + "': " + problem);
-    std::string camera = args.options.count("--camera") ? args.options.at("--camera") : "auto";
-    return camera == "auto" ? clr::kAutoCamera : parse_int(camera, "--camera", 0, 1 << 30);
-}
-
-clr::Scene load_scene(const Args& args, int width, int height) {
-    if (args.options.count("--synthetic")) {
-        if (!args.positional.empty()) throw Error("give either SCENE or --synthetic, not both");
-        return clr::make_synthetic_scene(args.options.at("--synthetic"), width, height);
-    }
-    if (args.positional.size() != 1) throw Error("expected one SCENE file (see --help)");
-    return clr::load_gltf(args.positional[0]);
+    if (scene_path.empty()) throw Error("expected one SCENE file (see --help)");
+    return clr::load_gltf(scene_path);
 }
 
 void print_warnings(const clr::Scene& scene) {

@@ -1,7 +1,11 @@
-// cli_common.h: what the clraster commands share: option parsing, scene loading, small helpers.
+// cli_common.h: what the clraster commands share: their CLI11 definitions, the render options of
+// the settings table, scene loading and small helpers.
 #pragma once
 
+#include <CLI/CLI.hpp>
+#include <functional>
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -10,41 +14,66 @@
 
 namespace cli {
 
-// Flags with one value, flags with an optional value, and positional arguments.
-struct Args {
-    std::vector<std::string> positional;
-    std::map<std::string, std::string> options;
-    bool help = false;
-};
+// What runs a command once its options are parsed; returns the exit status.
+using CommandRun = std::function<int()>;
 
-// Parses argv[first..]; throws clr::Error for unknown options or a missing value.
-Args parse_args(int argc, char** argv, int first, const std::vector<std::string>& with_value,
-                const std::vector<std::string>& optional_value);
+// The whole command line: every command as a subcommand of the returned app, with `runs` filled
+// with what runs each. Its --help and each command's are generated from these definitions.
+std::unique_ptr<CLI::App> make_app(std::map<const CLI::App*, CommandRun>& runs);
+
+// Parses argv and runs the chosen command: help and version on stdout (exit 0), every problem
+// as one line "clraster: <problem>" on stderr (exit 1).
+int run_command_line(int argc, char** argv);
+
+// The commands' definitions: each adds its options to `command` and returns what runs it.
+CommandRun define_render(CLI::App& command);
+CommandRun define_batch(CLI::App& command);
+CommandRun define_merge_reports(CLI::App& command);
+CommandRun define_info(CLI::App& command);
+CommandRun define_devices(CLI::App& command);
+CommandRun define_check_devices(CLI::App& command);
+CommandRun define_cache(CLI::App& command);
+CommandRun define_reference_render(CLI::App& command);  // hidden; scripts/accuracy-report uses it
+
+// A value the command reads after parsing: the text as given and whether it was given at all.
+struct TextOption {
+    std::string text;
+    CLI::Option* option = nullptr;
+    bool given() const { return option && option->count() > 0; }
+};
+// Adds --NAME VALUE_FORM (or "-o,--output": the names CLI11 takes) reading into `into`.
+void add_text_option(CLI::App& command, TextOption& into, const std::string& names,
+                     const std::string& value_form, const std::string& help);
+
+// The render options of settings/render_settings.h, one CLI11 option per table entry (help from
+// the entry), each value read after parsing by the entry's own parse, so messages match batch
+// jobs'. Held by pointer: the options point into it.
+struct SettingsOptions {
+    std::map<std::string, TextOption> values;  // by table name
+    TextOption camera;
+    bool allow_64_samples = false;  // the oracle's 8x8 grid
+};
+// Adds every table option (or those named in `only`) and --camera to `command`.
+void add_settings_options(CLI::App& command, SettingsOptions& options,
+                          const std::vector<std::string>& only = {});
+// Reads the given values into `settings` and checks what depends on several of them; returns
+// --camera (an index, or clr::kAutoCamera). Throws clr::Error "--NAME 'TEXT': problem".
+int read_settings_options(const SettingsOptions& options, clr::RenderSettings& settings);
 
 int parse_int(const std::string& text, const std::string& what, long lo, long hi);
 float parse_float(const std::string& text, const std::string& what);
 
-// -o/--output, checked to be writable; throws "<command>: no output file (-o OUT)" without one.
-std::string output_path(const Args& args, const std::string& command);
+// --exr-compression: NAME if it is one of clr::exr_compressions(), else a one-line clr::Error.
+std::string exr_compression(const std::string& name);
+std::string exr_compression_form();  // "none|rle|zip|...", for --help
 
-// The render options of settings/render_settings.h the command accepted (into settings; 64
-// samples only with allow_64_samples) and --camera (its return value: an index, or
-// clr::kAutoCamera).
-int parse_frame_options(const Args& args, clr::RenderSettings& settings, bool allow_64_samples = false);
+// OUT, checked to be writable; throws "<command>: no output file (-o OUT)" when empty.
+std::string checked_output_path(const std::string& output, const std::string& command);
 
 // SCENE (a .gltf/.glb path) or --synthetic SPEC.
-clr::Scene load_scene(const Args& args, int width, int height);
+clr::Scene load_scene(const std::string& scene_path, const std::string& synthetic, int width, int height);
 void print_warnings(const clr::Scene& scene);
 
 double median(std::vector<double> v);
-
-// The commands; each returns the exit status.
-int command_render(int argc, char** argv);
-int command_batch(int argc, char** argv);
-int command_merge_reports(int argc, char** argv);
-int command_info(int argc, char** argv);
-int command_devices(int argc, char** argv);
-int command_check_devices(int argc, char** argv);
-int command_reference_render(int argc, char** argv);  // hidden; scripts/accuracy-report uses it
 
 }  // namespace cli

@@ -10,12 +10,12 @@
 #include <string>
 #include <vector>
 
-#include "scene/camera.h"
 #include "cli/cli_common.h"
 #include "common/error.h"
 #include "output/image_output.h"
 #include "pipeline/opencl_device.h"
 #include "pipeline/renderer.h"
+#include "scene/camera.h"
 
 namespace cli {
 
@@ -23,19 +23,7 @@ using clr::Error;
 
 namespace {
 
-const char* kDevicesUsage =
-    "usage: clraster devices\n"
-    "  lists every OpenCL platform and device: 64-bit atomics, max allocation, local memory,\n"
-    "  compute units\n";
-
-}  // namespace
-
-int command_devices(int argc, char** argv) {
-    Args args = parse_args(argc, argv, 2, {}, {});
-    if (args.help) {
-        std::cout << kDevicesUsage;
-        return 0;
-    }
+int run_devices() {
     std::vector<clr::DeviceInfo> devices = clr::list_devices();
     if (devices.empty()) throw Error("OpenCL: no platform or device found (is pocl-opencl-icd installed?)");
     for (const clr::DeviceInfo& d : devices) {
@@ -57,6 +45,15 @@ int command_devices(int argc, char** argv) {
         std::printf("   work-group max  %zu\n", d.max_work_group_size);
     }
     return 0;
+}
+
+}  // namespace
+
+CommandRun define_devices(CLI::App& command) {
+    command.description(
+        "lists every OpenCL platform and device: 64-bit atomics, max allocation, local memory, compute "
+        "units");
+    return [] { return run_devices(); };
 }
 
 }  // namespace cli

@@ -10,12 +10,12 @@
 #include <string>
 #include <vector>
 
-#include "scene/camera.h"
 #include "cli/cli_common.h"
 #include "common/error.h"
 #include "output/image_output.h"
 #include "pipeline/opencl_device.h"
 #include "pipeline/renderer.h"
+#include "scene/camera.h"
 
 namespace cli {
 
@@ -23,24 +23,15 @@ using clr::Error;
 
 namespace {
 
-const char* kInfoUsage =
-    "usage: clraster info SCENE | --synthetic SPEC [--width W --height H]\n"
-    "  prints triangles, meshes, materials, textures, cameras, lights and world bounds\n";
+struct InfoArgs {
+    std::string scene, synthetic;
+    TextOption width, height;
+};
 
-}  // namespace
-
-int command_info(int argc, char** argv) {
-    Args args = parse_args(argc, argv, 2, {"--synthetic", "--width", "--height"}, {});
-    if (args.help) {
-        std::cout << kInfoUsage;
-        return 0;
-    }
-    int w = args.options.count("--width") ? parse_int(args.options["--width"], "--width", 1, CLR_MAX_VIEWPORT)
-                                          : 1024;
-    int h = args.options.count("--height")
-                ? parse_int(args.options["--height"], "--height", 1, CLR_MAX_VIEWPORT)
-                : 768;
-    clr::Scene scene = load_scene(args, w, h);
+int run_info(const InfoArgs& args) {
+    const int w = args.width.given() ? parse_int(args.width.text, "--width", 1, CLR_MAX_VIEWPORT) : 1024;
+    const int h = args.height.given() ? parse_int(args.height.text, "--height", 1, CLR_MAX_VIEWPORT) : 768;
+    clr::Scene scene = load_scene(args.scene, args.synthetic, w, h);
     print_warnings(scene);
     glm::vec3 lo(0.0f), hi(0.0f);
     bool has_bounds = scene.bounds(lo, hi);
@@ -85,6 +76,23 @@ int command_info(int argc, char** argv) {
     else
         std::printf("bounds      none\n");
     return 0;
+}
+
+}  // namespace
+
+CommandRun define_info(CLI::App& command) {
+    auto args = std::make_shared<InfoArgs>();
+    command.description("prints triangles, meshes, materials, textures, cameras, lights and world bounds");
+    command.add_option("SCENE", args->scene, ".gltf or .glb file")->type_name("");
+    command
+        .add_option("--synthetic", args->synthetic,
+                    "a built-in scene: sphere:N, quads:L[:tex] (CONVENTIONS.md)")
+        ->type_name("SPEC");
+    add_text_option(command, args->width, "--width", "W",
+                    "image width a synthetic scene is built for (default 1024)");
+    add_text_option(command, args->height, "--height", "H",
+                    "image height a synthetic scene is built for (default 768)");
+    return [args] { return run_info(*args); };
 }
 
 }  // namespace cli

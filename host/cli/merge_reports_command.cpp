@@ -19,65 +19,46 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const char* kMergeUsage =
-    "usage: clraster merge-reports JOB.json [REPORT.json... | --reports DIR] [-o MERGED.json]\n"
-    "       clraster merge-reports JOB.json --print-run-dir\n"
-    "\n"
-    "  REPORT.json         reports written by 'clraster batch JOB.json --shard ... --report'\n"
-    "  --reports DIR       every *.json in DIR (default: RUN_DIR/reports)\n"
-    "  -o MERGED.json      the merged report (default: RUN_DIR/report.json)\n"
-    "  --print-run-dir     print RUN_DIR and exit: the folder beside the job's outputs where\n"
-    "                      scripts/slurm-render keeps logs and reports (the deepest folder holding\n"
-    "                      every output, then slurm-<job file stem>)\n"
+const char* kMergeHelp =
+    "RUN_DIR is the folder beside the job's outputs where scripts/slurm-render keeps logs and reports\n"
+    "(the deepest folder holding every output, then slurm-<job file stem>).\n"
     "\n"
     "Every frame of the job appears once, in job order: ok (some report rendered it or found it\n"
     "done, and its files exist), failed (with the error), or missing (in no report: its task was\n"
     "cancelled or never ran). Reports of several submissions (a run and its --resume) merge. The\n"
-    "exit status is 1 when any frame failed or is missing, with their job-frame indices listed.\n";
+    "exit status is 1 when any frame failed or is missing, with their job-frame indices listed.";
 
-}  // namespace
-
-int command_merge_reports(int argc, char** argv) {
-    std::vector<char*> rest(argv, argv + argc);
+struct MergeArgs {
+    std::vector<std::string> files;  // JOB.json, then the reports
+    TextOption reports, output;
     bool print_run_dir = false;
-    for (auto it = rest.begin() + 2; it != rest.end();) {
-        if (std::string(*it) == "--print-run-dir") {
-            print_run_dir = true;
-            it = rest.erase(it);
-        } else {
-            ++it;
-        }
-    }
-    Args args = parse_args(int(rest.size()), rest.data(), 2, {"--reports", "-o", "--output"}, {});
-    if (args.help) {
-        std::cout << kMergeUsage;
-        return 0;
-    }
-    if (args.positional.empty()) throw Error("merge-reports: expected JOB.json (see --help)");
+};
+
+int run_merge_reports(const MergeArgs& args) {
+    if (args.files.empty()) throw Error("merge-reports: expected JOB.json (see --help)");
     batch::Job job;
     try {
-        job = batch::load_job(args.positional[0]);
+        job = batch::load_job(args.files[0]);
     } catch (const batch::JobError& e) {
         for (const std::string& problem : e.problems) std::cerr << "clraster: " << problem << "\n";
         return 1;
     }
     const fs::path run_dir = batch::job_run_directory(job);
-    if (print_run_dir) {
-        if (args.positional.size() > 1 || !args.options.empty())
+    if (args.print_run_dir) {
+        if (args.files.size() > 1 || args.reports.given() || args.output.given())
             throw Error("merge-reports: --print-run-dir takes only JOB.json");
         std::cout << run_dir.string() << "\n";
         return 0;
     }
-    std::vector<fs::path> reports(args.positional.begin() + 1, args.positional.end());
-    if (args.options.count("--reports")) {
+    std::vector<fs::path> reports(args.files.begin() + 1, args.files.end());
+    if (args.reports.given()) {
         if (!reports.empty()) throw Error("merge-reports: give report files or --reports DIR, not both");
-        reports = batch::reports_in(args.options["--reports"]);
+        reports = batch::reports_in(args.reports.text);
     } else if (reports.empty()) {
         reports = batch::reports_in(run_dir / "reports");
     }
     std::string output = (run_dir / "report.json").string();
-    if (args.options.count("-o")) output = args.options["-o"];
-    if (args.options.count("--output")) output = args.options["--output"];
+    if (args.output.given()) output = args.output.text;
 
     const batch::MergedReport merged = batch::merge_reports(job, reports);
     clr::write_text_atomically(output, merged.report.dump(2) + "\n", "merge-reports -o ");
@@ -92,6 +73,23 @@ int command_merge_reports(int argc, char** argv) {
                   << " frames missing: " << batch::index_ranges(merged.missing_frames)
                   << " (resubmit with --resume)\n";
     return merged.failed || merged.missing ? 1 : 0;
+}
+
+}  // namespace
+
+CommandRun define_merge_reports(CLI::App& command) {
+    auto args = std::make_shared<MergeArgs>();
+    command
+        .add_option("JOB.json", args->files,
+                    "the job file, then reports written by 'clraster batch JOB.json --shard ... --report'")
+        ->type_name("");
+    add_text_option(command, args->reports, "--reports", "DIR",
+                    "every *.json in DIR (default: RUN_DIR/reports)");
+    add_text_option(command, args->output, "-o,--output", "MERGED.json",
+                    "the merged report (default: RUN_DIR/report.json)");
+    command.add_flag("--print-run-dir", args->print_run_dir, "print RUN_DIR and exit");
+    command.footer(kMergeHelp);
+    return [args] { return run_merge_reports(*args); };
 }
 
 }  // namespace cli

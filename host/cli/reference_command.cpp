@@ -8,11 +8,11 @@
 #include <string>
 #include <vector>
 
-#include "scene/camera.h"
 #include "cli/cli_common.h"
 #include "common/error.h"
-#include "output/image_output.h"
 #include "oracle/reference_renderer.h"
+#include "output/image_output.h"
+#include "scene/camera.h"
 
 namespace cli {
 
@@ -20,18 +20,11 @@ using clr::Error;
 
 namespace {
 
-const char* kReferenceUsage =
-    "usage: clraster reference-render SCENE -o OUT [options]\n"
-    "\n"
-    "Renders with the double-precision reference renderer (the test oracle), not the pipeline.\n"
-    "  -o, --output OUT      .png .tif ... (8-bit sRGB, exactly rounded) or .exr (linear float)\n"
-    "  --width W --height H  image size (default 1024 x 768)\n"
-    "  --camera auto|N       auto-fit camera (default) or the scene's glTF camera N\n"
-    "  --light scene|headlight\n"
-    "  --samples 1|4|16|64   samples per pixel on an ordered 1x1, 2x2, 4x4 or 8x8 grid, box-filtered\n"
-    "                        in linear light, in double (default 1)\n"
-    "  --ids FILE            also write the triangle id of every pixel: raw little-endian uint32,\n"
-    "                        rows top first, 4294967295 where empty\n";
+struct ReferenceArgs {
+    std::string scene, synthetic;
+    TextOption output, ids;
+    SettingsOptions settings;
+};
 
 // Each output pixel the mean of its k x k samples (window rows), in double.
 std::vector<glm::dvec3> box_filter(const std::vector<glm::dvec3>& samples, int width, int height, int k) {
@@ -49,24 +42,14 @@ std::vector<glm::dvec3> box_filter(const std::vector<glm::dvec3>& samples, int w
     return out;
 }
 
-}  // namespace
-
-int command_reference_render(int argc, char** argv) {
-    Args args = parse_args(
-        argc, argv, 2,
-        {"-o", "--output", "--width", "--height", "--camera", "--light", "--ids", "--synthetic", "--samples"},
-        {});
-    if (args.help) {
-        std::cout << kReferenceUsage;
-        return 0;
-    }
-    std::string output = output_path(args, "reference-render");
+int run_reference_render(const ReferenceArgs& args) {
+    const std::string output = checked_output_path(args.output.text, "reference-render");
     clr::RenderSettings settings;
-    const int camera_index = parse_frame_options(args, settings, true);
-    if (args.options.count("--ids") && settings.samples > 1)
+    const int camera_index = read_settings_options(args.settings, settings);
+    if (args.ids.given() && settings.samples > 1)
         throw Error("--ids: triangle ids need --samples 1 (they are per sample, not per pixel)");
 
-    clr::Scene scene = load_scene(args, settings.width, settings.height);
+    clr::Scene scene = load_scene(args.scene, args.synthetic, settings.width, settings.height);
     print_warnings(scene);
     clr::validate_scene(scene);
     clr::View view = clr::make_view(scene, camera_index, settings.width, settings.height);
@@ -101,16 +84,41 @@ int command_reference_render(int argc, char** argv) {
                         clr::reference_srgb8(frame.color[window_index(x, y)][c]);
         clr::write_image_u8(output, w, h, 3, rgb.data());
     }
-    if (args.options.count("--ids")) {
+    if (args.ids.given()) {
         std::vector<uint32_t> ids(size_t(w) * size_t(h));
         for (int y = 0; y < h; ++y)
             for (int x = 0; x < w; ++x)
                 ids[size_t(y) * size_t(w) + size_t(x)] = frame.visibility.triangle[window_index(x, y)];
-        std::ofstream file(args.options["--ids"], std::ios::binary);
+        std::ofstream file(args.ids.text, std::ios::binary);
         file.write(reinterpret_cast<const char*>(ids.data()), std::streamsize(ids.size() * 4));
-        if (!file) throw Error(args.options["--ids"] + ": cannot write the id buffer");
+        if (!file) throw Error(args.ids.text + ": cannot write the id buffer");
     }
     return 0;
+}
+
+}  // namespace
+
+CommandRun define_reference_render(CLI::App& command) {
+    auto args = std::make_shared<ReferenceArgs>();
+    args->settings.allow_64_samples = true;
+    command.description(
+        "Renders with the double-precision reference renderer (the test oracle), not the pipeline.");
+    command.add_option("SCENE", args->scene, ".gltf or .glb file")->type_name("");
+    command
+        .add_option("--synthetic", args->synthetic,
+                    "a built-in scene: sphere:N, quads:L[:tex] (CONVENTIONS.md)")
+        ->type_name("SPEC");
+    add_text_option(command, args->output, "-o,--output", "OUT",
+                    ".png .tif ... (8-bit sRGB, exactly rounded) or .exr (linear float)");
+    add_settings_options(command, args->settings, {"width", "height", "light", "samples"});
+    args->settings.values.at("samples").option->description(
+        "samples per pixel on an ordered 1x1, 2x2, 4x4 or 8x8 grid, box-filtered in linear light, in double "
+        "(default 1)");
+    args->settings.values.at("samples").option->type_name("1|4|16|64");
+    add_text_option(command, args->ids, "--ids", "FILE",
+                    "also write the triangle id of every pixel: raw little-endian uint32, rows top first, "
+                    "4294967295 where empty");
+    return [args] { return run_reference_render(*args); };
 }
 
 }  // namespace cli

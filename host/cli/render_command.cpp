@@ -22,46 +22,8 @@ using clr::Error;
 
 namespace {
 
-const char* kRenderUsage =
-    "usage: clraster render SCENE -o OUT [options]\n"
-    "       clraster render --synthetic SPEC -o OUT [options]\n"
-    "\n"
-    "  SCENE                 .gltf or .glb file\n"
-    "  --synthetic SPEC      a built-in scene: sphere:N, quads:L (CONVENTIONS.md)\n"
-    "  -o, --output OUT      .png .jpg .tif .bmp .tga (8-bit sRGB) or .exr (linear float)\n"
-    "  --width W --height H  image size in pixels (default 1024 x 768)\n"
-    "  --samples 1|4|16      samples per pixel on an ordered 1x1, 2x2 or 4x4 grid, each shaded and\n"
-    "                        box-filtered in linear light (default 1); W and H times 1, 2 or 4 must\n"
-    "                        not exceed 16384; --aov needs 1\n"
-    "  --camera auto|N       auto-fit camera (default) or the scene's glTF camera N\n"
-    "  --light scene|headlight\n"
-    "                        scene: the scene's lights (a headlight if none), vertex colours and\n"
-    "                        emissive (default); headlight: exactly the reference conventions\n"
-    "  --shading phong|gouraud|flat\n"
-    "                        per-fragment lighting (default), per-vertex lighting interpolated, or\n"
-    "                        per-vertex lighting of each triangle's first vertex\n"
-    "  --specular on|off     off: Lambert only\n"
-    "  --filter sampler|nearest|bilinear|trilinear\n"
-    "                        texture filtering: the glTF samplers' (default; trilinear with\n"
-    "                        --light headlight), or one filter for every texture\n"
-    "  --kernels specialized|general\n"
-    "                        kernels built for what the scene needs (default), or one program\n"
-    "                        with every feature decided at run time (same image)\n"
-    "  --attenuation KC,KL,KQ  point/spot light attenuation 1/(kc + kl c + kq c^2) (default 0,0,1)\n"
-    "  --ambient A           ambient factor (default 0.1)\n"
-    "  --device D            OpenCL device: index or part of its name (see 'clraster devices')\n"
-    "  --coverage auto|binned|atomic|atomic32\n"
-    "                        binned: triangles binned to 8x8 tiles, each tile resolved privately\n"
-    "                        (auto on CPUs); atomic: one 64-bit atomic min per fragment (auto\n"
-    "                        elsewhere); atomic32: the two-pass 32-bit fallback. Same image.\n"
-    "  --shading-width auto|1|8|16\n"
-    "                        pixels per shading work-item: runs of 8 or 16 in SIMD vectors (auto\n"
-    "                        on CPUs), or one (auto elsewhere). Same image.\n"
-    "  --aov PASS[,PASS]     render passes beside the colour: depth, normal, triangle, material,\n"
-    "                        coverage, or all (see below)\n"
-    "  --frames N            render N timed frames after one warm-up frame (default 1)\n"
-    "  --stats [json]        stage and kernel times, frame time (median, min); json: one JSON object\n"
-    "\n"
+// The render passes' section of --help.
+const char* kRenderPassesHelp =
     "render passes (--aov); empty pixels show no opaque surface:\n"
     "  depth     linear eye depth (+inf where empty) and window z (0 near .. 1 far, 1 where empty)\n"
     "  normal    world-space unit shading normal (back faces negated; 0 where empty)\n"
@@ -75,26 +37,24 @@ const char* kRenderUsage =
     "                      infinite), 0 where empty; depth-window.png: 65535 x window z\n"
     "    normal.png        RGB 65535 x (n + 1) / 2, 0 where empty\n"
     "    triangle.png, material.png  (id + 1) & 0xFFFF, so 0 where empty\n"
-    "    coverage.png      the raw count\n";
+    "    coverage.png      the raw count\n"
+    "\n"
+    "Without --kernels, a scene whose specialised program is not cached yet renders with the cached\n"
+    "general program when there is one (the same image, no compile wait); --kernels decides.";
 
-}  // namespace
+// Everything `render` reads from the command line.
+struct RenderArgs {
+    std::string scene, synthetic, device;
+    TextOption output, aov, frames, stats, png_compression, exr_compression;
+    SettingsOptions settings;
+};
 
-int command_render(int argc, char** argv) {
-    Args args = parse_args(argc, argv, 2,
-                           {"-o", "--output", "--width", "--height", "--camera", "--light", "--device",
-                            "--frames", "--synthetic", "--aov", "--coverage", "--shading", "--specular",
-                            "--filter", "--kernels", "--attenuation", "--ambient", "--samples",
-                            "--shading-width"},
-                           {"--stats"});
-    if (args.help) {
-        std::cout << kRenderUsage;
-        return 0;
-    }
-    std::string output = output_path(args, "render");
+int run_render(const RenderArgs& args) {
+    const std::string output = checked_output_path(args.output.text, "render");
     std::vector<clr::AovPass> aovs;
-    if (args.options.count("--aov")) {
+    if (args.aov.given()) {
         try {
-            aovs = clr::parse_aov_list(args.options["--aov"]);
+            aovs = clr::parse_aov_list(args.aov.text);
         } catch (const Error& e) {
             throw Error(std::string("--aov ") + e.what());
         }
@@ -102,21 +62,29 @@ int command_render(int argc, char** argv) {
     for (const std::string& file : clr::frame_output_files(output, aovs)) clr::check_output_path(file);
 
     clr::RenderSettings settings;
-    const int camera_index = parse_frame_options(args, settings);
+    const int camera_index = read_settings_options(args.settings, settings);
     if (!aovs.empty() && settings.samples > 1)
         throw Error("--aov: render passes need --samples 1 (they are per sample, not per pixel)");
-    int frames =
-        args.options.count("--frames") ? parse_int(args.options["--frames"], "--frames", 1, 100000) : 1;
-    bool stats = args.options.count("--stats") > 0;
-    bool stats_json = stats && args.options["--stats"] == "json";
-    if (stats && !stats_json && !args.options["--stats"].empty())
-        throw Error("--stats '" + args.options["--stats"] + "': expected nothing or json");
+    const int frames = args.frames.given() ? parse_int(args.frames.text, "--frames", 1, 100000) : 1;
+    const bool stats = args.stats.given();
+    const bool stats_json = stats && args.stats.text == "json";
+    if (stats && !stats_json && !args.stats.text.empty())
+        throw Error("--stats '" + args.stats.text + "': expected nothing or json");
+    clr::ImageWriteOptions write_options;
+    if (args.png_compression.given())
+        write_options.png_compression = parse_int(args.png_compression.text, "--png-compression", 0, 9);
+    if (args.exr_compression.given())
+        write_options.exr_compression = exr_compression(args.exr_compression.text);
 
-    clr::Scene scene = load_scene(args, settings.width, settings.height);
+    clr::Scene scene = load_scene(args.scene, args.synthetic, settings.width, settings.height);
     print_warnings(scene);
     clr::View view = clr::make_view(scene, camera_index, settings.width, settings.height);
-    clr::DeviceInfo device = clr::select_device(args.options["--device"]);
+    clr::DeviceInfo device = clr::select_device(args.device);
     clr::Renderer renderer(device);
+    // One render should not wait for a compile the cached general program makes unnecessary,
+    // unless --kernels chose the program.
+    if (!args.settings.values.at("kernels").given())
+        renderer.set_program_policy(clr::ProgramPolicy::PreferCached);
     renderer.load(scene, settings);
 
     renderer.render(view);  // warm-up: first launches pay PoCL's per-size specialisation
@@ -144,7 +112,8 @@ int command_render(int argc, char** argv) {
     const int w = settings.width, h = settings.height;
     // Colour and passes; readback_ms covers both.
     const double readback_ms =
-        clr::write_frame_outputs(renderer, view, clr::SceneAovTables(scene), aovs, output).readback_ms;
+        clr::write_frame_outputs(renderer, view, clr::SceneAovTables(scene), aovs, output, write_options)
+            .readback_ms;
     if (stats_json) {
         using clr::json::Json;
         Json j = Json::object();
@@ -152,6 +121,7 @@ int command_render(int argc, char** argv) {
         j["frame_ms_min"] = frame_ms.empty() ? 0.0 : *std::min_element(frame_ms.begin(), frame_ms.end());
         j["frames"] = frame_ms.size();
         j["compile_ms"] = renderer.compile_ms();
+        j["program"] = renderer.general_program() ? "general" : "specialised";
         j["program_from_cache"] = renderer.program_from_cache();
         j["upload_ms"] = renderer.upload_ms();
         j["readback_ms"] = readback_ms;
@@ -177,8 +147,8 @@ int command_render(int argc, char** argv) {
         std::printf("device       %s\n", device.label().c_str());
         std::printf("scene        %s: %llu triangles, %dx%d\n", scene.source.c_str(),
                     static_cast<unsigned long long>(renderer.triangle_count()), w, h);
-        std::printf("compile      %.2f ms%s\n", renderer.compile_ms(),
-                    renderer.program_from_cache() ? " (cached)" : "");
+        std::printf("program      %s, %s (%.2f ms)\n", renderer.general_program() ? "general" : "specialised",
+                    renderer.program_from_cache() ? "cached" : "compiled", renderer.compile_ms());
         std::printf("upload       %.2f ms\n", renderer.upload_ms());
         for (const std::string& s : stage_order) {
             std::printf("  %-18s %9.3f ms (median)\n", s.c_str(), median(stage_ms[s]));
@@ -190,6 +160,39 @@ int command_render(int argc, char** argv) {
         std::printf("readback     %.2f ms\n", readback_ms);
     }
     return 0;
+}
+
+}  // namespace
+
+CommandRun define_render(CLI::App& command) {
+    auto args = std::make_shared<RenderArgs>();
+    command.add_option("SCENE", args->scene, ".gltf or .glb file")->type_name("");
+    command
+        .add_option("--synthetic", args->synthetic,
+                    "a built-in scene: sphere:N, quads:L[:tex] (CONVENTIONS.md)")
+        ->type_name("SPEC");
+    add_text_option(command, args->output, "-o,--output", "OUT",
+                    ".png .jpg .tif .bmp .tga (8-bit sRGB) or .exr (linear float)");
+    add_settings_options(command, args->settings);
+    command
+        .add_option("--device", args->device,
+                    "OpenCL device: index or part of its name (see 'clraster devices')")
+        ->type_name("D");
+    add_text_option(command, args->aov, "--aov", "PASS[,PASS]",
+                    "render passes beside the colour: depth, normal, triangle, material, coverage, or all "
+                    "(see below)");
+    add_text_option(command, args->frames, "--frames", "N",
+                    "render N timed frames after one warm-up frame (default 1)");
+    add_text_option(command, args->stats, "--stats", "[json]",
+                    "stage and kernel times, frame time (median, min), the program and its compile time; "
+                    "json: one JSON object");
+    args->stats.option->expected(0, 1);
+    add_text_option(command, args->png_compression, "--png-compression", "0..9",
+                    "zlib level of PNG output: 0 stored .. 9 smallest (default 1)");
+    add_text_option(command, args->exr_compression, "--exr-compression", exr_compression_form(),
+                    "compression of EXR output (default zip)");
+    command.footer(kRenderPassesHelp);
+    return [args] { return run_render(*args); };
 }
 
 }  // namespace cli
