@@ -20,6 +20,7 @@ class HelpFormatter : public CLI::Formatter {
         label("Usage", "usage");
         label("OPTIONS", "options");
         label("SUBCOMMAND", "COMMAND");
+        label("Positionals", "arguments");
         column_width(26);
     }
 
