@@ -404,24 +404,6 @@ float3L shade_run(const SurfaceInputs* in, __global const ulong* visibility, int
     return color;
 }
 
-/* srgb8_from_linear (raster_common.cl) in every lane: the interval and threshold tables are
- * looked up per lane, the comparisons in vectors. */
-uintL srgb8_lanes(floatL c, __constant const float* thresholds, __constant const uchar* first_code) {
-    intL in_table = c >= 0x1p-13f & c < 1.0f;
-    uintL index = (as_uintL(select((floatL)(0x1p-13f), c, in_table)) - CLR_SRGB8_FIRST_BITS) >> 15;
-    uint lane_index[LANES], code[LANES];
-    float next[LANES];
-    vstoreL(index, 0, lane_index);
-    for (int l = 0; l < LANES; ++l) {
-        code[l] = first_code[lane_index[l]];
-        next[l] = thresholds[code[l] + 1];
-    }
-    uintL codes = vloadL(0, code);
-    codes += as_uintL(c >= vloadL(0, next)) & 1u;
-    codes = select(codes, (uintL)(0u), as_uintL(!(c >= 0x1p-13f)));
-    return select(codes, (uintL)(255u), as_uintL(c >= 1.0f));
-}
-
 /* Linear colour into `color_out`, as shade_pixels. A 2D launch: x = run of LANES columns,
  * y = window row. */
 __kernel void shade_spans(SURFACE_PARAMS, __global const ulong* visibility, __global float4* color_out) {
@@ -446,16 +428,12 @@ __kernel void shade_spans_srgb8(SURFACE_PARAMS, __global const ulong* visibility
     if (x0 >= frame->width || py >= frame->height) return;
     SurfaceInputs in = SURFACE_INPUTS;
     float3L c = shade_run(&in, visibility, x0, py);
-    uintL rgba = srgb8_lanes(c.x, srgb8_thresholds, srgb8_first_code) |
-                 (srgb8_lanes(c.y, srgb8_thresholds, srgb8_first_code) << 8) |
-                 (srgb8_lanes(c.z, srgb8_thresholds, srgb8_first_code) << 16) | (uintL)(0xFF000000u);
-    __global uint* out = (__global uint*)(rgba8 + (size_t)(frame->height - 1 - py) * frame->width + x0);
-    int count = min(LANES, frame->width - x0);
-    if (count == LANES) {
-        vstoreL(rgba, 0, out);
-    } else {
-        uint words[LANES];
-        vstoreL(rgba, 0, words);
-        for (int l = 0; l < count; ++l) out[l] = words[l];
-    }
+    float r[LANES], g[LANES], b[LANES];
+    vstoreL(c.x, 0, r);
+    vstoreL(c.y, 0, g);
+    vstoreL(c.z, 0, b);
+    /* The encode's two table reads are per lane anyway: the scalar encode, lane by lane. */
+    __global uchar4* out = rgba8 + (size_t)(frame->height - 1 - py) * frame->width + x0;
+    for (int l = 0, count = min(LANES, frame->width - x0); l < count; ++l)
+        out[l] = rgba8_from_linear((float3)(r[l], g[l], b[l]), srgb8_thresholds, srgb8_first_code);
 }

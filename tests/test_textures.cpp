@@ -15,8 +15,8 @@
 
 #include "pipeline/specialization.h"
 #include "scene/synthetic_scenes.h"
-#include "test_support.h"
 #include "scene/textures.h"
+#include "test_support.h"
 
 using namespace test_support;
 
@@ -491,6 +491,43 @@ TEST_CASE("build_mip_chain matches an independent box filter, in linear light fo
             }
         }
     }
+}
+
+TEST_CASE("build_mip_chain: sRGB level bytes are exactly round(255 encode(mean)) for every average",
+          "[textures][mipmaps]") {
+    // 512 x 512 texels whose 2x2 blocks take byte quadruples from all over the range, so the
+    // averages land everywhere, ties and near-ties included; the level-1 byte must be the exact
+    // rounding of the encoded mean, computed here with the library-free double curve.
+    clr::Texture tex;
+    tex.name = "sweep";
+    tex.width = tex.height = 512;
+    tex.rgba.resize(size_t(512) * 512 * 4);
+    uint32_t state = 12345;
+    for (size_t i = 0; i < tex.rgba.size(); ++i) {
+        state = state * 1664525u + 1013904223u;
+        tex.rgba[i] = uint8_t(i % 7 == 0 ? (i / 4) % 256 : state >> 24);
+    }
+    const std::vector<clr::MipLevel> levels = clr::build_mip_chain(tex, true);
+    REQUIRE(levels.size() >= 2);
+    const clr::MipLevel& level1 = levels[1];
+    size_t compared = 0;
+    for (int y = 0; y < 256; ++y)
+        for (int x = 0; x < 256; ++x)
+            for (int c = 0; c < 3; ++c) {
+                double sum = 0.0;
+                for (int j = 0; j < 2; ++j)
+                    for (int i = 0; i < 2; ++i)
+                        sum += clr::srgb_decode(
+                            tex.rgba[(size_t(2 * y + j) * 512 + size_t(2 * x + i)) * 4 + c] / 255.0);
+                const double mean = sum / 4.0;
+                const int expected = int(std::floor(clr::srgb_encode(mean) * 255.0 + 0.5));
+                const int got = level1.rgba[(size_t(y) * 256 + size_t(x)) * 4 + size_t(c)];
+                if (got != expected)
+                    FAIL_CHECK("texel " << x << "," << y << " channel " << c << ": " << got
+                                        << " != " << expected);
+                ++compared;
+            }
+    CHECK(compared == size_t(256) * 256 * 3);
 }
 
 TEST_CASE("mip averages of black and white: sRGB in linear light, alpha and linear textures as integers",

@@ -13,6 +13,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <future>
 #include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/quaternion.hpp>
 #include <limits>
@@ -112,12 +113,26 @@ void check_glb_layout(const std::string& path, const std::vector<unsigned char>&
     }
 }
 
+// Images whose checks passed during parsing, decoded after it on all cores (a scene's textures
+// are independent, and decoding them one after another dominates loading a textured scene).
+struct DeferredImages {
+    const tinygltf::Model* model = nullptr;
+    struct Pending {
+        int index;
+        int req_width, req_height;
+        std::vector<unsigned char> bytes;
+    };
+    std::vector<Pending> pending;
+};
+
 // Image decoder handed to tinygltf: checks what tinygltf does not (an image's bufferView lies in
-// its buffer; the PNG header's size is sane) before the decode allocates anything.
-bool load_image_checked(tinygltf::Image* image, const int image_index, std::string* err, std::string* warn,
+// its buffer; the PNG header's size is sane) before the decode allocates anything, and keeps the
+// bytes for decode_deferred_images.
+bool load_image_checked(tinygltf::Image* image, const int image_index, std::string* err, std::string*,
                         int req_width, int req_height, const unsigned char* bytes, int size,
                         void* user_data) {
-    const auto* model = static_cast<const tinygltf::Model*>(user_data);
+    auto* deferred = static_cast<DeferredImages*>(user_data);
+    const tinygltf::Model* model = deferred->model;
     const std::string what = "image " + std::to_string(image_index);
     if (image->bufferView >= 0) {
         const size_t view_index = size_t(image->bufferView);
@@ -154,8 +169,39 @@ bool load_image_checked(tinygltf::Image* image, const int image_index, std::stri
             return false;
         }
     }
-    return tinygltf::LoadImageData(image, image_index, err, warn, req_width, req_height, bytes, size,
-                                   nullptr);
+    deferred->pending.push_back(
+        {image_index, req_width, req_height, std::vector<unsigned char>(bytes, bytes + size)});
+    return true;
+}
+
+// Decodes the deferred images into model.images, in parallel; the first failure (in image order)
+// throws, naming the file. The decoder's warnings go to `warnings`.
+void decode_deferred_images(const std::string& path, DeferredImages& deferred, tinygltf::Model& model,
+                            std::vector<std::string>& warnings) {
+    struct Decoded {
+        bool ok = false;
+        std::string err, warn;
+    };
+    std::vector<std::future<Decoded>> decodes;
+    for (DeferredImages::Pending& p : deferred.pending) {
+        if (p.index < 0 || size_t(p.index) >= model.images.size())
+            throw Error(path + ": image " + std::to_string(p.index) + " is not in the file's images");
+        tinygltf::Image* image = &model.images[size_t(p.index)];
+        decodes.push_back(std::async(std::launch::async, [image, &p] {
+            Decoded d;
+            d.ok = tinygltf::LoadImageData(image, p.index, &d.err, &d.warn, p.req_width, p.req_height,
+                                           p.bytes.data(), int(p.bytes.size()), nullptr);
+            return d;
+        }));
+    }
+    std::string first_error;
+    for (auto& decode : decodes) {
+        const Decoded d = decode.get();
+        if (!one_line(d.warn).empty()) warnings.push_back(path + ": " + one_line(d.warn));
+        if (!d.ok && first_error.empty())
+            first_error = one_line(d.err.empty() ? "an image could not be decoded" : d.err);
+    }
+    if (!first_error.empty()) throw Error(path + ": " + first_error);
 }
 
 // `path` names the file in messages and gives the extension; buffers and images with relative
@@ -173,7 +219,9 @@ tinygltf::Model parse_gltf(const std::string& path, const std::vector<unsigned c
     if (base_dir.empty()) base_dir = ".";
     tinygltf::Model model;
     tinygltf::TinyGLTF parser;
-    parser.SetImageLoader(&load_image_checked, &model);
+    DeferredImages deferred;
+    deferred.model = &model;
+    parser.SetImageLoader(&load_image_checked, &deferred);
     std::string err, warn;
     bool ok = false;
     try {
@@ -192,6 +240,7 @@ tinygltf::Model parse_gltf(const std::string& path, const std::vector<unsigned c
         const std::string problem = one_line(err);
         throw Error(path + ": " + (problem.empty() ? "tinygltf could not parse the file" : problem));
     }
+    decode_deferred_images(path, deferred, model, warnings);
     if (!one_line(err).empty()) warnings.push_back(path + ": " + one_line(err));
     if (!one_line(warn).empty()) warnings.push_back(path + ": " + one_line(warn));
     return model;

@@ -2,7 +2,10 @@
 #include "scene/textures.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <future>
+#include <limits>
 
 #include "common/error.h"
 #include "common/srgb.h"
@@ -11,8 +14,35 @@ namespace clr {
 
 namespace {
 
+// The byte sRGB encodes linear c to, rounded to nearest.
 uint8_t linear_to_srgb8(double c) {
     return uint8_t(std::floor(srgb_encode(c) * 255.0 + 0.5));
+}
+
+// threshold[k] is the smallest double c with linear_to_srgb8(c) >= k (k = 1..255), found by
+// bisection on the doubles themselves, so counting the thresholds at or below c gives exactly
+// linear_to_srgb8(c) without a pow per texel.
+const std::array<double, 256>& srgb8_thresholds_exact() {
+    static const std::array<double, 256> thresholds = [] {
+        std::array<double, 256> t{};
+        t[0] = -std::numeric_limits<double>::infinity();
+        for (int k = 1; k < 256; ++k) {
+            double lo = 0.0, hi = 1.0;  // linear_to_srgb8(lo) < k <= linear_to_srgb8(hi)
+            while (true) {
+                const double mid = lo + (hi - lo) / 2.0;
+                if (mid <= lo || mid >= hi) break;
+                (linear_to_srgb8(mid) >= k ? hi : lo) = mid;
+            }
+            t[size_t(k)] = hi;
+        }
+        return t;
+    }();
+    return thresholds;
+}
+
+uint8_t linear_to_srgb8_by_table(double c) {
+    const std::array<double, 256>& t = srgb8_thresholds_exact();
+    return uint8_t(std::upper_bound(t.begin() + 1, t.end(), c) - t.begin() - 1);
 }
 
 }  // namespace
@@ -74,7 +104,7 @@ std::vector<MipLevel> build_mip_chain(const Texture& texture, bool srgb) {
                     if (srgb && c < 3) {
                         double mean =
                             (decode[t[0][c]] + decode[t[1][c]] + decode[t[2][c]] + decode[t[3][c]]) / 4.0;
-                        out[c] = linear_to_srgb8(mean);
+                        out[c] = linear_to_srgb8_by_table(mean);
                     } else {
                         out[c] = uint8_t((t[0][c] + t[1][c] + t[2][c] + t[3][c] + 2) / 4);
                     }
@@ -87,9 +117,17 @@ std::vector<MipLevel> build_mip_chain(const Texture& texture, bool srgb) {
 
 TextureUpload build_texture_upload(const Scene& scene, const std::vector<std::pair<int, bool>>& uses) {
     TextureUpload upload;
-    for (const auto& [index, srgb] : uses) {
+    // The chains are independent: built on all cores (the device waits for the upload anyway).
+    std::vector<std::future<std::vector<MipLevel>>> chains;
+    for (const auto& [index, srgb] : uses)
+        chains.push_back(
+            std::async(std::launch::async, [&texture = scene.textures.at(size_t(index)), srgb = srgb] {
+                return build_mip_chain(texture, srgb);
+            }));
+    for (size_t u = 0; u < uses.size(); ++u) {
+        const auto& [index, srgb] = uses[u];
         const Texture& texture = scene.textures.at(size_t(index));
-        std::vector<MipLevel> levels = build_mip_chain(texture, srgb);
+        std::vector<MipLevel> levels = chains[u].get();
         if (levels.size() > CLR_MAX_MIP_LEVELS)
             throw Error(scene.source + ": texture '" + texture.name + "' is " +
                         std::to_string(texture.width) + "x" + std::to_string(texture.height) +
