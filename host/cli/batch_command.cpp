@@ -297,10 +297,9 @@ CommandRun define_batch(CLI::App& command) {
     add_text_option(
         command, args->writers, "--writers", "N",
         "threads encoding and writing images beside the renderer (default: chosen from the cores)");
-    add_text_option(command, args->png_compression, "--png-compression", "0..9",
-                    "zlib level of every PNG output, overriding the job's png_compression");
-    add_text_option(command, args->exr_compression, "--exr-compression", exr_compression_form(),
-                    "compression of every EXR output, overriding the job's exr_compression");
+    add_compression_options(command, args->png_compression, args->exr_compression,
+                            ", overriding the job's png_compression",
+                            ", overriding the job's exr_compression");
     command.footer(kBatchHelp);
     return [args] { return run_batch(*args); };
 }

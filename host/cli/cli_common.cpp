@@ -22,6 +22,21 @@ void add_text_option(CLI::App& command, TextOption& into, const std::string& nam
     into.option = command.add_option(names, into.text, help)->type_name(value_form);
 }
 
+void add_compression_options(CLI::App& command, TextOption& png, TextOption& exr, const std::string& png_note,
+                             const std::string& exr_note) {
+    add_text_option(command, png, "--png-compression", "0..9",
+                    "zlib level of PNG output: 0 stored .. 9 smallest" + png_note);
+    add_text_option(command, exr, "--exr-compression", exr_compression_form(),
+                    "compression of EXR output" + exr_note);
+}
+
+void add_scene_options(CLI::App& command, std::string& scene, std::string& synthetic) {
+    command.add_option("SCENE", scene, ".gltf or .glb file")->type_name("");
+    command
+        .add_option("--synthetic", synthetic, "a built-in scene: sphere:N, quads:L[:tex] (CONVENTIONS.md)")
+        ->type_name("SPEC");
+}
+
 void add_settings_options(CLI::App& command, SettingsOptions& options, const std::vector<std::string>& only) {
     for (const clr::SettingOption& entry : clr::setting_options()) {
         if (!only.empty() && std::find(only.begin(), only.end(), entry.name) == only.end()) continue;

@@ -63,6 +63,9 @@ int read_settings_options(const SettingsOptions& options, clr::RenderSettings& s
 int parse_int(const std::string& text, const std::string& what, long lo, long hi);
 float parse_float(const std::string& text, const std::string& what);
 
+// --png-compression 0..9 and --exr-compression NAME; each help ends with its `*_note`.
+void add_compression_options(CLI::App& command, TextOption& png, TextOption& exr, const std::string& png_note,
+                             const std::string& exr_note);
 // --exr-compression: NAME if it is one of clr::exr_compressions(), else a one-line clr::Error.
 std::string exr_compression(const std::string& name);
 std::string exr_compression_form();  // "none|rle|zip|...", for --help
@@ -70,6 +73,8 @@ std::string exr_compression_form();  // "none|rle|zip|...", for --help
 // OUT, checked to be writable; throws "<command>: no output file (-o OUT)" when empty.
 std::string checked_output_path(const std::string& output, const std::string& command);
 
+// The positional SCENE (a .gltf/.glb path) and --synthetic SPEC, read by load_scene.
+void add_scene_options(CLI::App& command, std::string& scene, std::string& synthetic);
 // SCENE (a .gltf/.glb path) or --synthetic SPEC.
 clr::Scene load_scene(const std::string& scene_path, const std::string& synthetic, int width, int height);
 void print_warnings(const clr::Scene& scene);

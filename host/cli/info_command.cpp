@@ -83,11 +83,7 @@ int run_info(const InfoArgs& args) {
 CommandRun define_info(CLI::App& command) {
     auto args = std::make_shared<InfoArgs>();
     command.description("prints triangles, meshes, materials, textures, cameras, lights and world bounds");
-    command.add_option("SCENE", args->scene, ".gltf or .glb file")->type_name("");
-    command
-        .add_option("--synthetic", args->synthetic,
-                    "a built-in scene: sphere:N, quads:L[:tex] (CONVENTIONS.md)")
-        ->type_name("SPEC");
+    add_scene_options(command, args->scene, args->synthetic);
     add_text_option(command, args->width, "--width", "W",
                     "image width a synthetic scene is built for (default 1024)");
     add_text_option(command, args->height, "--height", "H",

@@ -103,11 +103,7 @@ CommandRun define_reference_render(CLI::App& command) {
     args->settings.allow_64_samples = true;
     command.description(
         "Renders with the double-precision reference renderer (the test oracle), not the pipeline.");
-    command.add_option("SCENE", args->scene, ".gltf or .glb file")->type_name("");
-    command
-        .add_option("--synthetic", args->synthetic,
-                    "a built-in scene: sphere:N, quads:L[:tex] (CONVENTIONS.md)")
-        ->type_name("SPEC");
+    add_scene_options(command, args->scene, args->synthetic);
     add_text_option(command, args->output, "-o,--output", "OUT",
                     ".png .tif ... (8-bit sRGB, exactly rounded) or .exr (linear float)");
     add_settings_options(command, args->settings, {"width", "height", "light", "samples"});

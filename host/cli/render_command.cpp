@@ -166,11 +166,7 @@ int run_render(const RenderArgs& args) {
 
 CommandRun define_render(CLI::App& command) {
     auto args = std::make_shared<RenderArgs>();
-    command.add_option("SCENE", args->scene, ".gltf or .glb file")->type_name("");
-    command
-        .add_option("--synthetic", args->synthetic,
-                    "a built-in scene: sphere:N, quads:L[:tex] (CONVENTIONS.md)")
-        ->type_name("SPEC");
+    add_scene_options(command, args->scene, args->synthetic);
     add_text_option(command, args->output, "-o,--output", "OUT",
                     ".png .jpg .tif .bmp .tga (8-bit sRGB) or .exr (linear float)");
     add_settings_options(command, args->settings);
@@ -187,10 +183,8 @@ CommandRun define_render(CLI::App& command) {
                     "stage and kernel times, frame time (median, min), the program and its compile time; "
                     "json: one JSON object");
     args->stats.option->expected(0, 1);
-    add_text_option(command, args->png_compression, "--png-compression", "0..9",
-                    "zlib level of PNG output: 0 stored .. 9 smallest (default 1)");
-    add_text_option(command, args->exr_compression, "--exr-compression", exr_compression_form(),
-                    "compression of EXR output (default zip)");
+    add_compression_options(command, args->png_compression, args->exr_compression, " (default 1)",
+                            " (default zip)");
     command.footer(kRenderPassesHelp);
     return [args] { return run_render(*args); };
 }

@@ -150,27 +150,9 @@ ReferenceFrame reference_render(const Scene& scene, const View& view, const Rend
     shading.eye = glm::dvec3(view.eye);
     shading.orthographic = view.orthographic;
     shading.view_dir = -glm::dvec3(view.forward);
-    shading.shading_mode = settings.shading == ShadingMode::Flat      ? CLR_SHADING_FLAT
-                           : settings.shading == ShadingMode::Gouraud ? CLR_SHADING_GOURAUD
-                                                                      : CLR_SHADING_PHONG;
+    shading.shading_mode = shading_code(settings.shading);
     shading.specular = settings.specular;
-    FilterChoice filter = settings.filter;
-    if (filter == FilterChoice::Sampler && !scene_lighting)
-        filter = FilterChoice::Trilinear;  // CONVENTIONS.md
-    switch (filter) {
-        case FilterChoice::Nearest:
-            shading.filter_min = shading.filter_mag = CLR_FILTER_NEAREST;
-            break;
-        case FilterChoice::Bilinear:
-            shading.filter_min = shading.filter_mag = CLR_FILTER_LINEAR;
-            break;
-        case FilterChoice::Trilinear:
-            shading.filter_min = CLR_FILTER_LINEAR_MIPMAP_LINEAR;
-            shading.filter_mag = CLR_FILTER_LINEAR;
-            break;
-        default:
-            shading.filter_min = shading.filter_mag = CLR_FILTER_FROM_SAMPLER;
-    }
+    filter_codes(settings, &shading.filter_min, &shading.filter_mag);
     shading.scene_lighting = scene_lighting;
     shading.use_vertex_colors = any_colors;
     shading.use_emissive = any_emissive;

@@ -51,32 +51,6 @@ std::vector<T> flip_rows(const std::vector<T>& in, int width, int height, int pe
 
 }  // namespace
 
-int samples_per_axis(int samples, bool allow_64) {
-    switch (samples) {
-        case 1:
-            return 1;
-        case 4:
-            return 2;
-        case 16:
-            return 4;
-        case 64:
-            return allow_64 ? 8 : 0;
-        default:
-            return 0;
-    }
-}
-
-std::string samples_problem(int samples, int width, int height, bool allow_64) {
-    const int k = samples_per_axis(samples, allow_64);
-    if (k == 0) return allow_64 ? "expected 1, 4, 16 or 64" : "expected 1, 4 or 16";
-    if (long(width) * k > CLR_MAX_VIEWPORT || long(height) * k > CLR_MAX_VIEWPORT)
-        return "the sample grid of " + std::to_string(long(width) * k) + "x" +
-               std::to_string(long(height) * k) + " for " + std::to_string(width) + "x" +
-               std::to_string(height) + " exceeds the " + std::to_string(CLR_MAX_VIEWPORT) +
-               "-pixel viewport limit";
-    return "";
-}
-
 void validate_scene(const Scene& scene) {
     const std::string& name = scene.source;
     for (size_t m = 0; m < scene.meshes.size(); ++m) {
@@ -256,9 +230,7 @@ void Renderer::set_scene_params(const PackedScene& packed, const SceneFeatures& 
     f.triangle_count = packed.triangle_total;
     f.vertex_count = packed.vertex_total;
     f.draw_count = uint32_t(packed.draws.size());
-    f.shading_mode = settings.shading == ShadingMode::Flat      ? CLR_SHADING_FLAT
-                     : settings.shading == ShadingMode::Gouraud ? CLR_SHADING_GOURAUD
-                                                                : CLR_SHADING_PHONG;
+    f.shading_mode = shading_code(settings.shading);
     f.specular = settings.specular ? 1u : 0u;
     filter_codes(settings, &f.filter_min, &f.filter_mag);
     f.scene_lighting = settings.light == LightMode::Scene ? 1u : 0u;

@@ -352,33 +352,22 @@ const char* mode_name(int mode) {
 }
 
 WrapMode wrap_mode(int gl_wrap) {
-    switch (gl_wrap) {
-        case TINYGLTF_TEXTURE_WRAP_CLAMP_TO_EDGE:
-            return WrapMode::ClampToEdge;
-        case TINYGLTF_TEXTURE_WRAP_MIRRORED_REPEAT:
-            return WrapMode::MirroredRepeat;
-        default:
-            return WrapMode::Repeat;
-    }
+    if (gl_wrap == TINYGLTF_TEXTURE_WRAP_CLAMP_TO_EDGE) return WrapMode::ClampToEdge;
+    if (gl_wrap == TINYGLTF_TEXTURE_WRAP_MIRRORED_REPEAT) return WrapMode::MirroredRepeat;
+    return WrapMode::Repeat;
 }
 
 Filter filter_mode(int gl_filter, Filter fallback) {
-    switch (gl_filter) {
-        case TINYGLTF_TEXTURE_FILTER_NEAREST:
-            return Filter::Nearest;
-        case TINYGLTF_TEXTURE_FILTER_LINEAR:
-            return Filter::Linear;
-        case TINYGLTF_TEXTURE_FILTER_NEAREST_MIPMAP_NEAREST:
-            return Filter::NearestMipmapNearest;
-        case TINYGLTF_TEXTURE_FILTER_LINEAR_MIPMAP_NEAREST:
-            return Filter::LinearMipmapNearest;
-        case TINYGLTF_TEXTURE_FILTER_NEAREST_MIPMAP_LINEAR:
-            return Filter::NearestMipmapLinear;
-        case TINYGLTF_TEXTURE_FILTER_LINEAR_MIPMAP_LINEAR:
-            return Filter::LinearMipmapLinear;
-        default:
-            return fallback;  // -1: not given
-    }
+    static const std::pair<int, Filter> filters[] = {
+        {TINYGLTF_TEXTURE_FILTER_NEAREST, Filter::Nearest},
+        {TINYGLTF_TEXTURE_FILTER_LINEAR, Filter::Linear},
+        {TINYGLTF_TEXTURE_FILTER_NEAREST_MIPMAP_NEAREST, Filter::NearestMipmapNearest},
+        {TINYGLTF_TEXTURE_FILTER_LINEAR_MIPMAP_NEAREST, Filter::LinearMipmapNearest},
+        {TINYGLTF_TEXTURE_FILTER_NEAREST_MIPMAP_LINEAR, Filter::NearestMipmapLinear},
+        {TINYGLTF_TEXTURE_FILTER_LINEAR_MIPMAP_LINEAR, Filter::LinearMipmapLinear}};
+    for (const auto& [gl, filter] : filters)
+        if (gl == gl_filter) return filter;
+    return fallback;  // -1: not given
 }
 
 double number_or(const tinygltf::Value& object, const char* key, double fallback) {
@@ -648,11 +637,13 @@ class SceneBuilder {
             camera.znear = static_cast<float>(source.perspective.znear);
             camera.zfar = static_cast<float>(source.perspective.zfar);
         } else {
-            warn(quoted_or_index("camera", source.name, camera_index) + " has unknown type '" + source.type +
-                 "'; ignored");
-            return;
+            return warn_unknown_type("camera", source.name, camera_index, source.type);
         }
         scene_.cameras.push_back(camera);
+    }
+
+    void warn_unknown_type(const char* what, const std::string& name, size_t index, const std::string& type) {
+        warn(quoted_or_index(what, name, index) + " has unknown type '" + type + "'; ignored");
     }
 
     void add_light(size_t light_index, const glm::mat4& world) {
@@ -668,9 +659,7 @@ class SceneBuilder {
             light.inner_cone = static_cast<float>(source.spot.innerConeAngle);
             light.outer_cone = static_cast<float>(source.spot.outerConeAngle);
         } else {
-            warn(quoted_or_index("light", source.name, light_index) + " has unknown type '" + source.type +
-                 "'; ignored");
-            return;
+            return warn_unknown_type("light", source.name, light_index, source.type);
         }
         if (source.color.size() == 3) {
             light.color = glm::vec3(static_cast<float>(source.color[0]), static_cast<float>(source.color[1]),

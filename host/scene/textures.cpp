@@ -47,32 +47,21 @@ uint8_t linear_to_srgb8_by_table(double c) {
 
 }  // namespace
 
-uint32_t wrap_code(WrapMode w) {
-    switch (w) {
-        case WrapMode::ClampToEdge:
-            return CLR_WRAP_CLAMP;
-        case WrapMode::MirroredRepeat:
-            return CLR_WRAP_MIRROR;
-        default:
-            return CLR_WRAP_REPEAT;
-    }
+uint32_t wrap_code(WrapMode wrap) {
+    // Indexed by WrapMode: Repeat, ClampToEdge, MirroredRepeat.
+    static constexpr uint32_t codes[] = {CLR_WRAP_REPEAT, CLR_WRAP_CLAMP, CLR_WRAP_MIRROR};
+    return codes[size_t(wrap)];
 }
 
-uint32_t filter_code(Filter f) {
-    switch (f) {
-        case Filter::Nearest:
-            return CLR_FILTER_NEAREST;
-        case Filter::Linear:
-            return CLR_FILTER_LINEAR;
-        case Filter::NearestMipmapNearest:
-            return CLR_FILTER_NEAREST_MIPMAP_NEAREST;
-        case Filter::LinearMipmapNearest:
-            return CLR_FILTER_LINEAR_MIPMAP_NEAREST;
-        case Filter::NearestMipmapLinear:
-            return CLR_FILTER_NEAREST_MIPMAP_LINEAR;
-        default:
-            return CLR_FILTER_LINEAR_MIPMAP_LINEAR;
-    }
+uint32_t filter_code(Filter filter) {
+    // Indexed by Filter, in glTF's order.
+    static constexpr uint32_t codes[] = {CLR_FILTER_NEAREST,
+                                         CLR_FILTER_LINEAR,
+                                         CLR_FILTER_NEAREST_MIPMAP_NEAREST,
+                                         CLR_FILTER_LINEAR_MIPMAP_NEAREST,
+                                         CLR_FILTER_NEAREST_MIPMAP_LINEAR,
+                                         CLR_FILTER_LINEAR_MIPMAP_LINEAR};
+    return codes[size_t(filter)];
 }
 
 std::vector<MipLevel> build_mip_chain(const Texture& texture, bool srgb) {

@@ -75,14 +75,8 @@ std::string parse_size(const std::string& text, int* out) {
 
 SettingOption basic_option(std::string name, SettingOption::Kind kind, std::string value_form,
                            std::string help, long lo = 0, long hi = 0) {
-    SettingOption o;
-    o.name = std::move(name);
-    o.kind = kind;
-    o.value_form = std::move(value_form);
-    o.help = std::move(help);
-    o.lo = lo;
-    o.hi = hi;
-    return o;
+    return SettingOption{std::move(name), kind,   std::move(value_form), std::move(help), lo, hi, {},
+                         nullptr,         nullptr};
 }
 
 // An option whose value is one word of `table`, held in `field`.
@@ -268,15 +262,9 @@ std::pair<std::string, std::string> settings_problem(const RenderSettings& setti
 }
 
 uint32_t shading_code(ShadingMode mode) {
-    switch (mode) {
-        case ShadingMode::Flat:
-            return CLR_SHADING_FLAT;
-        case ShadingMode::Gouraud:
-            return CLR_SHADING_GOURAUD;
-        case ShadingMode::Phong:
-            break;
-    }
-    return CLR_SHADING_PHONG;
+    // Indexed by ShadingMode: Flat, Gouraud, Phong.
+    static constexpr uint32_t codes[] = {CLR_SHADING_FLAT, CLR_SHADING_GOURAUD, CLR_SHADING_PHONG};
+    return codes[size_t(mode)];
 }
 
 void filter_codes(const RenderSettings& settings, uint32_t* min_filter, uint32_t* mag_filter) {
@@ -298,6 +286,32 @@ void filter_codes(const RenderSettings& settings, uint32_t* min_filter, uint32_t
             *min_filter = *mag_filter = CLR_FILTER_FROM_SAMPLER;
             break;
     }
+}
+
+int samples_per_axis(int samples, bool allow_64) {
+    switch (samples) {
+        case 1:
+            return 1;
+        case 4:
+            return 2;
+        case 16:
+            return 4;
+        case 64:
+            return allow_64 ? 8 : 0;
+        default:
+            return 0;
+    }
+}
+
+std::string samples_problem(int samples, int width, int height, bool allow_64) {
+    const int k = samples_per_axis(samples, allow_64);
+    if (k == 0) return allow_64 ? "expected 1, 4, 16 or 64" : "expected 1, 4 or 16";
+    if (long(width) * k > CLR_MAX_VIEWPORT || long(height) * k > CLR_MAX_VIEWPORT)
+        return "the sample grid of " + std::to_string(long(width) * k) + "x" +
+               std::to_string(long(height) * k) + " for " + std::to_string(width) + "x" +
+               std::to_string(height) + " exceeds the " + std::to_string(CLR_MAX_VIEWPORT) +
+               "-pixel viewport limit";
+    return "";
 }
 
 }  // namespace clr
