@@ -270,11 +270,9 @@ int run_batch(const BatchArgs& args) {
 
 CommandRun define_batch(CLI::App& command) {
     auto args = std::make_shared<BatchArgs>();
-    command
-        .add_option("JOB.json", args->job,
-                    "the renders: scenes, cameras, image sizes, shading, passes and output file patterns "
-                    "(see README.md, 'Batch rendering', and scenes/batch-example.json)")
-        ->type_name("");
+    add_positional(command, "JOB.json", args->job,
+                   "the renders: scenes, cameras, image sizes, shading, passes and output file patterns "
+                   "(see README.md, 'Batch rendering', and scenes/batch-example.json)");
     add_text_option(
         command, args->shard, "--shard", "I/N|slurm",
         "render only the I-th of N equal shares of the job's frames, so any scheduler can split a "

@@ -122,7 +122,7 @@ CommandRun define_cache(CLI::App& command) {
                          ->group("commands");
     warm->set_help_flag("-h,--help", "this text");
     auto args = std::make_shared<WarmArgs>();
-    warm->add_option("SCENE", args->scenes, ".gltf or .glb file")->type_name("");
+    add_positional(*warm, "SCENE", args->scenes, ".gltf or .glb file");
     warm->add_option("--synthetic", args->synthetic,
                      "also a built-in scene: sphere:N, quads:L[:tex]; repeatable")
         ->type_name("SPEC")

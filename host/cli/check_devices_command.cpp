@@ -331,12 +331,9 @@ int run_check_devices(const CheckDevicesArgs& args) {
 CommandRun define_check_devices(CLI::App& command) {
     auto args = std::make_shared<CheckDevicesArgs>();
     command.footer(kCheckDevicesHelp);
-    command
-        .add_option(
-            "SCENE", args->scenes,
-            ".gltf/.glb file, or a directory: the .gltf/.glb files in it (or, if none, in each of its "
-            "subdirectories, as in scenes/)")
-        ->type_name("");
+    add_positional(command, "SCENE", args->scenes,
+                   ".gltf/.glb file, or a directory: the .gltf/.glb files in it (or, if none, in each of its "
+                   "subdirectories, as in scenes/)");
     command
         .add_option("--synthetic", args->synthetic,
                     "also a built-in scene: sphere:N, quads:L (CONVENTIONS.md)")

@@ -31,7 +31,7 @@ void add_compression_options(CLI::App& command, TextOption& png, TextOption& exr
 }
 
 void add_scene_options(CLI::App& command, std::string& scene, std::string& synthetic) {
-    command.add_option("SCENE", scene, ".gltf or .glb file")->type_name("");
+    add_positional(command, "SCENE", scene, ".gltf or .glb file");
     command
         .add_option("--synthetic", synthetic, "a built-in scene: sphere:N, quads:L[:tex] (CONVENTIONS.md)")
         ->type_name("SPEC");

@@ -73,6 +73,12 @@ std::string exr_compression_form();  // "none|rle|zip|...", for --help
 // OUT, checked to be writable; throws "<command>: no output file (-o OUT)" when empty.
 std::string checked_output_path(const std::string& output, const std::string& command);
 
+// A positional argument (no value form in --help: its name says it).
+template <typename T>
+void add_positional(CLI::App& command, const std::string& name, T& into, const std::string& help) {
+    command.add_option(name, into, help)->type_name("");
+}
+
 // The positional SCENE (a .gltf/.glb path) and --synthetic SPEC, read by load_scene.
 void add_scene_options(CLI::App& command, std::string& scene, std::string& synthetic);
 // SCENE (a .gltf/.glb path) or --synthetic SPEC.

@@ -1,6 +1,7 @@
 // merge_reports_command.cpp: clraster merge-reports JOB.json: one report of a whole job from the
 // reports its shares wrote (host/batch/report_merge.h); scripts/slurm-render runs it after a
 // Slurm job array.
+#include <filesystem>
 #include <iostream>
 #include <string>
 #include <vector>
@@ -13,9 +14,7 @@
 
 namespace cli {
 
-using clr::Error;
 namespace batch = clr::batch;
-namespace fs = std::filesystem;
 
 namespace {
 
@@ -35,7 +34,7 @@ struct MergeArgs {
 };
 
 int run_merge_reports(const MergeArgs& args) {
-    if (args.files.empty()) throw Error("merge-reports: expected JOB.json (see --help)");
+    if (args.files.empty()) throw clr::Error("merge-reports: expected JOB.json (see --help)");
     batch::Job job;
     try {
         job = batch::load_job(args.files[0]);
@@ -43,16 +42,16 @@ int run_merge_reports(const MergeArgs& args) {
         for (const std::string& problem : e.problems) std::cerr << "clraster: " << problem << "\n";
         return 1;
     }
-    const fs::path run_dir = batch::job_run_directory(job);
+    const std::filesystem::path run_dir = batch::job_run_directory(job);
     if (args.print_run_dir) {
         if (args.files.size() > 1 || args.reports.given() || args.output.given())
-            throw Error("merge-reports: --print-run-dir takes only JOB.json");
+            throw clr::Error("merge-reports: --print-run-dir takes only JOB.json");
         std::cout << run_dir.string() << "\n";
         return 0;
     }
-    std::vector<fs::path> reports(args.files.begin() + 1, args.files.end());
+    std::vector<std::filesystem::path> reports(args.files.begin() + 1, args.files.end());
     if (args.reports.given()) {
-        if (!reports.empty()) throw Error("merge-reports: give report files or --reports DIR, not both");
+        if (!reports.empty()) throw clr::Error("merge-reports: give report files or --reports DIR, not both");
         reports = batch::reports_in(args.reports.text);
     } else if (reports.empty()) {
         reports = batch::reports_in(run_dir / "reports");
@@ -79,10 +78,8 @@ int run_merge_reports(const MergeArgs& args) {
 
 CommandRun define_merge_reports(CLI::App& command) {
     auto args = std::make_shared<MergeArgs>();
-    command
-        .add_option("JOB.json", args->files,
-                    "the job file, then reports written by 'clraster batch JOB.json --shard ... --report'")
-        ->type_name("");
+    add_positional(command, "JOB.json", args->files,
+                   "the job file, then reports written by 'clraster batch JOB.json --shard ... --report'");
     add_text_option(command, args->reports, "--reports", "DIR",
                     "every *.json in DIR (default: RUN_DIR/reports)");
     add_text_option(command, args->output, "-o,--output", "MERGED.json",

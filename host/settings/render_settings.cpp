@@ -79,6 +79,16 @@ SettingOption basic_option(std::string name, SettingOption::Kind kind, std::stri
                          nullptr,         nullptr};
 }
 
+// An image size in pixels, 1 to CLR_MAX_VIEWPORT, held in `field`.
+template <int RenderSettings::*field>
+SettingOption size_option(std::string name, std::string value_form, std::string help) {
+    SettingOption o = basic_option(std::move(name), SettingOption::Kind::Integer, std::move(value_form),
+                                   std::move(help), 1, CLR_MAX_VIEWPORT);
+    o.parse = [](const std::string& t, RenderSettings& s) { return parse_size(t, &(s.*field)); };
+    o.format = [](const RenderSettings& s) { return std::to_string(s.*field); };
+    return o;
+}
+
 // An option whose value is one word of `table`, held in `field`.
 template <typename T, T RenderSettings::*field, const WordTable<T>& (*table)()>
 SettingOption word_option(std::string name, std::string help) {
@@ -94,16 +104,10 @@ SettingOption word_option(std::string name, std::string help) {
 std::vector<SettingOption> make_options() {
     using Kind = SettingOption::Kind;
     std::vector<SettingOption> options;
-    SettingOption width = basic_option("width", Kind::Integer, "W", "image width in pixels (default 1024)", 1,
-                                       CLR_MAX_VIEWPORT);
-    width.parse = [](const std::string& t, RenderSettings& s) { return parse_size(t, &s.width); };
-    width.format = [](const RenderSettings& s) { return std::to_string(s.width); };
-    options.push_back(width);
-    SettingOption height = basic_option("height", Kind::Integer, "H", "image height in pixels (default 768)",
-                                        1, CLR_MAX_VIEWPORT);
-    height.parse = [](const std::string& t, RenderSettings& s) { return parse_size(t, &s.height); };
-    height.format = [](const RenderSettings& s) { return std::to_string(s.height); };
-    options.push_back(height);
+    options.push_back(
+        size_option<&RenderSettings::width>("width", "W", "image width in pixels (default 1024)"));
+    options.push_back(
+        size_option<&RenderSettings::height>("height", "H", "image height in pixels (default 768)"));
     options.push_back(word_option<LightMode, &RenderSettings::light, light_words>(
         "light",
         "scene: the scene's lights (a headlight if none), vertex colours and emissive (default); "
