@@ -26,11 +26,11 @@
 #include <string>
 #include <vector>
 
-#include "scene/camera.h"
 #include "common/error.h"
-#include "scene/gltf_loader.h"
 #include "output/image_output.h"
 #include "pipeline/renderer.h"
+#include "scene/camera.h"
+#include "scene/gltf_loader.h"
 #include "scene/scene.h"
 #include "scene/synthetic_scenes.h"
 #include "scene/textures.h"

@@ -56,11 +56,12 @@ size_t files_named_like(const fs::path& dir, const std::string& part) {
 
 }  // namespace
 
-TEST_CASE("batch output: a frame whose file cannot be written fails alone, the job goes on", "[batch][output]") {
+TEST_CASE("batch output: a frame whose file cannot be written fails alone, the job goes on",
+          "[batch][output]") {
     TempDir dir;
     const int frames = 6;
-    const clr::batch::Job job = clr::batch::parse_job(orbit_job(frames, 48, 32), (dir / "job.json").string(),
-                                                      dir.path.string());
+    const clr::batch::Job job =
+        clr::batch::parse_job(orbit_job(frames, 48, 32), (dir / "job.json").string(), dir.path.string());
     // After validation, something takes the place of frame 2's file: its rename must fail.
     fs::create_directories(dir / "out/f002.png");
     Recorder recorder;
@@ -93,7 +94,8 @@ TEST_CASE("batch output: a frame whose file cannot be written fails alone, the j
     CHECK(files_named_like(dir / "out", ".tmp") == 0);  // no partial file anywhere
 }
 
-TEST_CASE("batch output: --no-output renders and reads back every frame and writes nothing", "[batch][output]") {
+TEST_CASE("batch output: --no-output renders and reads back every frame and writes nothing",
+          "[batch][output]") {
     TempDir dir;
     const clr::batch::Job job =
         clr::batch::parse_job(orbit_job(4, 48, 32), (dir / "job.json").string(), dir.path.string());
@@ -111,14 +113,21 @@ TEST_CASE("batch output: --no-output renders and reads back every frame and writ
     CHECK_FALSE(fs::exists(dir / "out"));
 }
 
-TEST_CASE("batch output: png_compression and exr_compression from the job reach the files", "[batch][output]") {
+TEST_CASE("batch output: png_compression and exr_compression from the job reach the files",
+          "[batch][output]") {
     TempDir dir;
     const std::string job_text =
         "{\"defaults\": {\"width\": 64, \"height\": 48},\n \"renders\": [\n"
-        "  {\"scene\": \"" + kDuck + "\", \"output\": \"stored.png\", \"png_compression\": 0},\n"
-        "  {\"scene\": \"" + kDuck + "\", \"output\": \"packed.png\", \"png_compression\": 9},\n"
-        "  {\"scene\": \"" + kDuck + "\", \"output\": \"piz.exr\", \"exr_compression\": \"piz\"}]}\n";
-    const clr::batch::Job job = clr::batch::parse_job(job_text, (dir / "job.json").string(), dir.path.string());
+        "  {\"scene\": \"" +
+        kDuck +
+        "\", \"output\": \"stored.png\", \"png_compression\": 0},\n"
+        "  {\"scene\": \"" +
+        kDuck +
+        "\", \"output\": \"packed.png\", \"png_compression\": 9},\n"
+        "  {\"scene\": \"" +
+        kDuck + "\", \"output\": \"piz.exr\", \"exr_compression\": \"piz\"}]}\n";
+    const clr::batch::Job job =
+        clr::batch::parse_job(job_text, (dir / "job.json").string(), dir.path.string());
     Recorder recorder;
     REQUIRE(clr::batch::run_job(job, {}, recorder).rendered == 3);
     CHECK(pixels_of(dir / "stored.png") == pixels_of(dir / "packed.png"));
@@ -129,8 +138,9 @@ TEST_CASE("batch output: png_compression and exr_compression from the job reach 
     CHECK(exr->spec().get_string_attribute("compression") == "piz");
 
     // Bad values are refused at validation with the allowed words.
-    const std::string bad = "{\"renders\": [{\"scene\": \"" + kDuck +
-                            "\", \"output\": \"x.png\", \"png_compression\": 10, \"exr_compression\": \"lzw\"}]}";
+    const std::string bad =
+        "{\"renders\": [{\"scene\": \"" + kDuck +
+        "\", \"output\": \"x.png\", \"png_compression\": 10, \"exr_compression\": \"lzw\"}]}";
     try {
         clr::batch::parse_job(bad, (dir / "bad.json").string(), dir.path.string());
         FAIL("the job was accepted");
@@ -145,15 +155,17 @@ TEST_CASE("batch output: killed with SIGKILL mid-job, --resume gives the uninter
     TempDir dir;
     const int frames = 60;
     std::ofstream(dir / "job.json") << orbit_job(frames, 320, 240);
-    std::ofstream(dir / "reference.json") << orbit_job(frames, 320, 240).replace(
-        orbit_job(frames, 320, 240).find("out/"), 4, "ref/");
-    const test_support::CliRun reference = test_support::run_cli("batch '" + (dir / "reference.json").string() + "' --quiet");
+    std::ofstream(dir / "reference.json")
+        << orbit_job(frames, 320, 240).replace(orbit_job(frames, 320, 240).find("out/"), 4, "ref/");
+    const test_support::CliRun reference =
+        test_support::run_cli("batch '" + (dir / "reference.json").string() + "' --quiet");
     REQUIRE(reference.status == 0);
 
     const pid_t child = fork();
     REQUIRE(child >= 0);
     if (child == 0) {
-        ::execl(CLRASTER_BINARY, CLRASTER_BINARY, "batch", (dir / "job.json").c_str(), "--quiet", (char*)nullptr);
+        ::execl(CLRASTER_BINARY, CLRASTER_BINARY, "batch", (dir / "job.json").c_str(), "--quiet",
+                (char*)nullptr);
         ::_exit(127);
     }
     // Kill it once a few frames are on disk (or give up waiting and kill it anyway).
@@ -176,7 +188,8 @@ TEST_CASE("batch output: killed with SIGKILL mid-job, --resume gives the uninter
     INFO("frames on disk when killed: " << done_before);
     CHECK(done_before < size_t(frames));
 
-    const test_support::CliRun resumed = test_support::run_cli("batch '" + (dir / "job.json").string() + "' --resume --quiet");
+    const test_support::CliRun resumed =
+        test_support::run_cli("batch '" + (dir / "job.json").string() + "' --resume --quiet");
     REQUIRE(resumed.status == 0);
     for (int f = 0; f < frames; ++f) {
         char name[16];

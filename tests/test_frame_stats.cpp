@@ -14,7 +14,8 @@ namespace {
 
 // The kernels each stage must list for a coverage path on this device.
 std::vector<std::pair<std::string, std::set<std::string>>> expected_kernels(clr::CoveragePath path,
-                                                                            bool int64_atomics, int shading_lanes) {
+                                                                            bool int64_atomics,
+                                                                            int shading_lanes) {
     std::set<std::string> rasterize;
     switch (path) {
         case clr::CoveragePath::Atomic64:
@@ -57,8 +58,8 @@ TEST_CASE("frame stats: each stage lists its kernels, each time >= 0, summing to
         renderer.render(view);
         const clr::FrameTimes times = renderer.render(view);
 
-        const auto expected =
-            expected_kernels(path, device.int64_atomics, clr::shading_lanes_for(settings.shading_width, device));
+        const auto expected = expected_kernels(path, device.int64_atomics,
+                                               clr::shading_lanes_for(settings.shading_width, device));
         REQUIRE(times.stages.size() == expected.size());
         for (size_t i = 0; i < expected.size(); ++i) {
             const clr::StageTime& stage = times.stages[i];
@@ -111,8 +112,8 @@ TEST_CASE("render --stats: the per-kernel breakdown in the text and the json for
 
     test_support::CliRun text_run = test_support::run_cli(render + " --frames 2 --stats");
     REQUIRE(text_run.status == 0);
-    for (const char* kernel : {"vertex_transform", "project_vertices", "scan_tiles", "scatter_bins",
-                               "rasterize_tiles"}) {
+    for (const char* kernel :
+         {"vertex_transform", "project_vertices", "scan_tiles", "scatter_bins", "rasterize_tiles"}) {
         INFO("kernel " << kernel);
         CHECK(text_run.out.find(std::string("    ") + kernel + " ") != std::string::npos);
     }

@@ -3,12 +3,12 @@
 // no partial file and the other frames written, the byte bound).
 #include <OpenImageIO/imageio.h>
 
-#include <catch2/catch.hpp>
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <cstdint>
+#include <filesystem>
 #include <fstream>
 #include <iterator>
-#include <filesystem>
 #include <random>
 #include <string>
 #include <vector>
@@ -90,7 +90,8 @@ clr::FrameImages frame_of(const std::string& output, int w, int h, uint32_t seed
 
 std::vector<uint8_t> rgb_of(const clr::FrameImages& images) {
     std::vector<uint8_t> rgb;
-    for (size_t i = 0; i < images.rgba8.size(); i += 4) rgb.insert(rgb.end(), &images.rgba8[i], &images.rgba8[i + 3]);
+    for (size_t i = 0; i < images.rgba8.size(); i += 4)
+        rgb.insert(rgb.end(), &images.rgba8[i], &images.rgba8[i + 3]);
     return rgb;
 }
 
@@ -144,7 +145,8 @@ TEST_CASE("PNG output: 16-bit passes keep every value, big-endian on disk, with 
     CHECK(bytes.find(std::string("\x00\x00\xFF\xFF\x01\x02", 6)) != std::string::npos);
 }
 
-TEST_CASE("EXR output: the compression chosen is the one in the file, and the pixels are unchanged", "[output]") {
+TEST_CASE("EXR output: the compression chosen is the one in the file, and the pixels are unchanged",
+          "[output]") {
     TempDir dir;
     const int w = 33, h = 21;
     std::vector<float> pixels(size_t(w) * size_t(h) * 4);
@@ -168,7 +170,8 @@ TEST_CASE("frame writer: every frame written once with its own pixels, results o
     TempDir dir;
     const int w = 64, h = 40, frames = 12;
     std::vector<clr::FrameImages> expected;
-    for (int f = 0; f < frames; ++f) expected.push_back(frame_of(dir.file("f" + std::to_string(f) + ".png"), w, h, f));
+    for (int f = 0; f < frames; ++f)
+        expected.push_back(frame_of(dir.file("f" + std::to_string(f) + ".png"), w, h, f));
     std::vector<clr::FrameWriter::Done> done;
     {
         // A bound of two frames: submit must wait for writers, and nothing is lost.
@@ -189,7 +192,8 @@ TEST_CASE("frame writer: every frame written once with its own pixels, results o
     }
     for (int f = 0; f < frames; ++f) {
         CHECK(seen[size_t(f)] == 1);
-        CHECK(read_pixels<uint8_t>(expected[size_t(f)].output, OIIO::TypeDesc::UINT8) == rgb_of(expected[size_t(f)]));
+        CHECK(read_pixels<uint8_t>(expected[size_t(f)].output, OIIO::TypeDesc::UINT8) ==
+              rgb_of(expected[size_t(f)]));
     }
     CHECK(temporary_files_in(dir.path) == 0);
 }

@@ -113,7 +113,8 @@ constexpr double kFacingLight = 1.1;
 // Tolerance 1e-5 (linear) in these built-scene tests: a dozen float operations on values <= 1.1
 // and the float sRGB decode table; anything wrong in the formula is off by far more.
 
-TEST_CASE("base colour = baseColorFactor x texture x COLOR_0, and the headlight ignores COLOR_0", "[materials]") {
+TEST_CASE("base colour = baseColorFactor x texture x COLOR_0, and the headlight ignores COLOR_0",
+          "[materials]") {
     clr::Scene scene = square_scene();
     scene.materials[0].base_color = {0.5f, 0.8f, 1.0f, 1.0f};
     scene.materials[0].base_color_texture = 0;

@@ -6,8 +6,8 @@
 #include <cstring>
 #include <glm/gtc/matrix_transform.hpp>
 
-#include "scene/synthetic_scenes.h"
 #include "common/srgb.h"
+#include "scene/synthetic_scenes.h"
 #include "test_support.h"
 
 using namespace test_support;
@@ -305,7 +305,8 @@ TEST_CASE("device_bytes counts every buffer held: per pixel and per triangle at 
     CHECK(small->device_bytes() >= 64 * 48 * 12 + triangles * sizeof(TriSetup));
     const uint64_t more_pixels = 256 * 192 - 64 * 48;
     CHECK(large->device_bytes() - small->device_bytes() >= more_pixels * 12);
-    CHECK(large->device_bytes() - small->device_bytes() <= more_pixels * 64);  // nothing unaccounted per pixel
+    CHECK(large->device_bytes() - small->device_bytes() <=
+          more_pixels * 64);  // nothing unaccounted per pixel
     // Shaded straight to 8 bits: no linear colour buffer until something reads linear colour.
     CHECK(small->pipeline().color() == nullptr);
     const uint64_t before = small->device_bytes();

@@ -96,7 +96,8 @@ TEST_CASE("program cache: a damaged entry is rebuilt, not used", "[cache]") {
     const clr::Scene scene = clr::make_synthetic_scene("sphere:200", 48, 32);
     const LoadResult built = load_and_render(scene, {}, clr::ProgramPolicy::Specialised);
     REQUIRE(clr::program_cache_info().entries == 1);
-    for (const auto& entry : fs::directory_iterator(cache.dir.path)) std::ofstream(entry.path()) << "not a program";
+    for (const auto& entry : fs::directory_iterator(cache.dir.path))
+        std::ofstream(entry.path()) << "not a program";
     const LoadResult rebuilt = load_and_render(scene, {}, clr::ProgramPolicy::Specialised);
     CHECK_FALSE(rebuilt.from_cache);
     CHECK(rebuilt.rgba8 == built.rgba8);

@@ -13,17 +13,17 @@
 #include <string>
 #include <vector>
 
-#include "scene/camera.h"
-#include "test_support.h"
 #include "common/error.h"
+#include "scene/camera.h"
 #include "scene/gltf_loader.h"
 #include "scene/scene.h"
 #include "scene/synthetic_scenes.h"
+#include "test_support.h"
 
 namespace fs = std::filesystem;
-using test_support::TempDir;
 using Catch::Matchers::Contains;
 using Catch::Matchers::StartsWith;
+using test_support::TempDir;
 
 namespace {
 

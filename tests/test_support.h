@@ -19,12 +19,12 @@
 #include <string>
 #include <vector>
 
-#include "scene/camera.h"
-#include "pipeline/opencl_device.h"
-#include "pipeline/pipeline.h"
 #include "common/srgb.h"
 #include "oracle/reference_renderer.h"
+#include "pipeline/opencl_device.h"
+#include "pipeline/pipeline.h"
 #include "pipeline/renderer.h"
+#include "scene/camera.h"
 #include "scene/scene.h"
 
 namespace test_support {
@@ -310,7 +310,9 @@ inline std::string shared_scene_path(const std::string& relative) {
     return std::string(CLRASTER_SOURCE_DIR "/../shared/scenes/") + relative;
 }
 
-inline double srgb_byte_to_linear(int byte) { return clr::srgb_decode(byte / 255.0); }
+inline double srgb_byte_to_linear(int byte) {
+    return clr::srgb_decode(byte / 255.0);
+}
 
 // Linear RGBA of window pixel (px, py) (GL orientation, row 0 at the bottom) of a rendered image.
 inline const float* linear_at(const Rendered& r, int width, int height, int px, int py) {

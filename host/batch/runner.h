@@ -40,13 +40,13 @@ struct SceneLoad {
 struct RunOptions {
     Shard shard;
     ShardOrder order = ShardOrder::Contiguous;
-    bool resume = false;  // skip frames whose files all exist
+    bool resume = false;          // skip frames whose files all exist
     bool write_outputs = true;    // false (--no-output): render and read back every frame, write nothing
     unsigned writer_threads = 0;  // image writer threads; 0: FrameWriter::default_threads()
     // Override every render's "png_compression" / "exr_compression" (--png-compression, ...).
     std::optional<int> png_compression;
     std::optional<std::string> exr_compression;
-    std::string device;   // as --device
+    std::string device;  // as --device
 };
 
 // What the runner reports while it works (the CLI draws its progress from this).

@@ -1,11 +1,12 @@
 // atomic_file.cpp: write to a temporary sibling, rename into place.
 #include "common/atomic_file.h"
 
-#include "common/error.h"
+#include <unistd.h>
 
 #include <atomic>
 #include <fstream>
-#include <unistd.h>
+
+#include "common/error.h"
 
 namespace clr {
 

@@ -8,7 +8,9 @@
 namespace clr {
 
 // Encoded value in [0, 1] to linear light.
-inline double srgb_decode(double e) { return e <= 0.04045 ? e / 12.92 : std::pow((e + 0.055) / 1.055, 2.4); }
+inline double srgb_decode(double e) {
+    return e <= 0.04045 ? e / 12.92 : std::pow((e + 0.055) / 1.055, 2.4);
+}
 
 // Linear light to the encoded value in [0, 1]; clamps first.
 inline double srgb_encode(double c) {

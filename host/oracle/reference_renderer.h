@@ -18,8 +18,8 @@
 
 #include "clraster_types.h"
 #include "scene/camera.h"
-#include "settings/render_settings.h"
 #include "scene/scene.h"
+#include "settings/render_settings.h"
 
 // One header per stage, beside its kernels: each states that stage's promise.
 #include "oracle/reference_coverage.h"

@@ -16,19 +16,24 @@ double ms_since(Clock::time_point start) {
 
 }  // namespace
 
-unsigned FrameWriter::default_threads() { return std::max(1u, std::thread::hardware_concurrency() / 2); }
+unsigned FrameWriter::default_threads() {
+    return std::max(1u, std::thread::hardware_concurrency() / 2);
+}
 
 FrameWriter::FrameWriter(unsigned threads, size_t max_pending_bytes) : max_pending_bytes_(max_pending_bytes) {
     for (unsigned t = 0; t < std::max(threads, 1u); ++t) threads_.emplace_back([this] { run(); });
 }
 
-FrameWriter::~FrameWriter() { finish(); }
+FrameWriter::~FrameWriter() {
+    finish();
+}
 
 double FrameWriter::submit(size_t frame, FrameImages images, const ImageWriteOptions& options) {
     const size_t bytes = images.bytes();
     const auto start = Clock::now();
     std::unique_lock<std::mutex> lock(mutex_);
-    space_free_.wait(lock, [&] { return pending_bytes_ == 0 || pending_bytes_ + bytes <= max_pending_bytes_; });
+    space_free_.wait(lock,
+                     [&] { return pending_bytes_ == 0 || pending_bytes_ + bytes <= max_pending_bytes_; });
     const double waited = ms_since(start);
     pending_bytes_ += bytes;
     queue_.push_back({frame, std::move(images), options, bytes});

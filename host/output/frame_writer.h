@@ -20,9 +20,9 @@ namespace clr {
 class FrameWriter {
   public:
     struct Done {
-        size_t frame = 0;    // the caller's id of the frame
+        size_t frame = 0;       // the caller's id of the frame
         double write_ms = 0.0;  // encoding and writing its files
-        std::string error;   // empty when every file was written
+        std::string error;      // empty when every file was written
     };
 
     // threads >= 1; max_pending_bytes: frames queued beyond this make submit wait (at least one

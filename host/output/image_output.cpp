@@ -43,7 +43,7 @@ void check_output_path(const std::string& path) {
 }
 
 const std::vector<std::string>& exr_compressions() {
-    static const std::vector<std::string> names = {"none", "rle",  "zip",  "zips", "piz",
+    static const std::vector<std::string> names = {"none",  "rle", "zip",  "zips", "piz",
                                                    "pxr24", "b44", "b44a", "dwaa", "dwab"};
     return names;
 }
@@ -76,8 +76,8 @@ static void write_image(const std::string& path, int width, int height, int chan
     write_with_spec(path, spec, type, pixels, options);
 }
 
-void write_image_channels(const std::string& path, int width, int height, const std::vector<ImageChannel>& channels,
-                          const ImageWriteOptions& options) {
+void write_image_channels(const std::string& path, int width, int height,
+                          const std::vector<ImageChannel>& channels, const ImageWriteOptions& options) {
     const size_t pixels = size_t(width) * size_t(height), n = channels.size();
     OIIO::ImageSpec spec(width, height, int(n), OIIO::TypeDesc::FLOAT);
     spec.channelnames.clear();

@@ -33,8 +33,8 @@ struct SpngContextDeleter {
 
 }  // namespace
 
-void write_png(const std::string& path, int width, int height, int channels, int bit_depth, const void* pixels,
-               int compression_level, bool srgb) {
+void write_png(const std::string& path, int width, int height, int channels, int bit_depth,
+               const void* pixels, int compression_level, bool srgb) {
     if (channels < 1 || channels > 4 || (bit_depth != 8 && bit_depth != 16) || compression_level < 0 ||
         compression_level > 9)
         throw Error(path + ": PNG encoding: unsupported layout");
@@ -54,11 +54,13 @@ void write_png(const std::string& path, int width, int height, int channels, int
     int status = spng_set_ihdr(ctx.get(), &ihdr);
     if (status == 0 && srgb) status = spng_set_srgb(ctx.get(), 0);  // rendering intent: perceptual
     if (status == 0)
-        status = spng_encode_image(ctx.get(), pixels, row_bytes * size_t(height), SPNG_FMT_PNG, SPNG_ENCODE_FINALIZE);
+        status = spng_encode_image(ctx.get(), pixels, row_bytes * size_t(height), SPNG_FMT_PNG,
+                                   SPNG_ENCODE_FINALIZE);
     if (status != 0) throw Error(path + ": PNG encoding failed: " + spng_strerror(status));
     size_t size = 0;
     int error = 0;
-    std::unique_ptr<void, decltype(&std::free)> encoded(spng_get_png_buffer(ctx.get(), &size, &error), &std::free);
+    std::unique_ptr<void, decltype(&std::free)> encoded(spng_get_png_buffer(ctx.get(), &size, &error),
+                                                        &std::free);
     if (!encoded) throw Error(path + ": PNG encoding failed: " + spng_strerror(error));
     write_text_atomically(path, std::string(static_cast<const char*>(encoded.get()), size));
 }

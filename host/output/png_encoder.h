@@ -7,10 +7,10 @@
 
 namespace clr {
 
-// Encodes rows (top first) of 8- or 16-bit samples (host-endian uint16 for 16; libspng stores them big-endian) with
-// `channels` 1..4, zlib level 0..9, and writes the file through write_atomically. `srgb`
+// Encodes rows (top first) of 8- or 16-bit samples (host-endian uint16 for 16; libspng stores them
+// big-endian) with `channels` 1..4, zlib level 0..9, and writes the file through write_atomically. `srgb`
 // adds the sRGB chunk (colour images; data passes have none). Throws clr::Error naming `path`.
-void write_png(const std::string& path, int width, int height, int channels, int bit_depth, const void* pixels,
-               int compression_level, bool srgb);
+void write_png(const std::string& path, int width, int height, int channels, int bit_depth,
+               const void* pixels, int compression_level, bool srgb);
 
 }  // namespace clr

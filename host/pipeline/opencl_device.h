@@ -5,7 +5,6 @@
 #define CL_HPP_MINIMUM_OPENCL_VERSION 120
 #define CL_HPP_ENABLE_EXCEPTIONS
 #include <CL/opencl.hpp>
-
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -24,7 +23,7 @@ struct DeviceInfo {
     uint32_t compute_units = 0;
     size_t max_work_group_size = 0;
     size_t max_work_item_size = 0;  // CL_DEVICE_MAX_WORK_ITEM_SIZES[0]
-    std::string label() const;  // "pthread-skylake... (Portable Computing Language)"
+    std::string label() const;      // "pthread-skylake... (Portable Computing Language)"
 };
 
 // Every device of every platform, in platform order. Empty when no OpenCL platform is installed.

@@ -73,7 +73,8 @@ double build_kernels(Pipeline& p, const std::string& options, bool* from_cache) 
         p.scan_tiles = cl::Kernel(p.program, "scan_tiles");
         p.scatter_bins = cl::Kernel(p.program, "scatter_bins");
         p.rasterize_tiles = cl::Kernel(p.program, "rasterize_tiles");
-        if (device.int64_atomics) p.rasterize_small_triangles = cl::Kernel(p.program, "rasterize_small_triangles");
+        if (device.int64_atomics)
+            p.rasterize_small_triangles = cl::Kernel(p.program, "rasterize_small_triangles");
         p.group_limits.clear();  // new kernel objects
     } catch (const cl::Error& e) {
         throw Error(describe_cl_error(e, device));
@@ -87,11 +88,41 @@ static std::string mib(uint64_t bytes) {
 
 uint64_t Pipeline::device_bytes() const {
     uint64_t total = 0;
-    for (const cl::Buffer* b :
-         {&positions, &normals, &texcoords, &colors, &indices, &draws, &materials, &textures, &texels, &frame,
-          &lights, &blend_list, &srgb_decode, &srgb8_thresholds, &srgb8_first_code, &clip_pos, &world_pos,
-          &world_nrm, &vtx_light, &window_pos, &tri_setup, &tri_attrib, &tri_bounds, &visibility, &depth32,
-          &ids32, &coverage, &color, &rgba8, &resolved, &bin_grid, &bin_counts, &tile_totals, &tile_offsets, &bins})
+    for (const cl::Buffer* b : {&positions,
+                                &normals,
+                                &texcoords,
+                                &colors,
+                                &indices,
+                                &draws,
+                                &materials,
+                                &textures,
+                                &texels,
+                                &frame,
+                                &lights,
+                                &blend_list,
+                                &srgb_decode,
+                                &srgb8_thresholds,
+                                &srgb8_first_code,
+                                &clip_pos,
+                                &world_pos,
+                                &world_nrm,
+                                &vtx_light,
+                                &window_pos,
+                                &tri_setup,
+                                &tri_attrib,
+                                &tri_bounds,
+                                &visibility,
+                                &depth32,
+                                &ids32,
+                                &coverage,
+                                &color,
+                                &rgba8,
+                                &resolved,
+                                &bin_grid,
+                                &bin_counts,
+                                &tile_totals,
+                                &tile_offsets,
+                                &bins})
         if ((*b)()) total += b->getInfo<CL_MEM_SIZE>();
     return total;
 }

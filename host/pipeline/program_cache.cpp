@@ -59,7 +59,8 @@ std::string full_build_options(const DeviceInfo& device, const std::string& opti
 
 // The cache file of a build: keyed by the whole source, the options and the device and driver, so
 // a changed kernel, option or driver never finds a stale binary. Empty when caching is off.
-std::filesystem::path cache_file(const std::string& source, const DeviceInfo& device, const std::string& full_options) {
+std::filesystem::path cache_file(const std::string& source, const DeviceInfo& device,
+                                 const std::string& full_options) {
     const std::filesystem::path dir = program_cache_directory();
     if (dir.empty()) return {};
     return dir / (program_cache_key(source, device, full_options) + kCachedProgramExtension);
@@ -67,16 +68,19 @@ std::filesystem::path cache_file(const std::string& source, const DeviceInfo& de
 
 }  // namespace
 
-std::string program_cache_key(const std::string& source, const DeviceInfo& device, const std::string& full_options) {
+std::string program_cache_key(const std::string& source, const DeviceInfo& device,
+                              const std::string& full_options) {
     const std::string key_text = source + '\n' + full_options + '\n' + device.platform_name + '\n' +
-                                 device.device_name + '\n' + device.device_version + '\n' + device.driver_version;
+                                 device.device_name + '\n' + device.device_version + '\n' +
+                                 device.driver_version;
     char key[17];
     std::snprintf(key, sizeof key, "%016llx", static_cast<unsigned long long>(fnv1a(key_text)));
     return key;
 }
 
 bool program_is_cached(const DeviceInfo& device, const std::string& options) {
-    const std::filesystem::path cached = cache_file(program_source(), device, full_build_options(device, options));
+    const std::filesystem::path cached =
+        cache_file(program_source(), device, full_build_options(device, options));
     std::error_code ec;
     return !cached.empty() && std::filesystem::exists(cached, ec);
 }

@@ -24,7 +24,8 @@ BuiltProgram build_program(const cl::Context& context, const DeviceInfo& device,
 // The cache key of a build: a hash of the whole kernel source, the complete build options and the
 // device, platform and driver versions, so a changed kernel, option or driver never finds a stale
 // binary.
-std::string program_cache_key(const std::string& source, const DeviceInfo& device, const std::string& full_options);
+std::string program_cache_key(const std::string& source, const DeviceInfo& device,
+                              const std::string& full_options);
 
 // Whether build_program(device, options) would load a cached binary instead of compiling.
 bool program_is_cached(const DeviceInfo& device, const std::string& options);

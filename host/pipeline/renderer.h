@@ -64,7 +64,7 @@ class Renderer {
     double upload_ms() const { return upload_ms_; }
     uint64_t triangle_count() const { return pipeline_.params.triangle_count; }
     uint64_t device_bytes() const { return pipeline_.device_bytes(); }  // every buffer held now
-    int output_width() const { return settings_.width; }     // the image read_rgba8 returns
+    int output_width() const { return settings_.width; }                // the image read_rgba8 returns
     int output_height() const { return settings_.height; }
     int samples() const { return settings_.samples; }
 
@@ -77,9 +77,9 @@ class Renderer {
 
     Pipeline pipeline_;
     RenderSettings settings_;
-    std::vector<LightRecord> scene_lights_;  // world-space lights of the scene
-    std::vector<LightRecord> frame_lights_;  // what the current frame's light upload reads
-    std::vector<BlendDraw> blend_draws_;     // alpha-BLEND draws, sorted per frame
+    std::vector<LightRecord> scene_lights_;   // world-space lights of the scene
+    std::vector<LightRecord> frame_lights_;   // what the current frame's light upload reads
+    std::vector<BlendDraw> blend_draws_;      // alpha-BLEND draws, sorted per frame
     std::vector<uint32_t> frame_blend_list_;  // what the current frame's blend-list upload reads
     double compile_ms_ = 0.0, upload_ms_ = 0.0;
     bool program_from_cache_ = false;

@@ -14,7 +14,9 @@ namespace clr {
 
 namespace {
 
-void copy_matrix(const glm::mat4& m, float* out) { std::memcpy(out, &m[0][0], 16 * sizeof(float)); }
+void copy_matrix(const glm::mat4& m, float* out) {
+    std::memcpy(out, &m[0][0], 16 * sizeof(float));
+}
 
 void store3(float* out, glm::vec3 v) {
     out[0] = v.x;
@@ -31,13 +33,16 @@ struct MeshUvSets {
 
 // The headlight reads the base colour without KHR_texture_transform (CONVENTIONS.md).
 MeshUvSets uv_sets(const Mesh& mesh, bool scene_lighting) {
-    return {{scene_lighting || mesh.untransformed_texcoords.empty() ? &mesh.texcoords : &mesh.untransformed_texcoords,
+    return {{scene_lighting || mesh.untransformed_texcoords.empty() ? &mesh.texcoords
+                                                                    : &mesh.untransformed_texcoords,
              &mesh.emissive_texcoords, &mesh.roughness_texcoords}};
 }
 
-void append_vertices(const Mesh& mesh, const MeshUvSets& uv, const SceneFeatures& features, PackedScene& out) {
+void append_vertices(const Mesh& mesh, const MeshUvSets& uv, const SceneFeatures& features,
+                     PackedScene& out) {
     for (size_t v = 0; v < mesh.positions.size(); ++v) {
-        out.positions.insert(out.positions.end(), {mesh.positions[v].x, mesh.positions[v].y, mesh.positions[v].z});
+        out.positions.insert(out.positions.end(),
+                             {mesh.positions[v].x, mesh.positions[v].y, mesh.positions[v].z});
         out.normals.insert(out.normals.end(), {mesh.normals[v].x, mesh.normals[v].y, mesh.normals[v].z});
         if (features.vertex_colors) {
             glm::vec4 c = mesh.colors.empty() ? glm::vec4(1.0f) : mesh.colors[v];
@@ -66,7 +71,8 @@ MaterialRecord material_record(const Material& material, const int slot_texture[
     r.alpha_mode = material.alpha_mode == AlphaMode::Mask    ? CLR_ALPHA_MASK
                    : material.alpha_mode == AlphaMode::Blend ? CLR_ALPHA_BLEND
                                                              : CLR_ALPHA_OPAQUE;
-    r.flags = (material.double_sided ? CLR_MATERIAL_DOUBLE_SIDED : 0u) | (material.unlit ? CLR_MATERIAL_UNLIT : 0u);
+    r.flags =
+        (material.double_sided ? CLR_MATERIAL_DOUBLE_SIDED : 0u) | (material.unlit ? CLR_MATERIAL_UNLIT : 0u);
     TextureSlot* slots[kSlots] = {&r.base_color_texture, &r.emissive_texture, &r.metallic_roughness_texture};
     for (int slot = 0; slot < kSlots; ++slot) {
         // Metallic-roughness is linear data; the colour slots are sRGB.
@@ -81,8 +87,8 @@ struct MeshLayout {
 };
 
 // Vertex streams, indices and one material record per (material, textured slots) in use.
-std::vector<MeshLayout> pack_meshes(const Scene& scene, const RenderSettings& settings, const SceneFeatures& features,
-                                    PackedScene& out) {
+std::vector<MeshLayout> pack_meshes(const Scene& scene, const RenderSettings& settings,
+                                    const SceneFeatures& features, PackedScene& out) {
     const bool scene_lighting = settings.light == LightMode::Scene;
     auto texture_record = [&](int texture, bool srgb) -> int {
         auto use = std::make_pair(texture, srgb);
@@ -92,7 +98,8 @@ std::vector<MeshLayout> pack_meshes(const Scene& scene, const RenderSettings& se
         return int(out.texture_uses.size() - 1);
     };
     std::vector<MeshLayout> layout(scene.meshes.size());
-    std::vector<std::pair<std::pair<int, int>, uint32_t>> material_variants;  // (material, slot mask) -> record
+    std::vector<std::pair<std::pair<int, int>, uint32_t>>
+        material_variants;  // (material, slot mask) -> record
     for (size_t m = 0; m < scene.meshes.size(); ++m) {
         const Mesh& mesh = scene.meshes[m];
         layout[m].vertex_offset = uint32_t(out.positions.size() / 3);
@@ -149,8 +156,8 @@ void pack_draws(const Scene& scene, const std::vector<MeshLayout>& layout, const
                 lo = glm::min(lo, v);
                 hi = glm::max(hi, v);
             }
-            out.blend_draws.push_back(
-                {out.triangle_total, r.triangle_count, glm::vec3(d.world * glm::vec4((lo + hi) * 0.5f, 1.0f))});
+            out.blend_draws.push_back({out.triangle_total, r.triangle_count,
+                                       glm::vec3(d.world * glm::vec4((lo + hi) * 0.5f, 1.0f))});
         }
         out.vertex_total += r.vertex_count;
         out.triangle_total += r.triangle_count;
@@ -173,14 +180,17 @@ void pack_lights(const Scene& scene, const RenderSettings& settings, PackedScene
         store3(r.radiance, l.color * l.intensity);
         r.cos_inner = std::cos(l.inner_cone);
         r.cos_outer = std::cos(l.outer_cone);
-        store3(r.attenuation, l.type == Light::Type::Directional ? glm::vec3(1.0f, 0.0f, 0.0f) : settings.attenuation);
+        store3(r.attenuation,
+               l.type == Light::Type::Directional ? glm::vec3(1.0f, 0.0f, 0.0f) : settings.attenuation);
         out.lights.push_back(r);
     }
 }
 
 }  // namespace
 
-float specular_from_roughness(float roughness) { return 0.04f * (1.0f - std::clamp(roughness, 0.0f, 1.0f)); }
+float specular_from_roughness(float roughness) {
+    return 0.04f * (1.0f - std::clamp(roughness, 0.0f, 1.0f));
+}
 
 float shininess_from_roughness(float roughness) {
     double r = std::clamp(double(roughness), 0.0, 1.0);

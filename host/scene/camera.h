@@ -1,9 +1,9 @@
 // camera.h: view and projection for a frame (CONVENTIONS.md, "Camera").
 #pragma once
 
-#include "scene/scene.h"
-
 #include <glm/glm.hpp>
+
+#include "scene/scene.h"
 
 namespace clr {
 

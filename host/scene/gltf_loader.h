@@ -1,10 +1,10 @@
 // gltf_loader.h: glTF 2.0 (.gltf, .glb) -> clr::Scene, validated on the host.
 #pragma once
 
-#include "scene/scene.h"
-
 #include <string>
 #include <vector>
+
+#include "scene/scene.h"
 
 namespace clr {
 

@@ -6,9 +6,8 @@
 // order), so a mesh referenced by several nodes is stored once.
 #pragma once
 
-#include <glm/glm.hpp>
-
 #include <cstdint>
+#include <glm/glm.hpp>
 #include <string>
 #include <vector>
 
@@ -19,7 +18,14 @@ enum class AlphaMode { Opaque, Mask, Blend };
 enum class WrapMode { Repeat, ClampToEdge, MirroredRepeat };
 
 // glTF sampler filters, as glTF names them.
-enum class Filter { Nearest, Linear, NearestMipmapNearest, LinearMipmapNearest, NearestMipmapLinear, LinearMipmapLinear };
+enum class Filter {
+    Nearest,
+    Linear,
+    NearestMipmapNearest,
+    LinearMipmapNearest,
+    NearestMipmapLinear,
+    LinearMipmapLinear
+};
 
 struct Texture {
     std::string name;  // image URI or name, for messages
@@ -41,18 +47,18 @@ struct Material {
     bool double_sided = false;
     AlphaMode alpha_mode = AlphaMode::Opaque;
     float alpha_cutoff = 0.5f;
-    int base_color_texture = -1;  // index into Scene::textures (sRGB)
-    int base_color_texcoord = 0;  // TEXCOORD_n set the base colour texture uses
-    int emissive_texture = -1;    // sRGB; Mesh::emissive_texcoords
+    int base_color_texture = -1;          // index into Scene::textures (sRGB)
+    int base_color_texcoord = 0;          // TEXCOORD_n set the base colour texture uses
+    int emissive_texture = -1;            // sRGB; Mesh::emissive_texcoords
     int metallic_roughness_texture = -1;  // linear, roughness in G; Mesh::roughness_texcoords
-    bool unlit = false;           // KHR_materials_unlit: colour = base, no lighting
+    bool unlit = false;                   // KHR_materials_unlit: colour = base, no lighting
 };
 
 // One glTF primitive after conversion to an indexed triangle list, in object space.
 struct Mesh {
     std::string name;
     std::vector<glm::vec3> positions;
-    std::vector<glm::vec3> normals;   // same count as positions (generated flat when absent)
+    std::vector<glm::vec3> normals;  // same count as positions (generated flat when absent)
     // UVs of each texture slot of the material, KHR_texture_transform applied: empty, or one per
     // position. texcoords: base colour; the others only where the material has that texture.
     std::vector<glm::vec2> texcoords;
@@ -61,9 +67,9 @@ struct Mesh {
     // The base colour slot's UVs without KHR_texture_transform, for --light headlight
     // (CONVENTIONS.md's reference ignores the extension); empty when there is no transform.
     std::vector<glm::vec2> untransformed_texcoords;
-    std::vector<glm::vec4> colors;    // empty, or same count as positions (COLOR_0, linear RGBA)
-    std::vector<uint32_t> indices;    // 3 per triangle, each < positions.size()
-    int material = -1;                // index into Scene::materials, -1 = glTF default material
+    std::vector<glm::vec4> colors;  // empty, or same count as positions (COLOR_0, linear RGBA)
+    std::vector<uint32_t> indices;  // 3 per triangle, each < positions.size()
+    int material = -1;              // index into Scene::materials, -1 = glTF default material
 };
 
 struct Draw {
@@ -78,9 +84,9 @@ struct Camera {
     float yfov = 0.785398163f;  // radians
     float aspect = 0.0f;        // 0: use the viewport's
     float znear = 0.01f;
-    float zfar = 0.0f;          // 0: infinite (perspective only)
+    float zfar = 0.0f;  // 0: infinite (perspective only)
     float xmag = 1.0f, ymag = 1.0f;
-    glm::mat4 world{1.0f};      // camera node's world transform (looks down its -Z)
+    glm::mat4 world{1.0f};  // camera node's world transform (looks down its -Z)
 };
 
 struct Light {
@@ -91,7 +97,7 @@ struct Light {
     float intensity = 1.0f;
     float range = 0.0f;  // 0: unlimited
     float inner_cone = 0.0f, outer_cone = 0.785398163f;
-    glm::vec3 position{0.0f};             // world space
+    glm::vec3 position{0.0f};                // world space
     glm::vec3 direction{0.0f, 0.0f, -1.0f};  // world space, the way the light travels
 };
 

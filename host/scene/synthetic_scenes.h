@@ -1,9 +1,9 @@
 // synthetic_scenes.h: the benchmark scenes of CONVENTIONS.md ("Synthetic scenes").
 #pragma once
 
-#include "scene/scene.h"
-
 #include <string>
+
+#include "scene/scene.h"
 
 namespace clr {
 

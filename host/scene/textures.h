@@ -3,11 +3,11 @@
 // no per-texture kernel argument.
 #pragma once
 
-#include "clraster_types.h"
-#include "scene/scene.h"
-
 #include <cstdint>
 #include <vector>
+
+#include "clraster_types.h"
+#include "scene/scene.h"
 
 namespace clr {
 

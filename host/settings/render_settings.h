@@ -122,8 +122,8 @@ const WordTable<LightMode>& light_words();
 const WordTable<ShadingMode>& shading_words();
 const WordTable<FilterChoice>& filter_words();
 const WordTable<CoverageChoice>& coverage_words();
-const WordTable<bool>& specular_words();  // on, off
-const WordTable<bool>& kernel_words();    // specialized, general (general_kernels)
+const WordTable<bool>& specular_words();      // on, off
+const WordTable<bool>& kernel_words();        // specialized, general (general_kernels)
 const WordTable<int>& shading_width_words();  // auto (0), 1, 8, 16
 
 // "'phong', 'gouraud' or 'flat'": the allowed words, for messages.
