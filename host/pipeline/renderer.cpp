@@ -25,16 +25,6 @@ double ms_since(Clock::time_point start) {
     return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
 }
 
-void copy_matrix(const glm::mat4& m, float* out) {
-    std::memcpy(out, &m[0][0], 16 * sizeof(float));
-}
-
-void store3(float* out, glm::vec3 v) {
-    out[0] = v.x;
-    out[1] = v.y;
-    out[2] = v.z;
-}
-
 // The linear value of sRGB byte 26, CONVENTIONS.md's background.
 float background_linear() {
     return float(srgb_decode(26.0 / 255.0));

@@ -14,16 +14,6 @@ namespace clr {
 
 namespace {
 
-void copy_matrix(const glm::mat4& m, float* out) {
-    std::memcpy(out, &m[0][0], 16 * sizeof(float));
-}
-
-void store3(float* out, glm::vec3 v) {
-    out[0] = v.x;
-    out[1] = v.y;
-    out[2] = v.z;
-}
-
 // The three texture slots a material record has, and the UV set each reads.
 constexpr int kSlots = 3;  // base colour, emissive, metallic-roughness
 

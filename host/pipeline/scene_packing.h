@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <cstring>
 #include <glm/glm.hpp>
 #include <utility>
 #include <vector>
@@ -35,6 +36,16 @@ struct PackedScene {
     std::vector<std::pair<int, bool>> texture_uses;
     uint32_t vertex_total = 0, triangle_total = 0;  // transformed vertices and triangles of all draws
 };
+
+// Into the float arrays of clraster_types.h's records: a column-major 4x4 matrix, a vec3.
+inline void copy_matrix(const glm::mat4& m, float* out) {
+    std::memcpy(out, &m[0][0], 16 * sizeof(float));
+}
+inline void store3(float* out, glm::vec3 v) {
+    out[0] = v.x;
+    out[1] = v.y;
+    out[2] = v.z;
+}
 
 PackedScene pack_scene(const Scene& scene, const RenderSettings& settings, const SceneFeatures& features);
 
