@@ -404,36 +404,39 @@ float3L shade_run(const SurfaceInputs* in, __global const ulong* visibility, int
     return color;
 }
 
+/* shade_run's colours lane by lane, for the per-pixel stores. */
+void shade_run_lanes(const SurfaceInputs* in, __global const ulong* visibility, int x0, int py, float3* rgb) {
+    float3L c = shade_run(in, visibility, x0, py);
+    float r[LANES], g[LANES], b[LANES];
+    vstoreL(c.x, 0, r);
+    vstoreL(c.y, 0, g);
+    vstoreL(c.z, 0, b);
+    for (int l = 0; l < LANES; ++l) rgb[l] = (float3)(r[l], g[l], b[l]);
+}
+
 /* Linear colour into `color_out`, as shade_pixels. A 2D launch: x = run of LANES columns,
  * y = window row. */
 __kernel void shade_spans(SURFACE_PARAMS, __global const ulong* visibility, __global float4* color_out) {
     int x0 = get_global_id(0) * LANES, py = get_global_id(1);
     if (x0 >= frame->width || py >= frame->height) return;
     SurfaceInputs in = SURFACE_INPUTS;
-    float3L c = shade_run(&in, visibility, x0, py);
-    float r[LANES], g[LANES], b[LANES];
-    vstoreL(c.x, 0, r);
-    vstoreL(c.y, 0, g);
-    vstoreL(c.z, 0, b);
+    float3 rgb[LANES];
+    shade_run_lanes(&in, visibility, x0, py, rgb);
     __global float4* out = color_out + (size_t)py * frame->width + x0;
-    for (int l = 0, count = min(LANES, frame->width - x0); l < count; ++l)
-        out[l] = (float4)(r[l], g[l], b[l], 1.0f);
+    for (int l = 0, count = min(LANES, frame->width - x0); l < count; ++l) out[l] = (float4)(rgb[l], 1.0f);
 }
 
-/* Shading and the 8-bit encode fused, as shade_pixels_srgb8: the same codes. */
+/* Shading and the 8-bit encode fused, as shade_pixels_srgb8: the same codes. The encode's two
+ * table reads are per lane anyway: the scalar encode, lane by lane. */
 __kernel void shade_spans_srgb8(SURFACE_PARAMS, __global const ulong* visibility,
                                 __constant const float* srgb8_thresholds,
                                 __constant const uchar* srgb8_first_code, __global uchar4* rgba8) {
     int x0 = get_global_id(0) * LANES, py = get_global_id(1);
     if (x0 >= frame->width || py >= frame->height) return;
     SurfaceInputs in = SURFACE_INPUTS;
-    float3L c = shade_run(&in, visibility, x0, py);
-    float r[LANES], g[LANES], b[LANES];
-    vstoreL(c.x, 0, r);
-    vstoreL(c.y, 0, g);
-    vstoreL(c.z, 0, b);
-    /* The encode's two table reads are per lane anyway: the scalar encode, lane by lane. */
+    float3 rgb[LANES];
+    shade_run_lanes(&in, visibility, x0, py, rgb);
     __global uchar4* out = rgba8 + (size_t)(frame->height - 1 - py) * frame->width + x0;
     for (int l = 0, count = min(LANES, frame->width - x0); l < count; ++l)
-        out[l] = rgba8_from_linear((float3)(r[l], g[l], b[l]), srgb8_thresholds, srgb8_first_code);
+        out[l] = rgba8_from_linear(rgb[l], srgb8_thresholds, srgb8_first_code);
 }

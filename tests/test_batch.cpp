@@ -38,17 +38,6 @@ using Run = test_support::CliRun;
 using test_support::run_cli;
 using test_support::run_cli_with_env;
 
-std::string slurp(const fs::path& p) {
-    std::ifstream in(p, std::ios::binary);
-    return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-}
-
-void write_text(const fs::path& p, const std::string& text) {
-    fs::create_directories(p.parent_path());
-    std::ofstream out(p, std::ios::binary);
-    out << text;
-}
-
 // A directory for one test's jobs and outputs, removed afterwards.
 
 std::string quoted(const fs::path& p) {
@@ -179,7 +168,7 @@ TEST_CASE("batch: orbit cameras turn about the auto camera's target, starting at
 
 TEST_CASE("batch: every bad job is refused before rendering, one line per problem", "[batch][errors]") {
     TempDir dir;
-    write_text(dir / "blocker", "a regular file where a directory should be");
+    test_support::write_file(dir / "blocker", "a regular file where a directory should be");
     struct Case {
         std::string name, text;
         std::vector<std::string> must_mention;  // each somewhere in the output
@@ -265,7 +254,7 @@ TEST_CASE("batch: every bad job is refused before rendering, one line per proble
           "cameras.json: renders[5].camera: missing \"target\""}},
     };
     for (const Case& c : cases) {
-        write_text(dir / c.name, c.text);
+        test_support::write_file(dir / c.name, c.text);
         std::vector<std::string> problems;
         try {
             clr::batch::load_job((dir / c.name).string());
@@ -319,13 +308,13 @@ TEST_CASE("batch: every bad job is refused before rendering, one line per proble
     if (::geteuid() != 0) {
         fs::create_directories(dir / "locked");
         fs::permissions(dir / "locked", fs::perms::owner_read | fs::perms::owner_exec);
-        write_text(dir / "locked.json", job_text(box, "locked/{scene}.png"));
+        test_support::write_file(dir / "locked.json", job_text(box, "locked/{scene}.png"));
         CHECK_THROWS_WITH(clr::batch::load_job((dir / "locked.json").string()), Contains("is not writable"));
         fs::permissions(dir / "locked", fs::perms::owner_all);
     }
 
     // Command-line mistakes.
-    write_text(dir / "good.json", job_text(box));
+    test_support::write_file(dir / "good.json", job_text(box));
     for (const char* shard : {"0/3", "4/3", "1-3", "x"}) {
         Run r = run_cli("batch " + quoted(dir / "good.json") + " --shard " + shard);
         CHECK(r.status == 1);
@@ -353,13 +342,13 @@ TEST_CASE("batch: every bad job is refused before rendering, one line per proble
 
 TEST_CASE("batch: a failing render is reported and the rest are rendered", "[batch][errors]") {
     TempDir dir;
-    write_text(dir / "broken.gltf", "{\"asset\": {\"version\": \"2.0\"}, \"meshes\": [");
+    test_support::write_file(dir / "broken.gltf", "{\"asset\": {\"version\": \"2.0\"}, \"meshes\": [");
     const std::string job = job_text(scene_render(kBox, "\"auto\"") + ",\n" + scene_render(kBox, "2") +
                                          ",\n" + scene_render((dir / "broken.gltf").string(), "\"auto\"") +
                                          ",\n" + "    {\"synthetic\": \"sphere:abc\"},\n" +
                                          scene_render(kDuck, "{\"orbit\": {\"frames\": 3}}"),
                                      "out/{render}_{scene}_{frame}.png");
-    write_text(dir / "job.json", job);
+    test_support::write_file(dir / "job.json", job);
     Run r = run_cli("batch " + quoted(dir / "job.json") + " --report " + quoted(dir / "report.json"));
     INFO("stdout:\n" << r.out << "\nstderr:\n" << r.err);
     CHECK(r.status == 1);
@@ -376,7 +365,7 @@ TEST_CASE("batch: a failing render is reported and the rest are rendered", "[bat
     CHECK_THAT(r.err, Contains("broken.gltf"));
     CHECK_THAT(r.err, Contains("synthetic scene 'sphere:abc'"));
 
-    const Json report = Json::parse(slurp(dir / "report.json"));
+    const Json report = Json::parse(test_support::read_file(dir / "report.json"));
     CHECK(report.at("failed").get<double>() == 3);
     const auto& frames = report.at("frames");
     REQUIRE(frames.size() == 7);
@@ -419,7 +408,7 @@ TEST_CASE("batch: a job of 120 frames over three scenes renders unattended with 
         "/Box/Box.gltf\", \"width\": 40, \"camera\": {\"orbit\": {\"frames\": 3}}, "
         "\"output\": \"../frames/wide/{render}_{frame}.png\"}\n"
         " ]}\n";
-    write_text(jobs / "job.json", job);
+    test_support::write_file(jobs / "job.json", job);
     Run r = run_cli("batch " + quoted(jobs / "job.json") + " --report " + quoted(dir / "report.json"));
     INFO("stdout:\n" << r.out << "\nstderr:\n" << r.err);
     REQUIRE(r.status == 0);
@@ -430,7 +419,7 @@ TEST_CASE("batch: a job of 120 frames over three scenes renders unattended with 
     CHECK(progress_lines == 120);
     CHECK_THAT(r.err, Contains("[120/120] ok"));
 
-    const Json report = Json::parse(slurp(dir / "report.json"));
+    const Json report = Json::parse(test_support::read_file(dir / "report.json"));
     CHECK(report.at("job_frames").get<double>() == 120);
     CHECK(report.at("rendered").get<double>() == 120);
     const auto& frames = report.at("frames");
@@ -475,7 +464,7 @@ TEST_CASE("batch: shards render every frame exactly once, and --resume skips wha
                      "    {\"synthetic\": \"sphere:16\", \"camera\": {\"orbit\": {\"frames\": 7}}},\n" +
                      scene_render(kBoxVertexColors, "\"auto\""),
                  "out/{render}_{scene}_{frame:02}.png");
-    write_text(dir / "job.json", job);
+    test_support::write_file(dir / "job.json", job);
     const int shards = 4;
     std::vector<std::string> all;
     std::vector<size_t> sizes;
@@ -487,7 +476,7 @@ TEST_CASE("batch: shards render every frame exactly once, and --resume skips wha
         REQUIRE(r.status == 0);
         CHECK(r.out.empty());  // --quiet
         CHECK(r.err.empty());
-        const Json report = Json::parse(slurp(report_path));
+        const Json report = Json::parse(test_support::read_file(report_path));
         CHECK(report.at("shard").get<std::string>() == std::to_string(i) + "/" + std::to_string(shards));
         const auto& frames = report.at("frames");
         sizes.push_back(frames.size());
@@ -510,7 +499,7 @@ TEST_CASE("batch: shards render every frame exactly once, and --resume skips wha
     INFO(resumed.err);
     REQUIRE(resumed.status == 0);
     CHECK_THAT(resumed.out, Contains("18 frames: 3 rendered, 15 skipped, 0 failed"));
-    const Json report = Json::parse(slurp(dir / "resume.json"));
+    const Json report = Json::parse(test_support::read_file(dir / "resume.json"));
     const auto& frames = report.at("frames");
     REQUIRE(frames.size() == 18);
     for (size_t i = 0; i < frames.size(); ++i)
@@ -523,14 +512,14 @@ TEST_CASE("batch: shards render every frame exactly once, and --resume skips wha
     Run nothing = run_cli("batch " + quoted(dir / "job.json") + " --resume --quiet --report " +
                           quoted(dir / "none.json"));
     CHECK(nothing.status == 0);
-    const Json none = Json::parse(slurp(dir / "none.json"));
+    const Json none = Json::parse(test_support::read_file(dir / "none.json"));
     CHECK(none.at("skipped").get<double>() == 18);
     CHECK(none.at("scene_loads").empty());
 }
 
 TEST_CASE("batch: on a terminal the progress is a bar with frames, fps and time left", "[batch]") {
     TempDir dir;
-    write_text(dir / "job.json", job_text(scene_render(kBox, "{\"orbit\": {\"frames\": 12}}")));
+    test_support::write_file(dir / "job.json", job_text(scene_render(kBox, "{\"orbit\": {\"frames\": 12}}")));
     // script(1) gives the command a pseudo-terminal; its typescript captures what was drawn.
     const fs::path typescript = dir / "typescript";
     const std::string command = "script -qec \"'" + std::string(CLRASTER_BINARY) + "' batch '" +
@@ -542,7 +531,7 @@ TEST_CASE("batch: on a terminal the progress is a bar with frames, fps and time 
         return;
     }
     CHECK(WEXITSTATUS(raw) == 0);
-    const std::string drawn = slurp(typescript);
+    const std::string drawn = test_support::read_file(typescript);
     INFO(drawn);
     CHECK_THAT(drawn, Contains("[##############################] 12/12 frames"));
     CHECK_THAT(drawn, Contains(" fps  ETA "));
@@ -580,8 +569,9 @@ TEST_CASE("batch: every render option through a job gives the image the command 
     for (size_t i = 0; i < values.size(); ++i)
         renders += std::string(i ? ",\n" : "") + "    {\"scene\": \"" + kDuck + "\", \"" + values[i].first +
                    "\": " + values[i].second.json + ", \"output\": \"job_" + values[i].first + ".png\"}";
-    write_text(dir / "options.json", "{\"defaults\": {\"width\": 32, \"height\": 24},\n  \"renders\": [\n" +
-                                         renders + "\n  ]\n}\n");
+    test_support::write_file(
+        dir / "options.json",
+        "{\"defaults\": {\"width\": 32, \"height\": 24},\n  \"renders\": [\n" + renders + "\n  ]\n}\n");
     Run batch = run_cli("batch " + quoted(dir / "options.json") + " --quiet");
     INFO(batch.err);
     REQUIRE(batch.status == 0);
@@ -594,12 +584,13 @@ TEST_CASE("batch: every render option through a job gives the image the command 
                         " " + given.cli);
         INFO(r.err);
         REQUIRE(r.status == 0);
-        const std::string from_job = slurp(dir / ("job_" + name + ".png"));
+        const std::string from_job = test_support::read_file(dir / ("job_" + name + ".png"));
         CHECK_FALSE(from_job.empty());
-        CHECK(from_job == slurp(cli_out));
+        CHECK(from_job == test_support::read_file(cli_out));
     }
     // And a bad value through the job names the allowed words at its line and column.
-    write_text(dir / "bad.json", job_text("    {\"scene\": \"" + kBox + "\", \"coverage\": \"fast\"}"));
+    test_support::write_file(dir / "bad.json",
+                             job_text("    {\"scene\": \"" + kBox + "\", \"coverage\": \"fast\"}"));
     Run bad = run_cli("batch " + quoted(dir / "bad.json"));
     CHECK(bad.status == 1);
     CHECK_THAT(

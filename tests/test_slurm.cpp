@@ -60,17 +60,6 @@ Environment array_task(long id, long min, long max, long step, bool with_step, b
     return env;
 }
 
-std::string slurp(const fs::path& p) {
-    std::ifstream in(p, std::ios::binary);
-    return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-}
-
-void write_text(const fs::path& p, const std::string& text) {
-    fs::create_directories(p.parent_path());
-    std::ofstream out(p, std::ios::binary);
-    out << text;
-}
-
 std::string shell_word(const fs::path& p) {
     return "'" + p.string() + "'";
 }
@@ -90,8 +79,8 @@ ShellRun shell(const std::string& command) {
     const int raw = std::system((command + " >" + shell_word(out) + " 2>" + shell_word(err)).c_str());
     ShellRun r;
     r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-    r.out = slurp(out);
-    r.err = slurp(err);
+    r.out = test_support::read_file(out);
+    r.err = test_support::read_file(err);
     std::error_code ignored;
     fs::remove(out, ignored);
     fs::remove(err, ignored);
@@ -211,9 +200,10 @@ TEST_CASE("slurm: interleaved shares take every N-th frame, contiguous ones runs
 TEST_CASE("slurm: merge-reports lists every frame once, failed and missing ones too, and its exit status",
           "[slurm]") {
     TempDir dir;
-    write_text(dir / "job.json",
-               three_scene_job(",\n  {\"scene\": \"" + kScenes +
-                               "/Box/Box.gltf\", \"camera\": 7, \"output\": \"out/nocamera.png\"}"));
+    test_support::write_file(
+        dir / "job.json",
+        three_scene_job(",\n  {\"scene\": \"" + kScenes +
+                        "/Box/Box.gltf\", \"camera\": 7, \"output\": \"out/nocamera.png\"}"));
     const clr::batch::Job job = clr::batch::load_job(dir.file("job.json"));
     const size_t total = job.frames.size();
     const size_t failing = total - 1;  // Box has no glTF camera 7
@@ -227,7 +217,7 @@ TEST_CASE("slurm: merge-reports lists every frame once, failed and missing ones 
         INFO(r.err);
         CHECK(r.status == (failing % 3 == size_t(i - 1) ? 1 : 0));
     }
-    const json one = json::parse(slurp(dir / "reports/1.json"));
+    const json one = json::parse(test_support::read_file(dir / "reports/1.json"));
     CHECK(one["shard_order"] == "interleaved");
     for (const json& f : one["frames"]) CHECK(f["index"].get<size_t>() % 3 == 0);
 
@@ -236,7 +226,7 @@ TEST_CASE("slurm: merge-reports lists every frame once, failed and missing ones 
                               shell_word(dir / "reports") + " -o " + shell_word(dir / "merged.json"));
     INFO(merged.out << merged.err);
     CHECK(merged.status == 1);
-    const json report = json::parse(slurp(dir / "merged.json"));
+    const json report = json::parse(test_support::read_file(dir / "merged.json"));
     REQUIRE(report["frames"].size() == total);
     std::vector<size_t> expect_missing, expect_failed;
     for (size_t f = 0; f < total; ++f) {
@@ -266,7 +256,7 @@ TEST_CASE("slurm: merge-reports lists every frame once, failed and missing ones 
     merged = test_support::run_cli("merge-reports " + shell_word(dir / "job.json") + " --reports " +
                                    shell_word(dir / "reports") + " -o " + shell_word(dir / "merged.json"));
     CHECK(merged.status == 1);
-    const json again = json::parse(slurp(dir / "merged.json"));
+    const json again = json::parse(test_support::read_file(dir / "merged.json"));
     CHECK(indices_of(again["missing_frames"]) == std::vector<size_t>{0});
     CHECK(indices_of(again["failed_frames"]) == expect_failed);
 
@@ -279,14 +269,14 @@ TEST_CASE("slurm: merge-reports lists every frame once, failed and missing ones 
     merged = test_support::run_cli("merge-reports " + shell_word(dir / "job.json") + " --reports " +
                                    shell_word(dir / "reports") + " -o " + shell_word(dir / "merged.json"));
     CHECK(merged.status == 1);  // the failing frame is still failing
-    const json third = json::parse(slurp(dir / "merged.json"));
+    const json third = json::parse(test_support::read_file(dir / "merged.json"));
     CHECK(third["missing"].get<size_t>() == 0);
     CHECK(third["frames"][0]["status"] == "ok");
     CHECK(third["frames"][0]["report"] == (dir / "reports/1-again.json").string());
     CHECK(third["frames"][3]["report"] == (dir / "reports/1.json").string());
 
     // Bad input: one line naming the file, exit 1, no merged report written.
-    write_text(dir / "bad/broken.json", "{\"job_frames\": ");
+    test_support::write_file(dir / "bad/broken.json", "{\"job_frames\": ");
     const fs::path none = dir / "none.json";
     test_support::CliRun bad =
         test_support::run_cli("merge-reports " + shell_word(dir / "job.json") + " --reports " +
@@ -295,7 +285,7 @@ TEST_CASE("slurm: merge-reports lists every frame once, failed and missing ones 
     CHECK_THAT(bad.err, Contains((dir / "bad/broken.json").string() + ": not a JSON report"));
     CHECK(std::count(bad.err.begin(), bad.err.end(), '\n') == 1);
     CHECK_FALSE(fs::exists(none));
-    write_text(dir / "other/report.json", "{\"job_frames\": 3, \"frames\": []}");
+    test_support::write_file(dir / "other/report.json", "{\"job_frames\": 3, \"frames\": []}");
     bad = test_support::run_cli("merge-reports " + shell_word(dir / "job.json") + " --reports " +
                                 shell_word(dir / "other") + " -o " + shell_word(none));
     CHECK(bad.status == 1);
@@ -372,14 +362,14 @@ std::map<std::string, std::string> images_in(const fs::path& dir) {
     std::error_code ec;
     if (!fs::is_directory(dir, ec)) return images;
     for (const auto& e : fs::directory_iterator(dir))
-        if (e.is_regular_file()) images[e.path().filename().string()] = slurp(e.path());
+        if (e.is_regular_file()) images[e.path().filename().string()] = test_support::read_file(e.path());
     return images;
 }
 
 // One `clraster batch` run of the same job in another folder: the images a cluster run must match.
 std::map<std::string, std::string> reference_images(const LocalCluster& c, const fs::path& dir,
                                                     const std::string& job) {
-    write_text(dir / "job.json", job);
+    test_support::write_file(dir / "job.json", job);
     ShellRun r =
         shell(c.env + " " + shell_word(CLRASTER_BINARY) + " batch --quiet " + shell_word(dir / "job.json"));
     INFO(r.err);
@@ -403,7 +393,7 @@ TEST_CASE("slurm cluster: 4 array tasks over three scenes give one batch run's i
     const std::string job_text = three_scene_job();
     const auto reference = reference_images(c, c.dir / "reference", job_text);
     REQUIRE(reference.size() == 15);
-    write_text(c.dir / "array/job.json", job_text);
+    test_support::write_file(c.dir / "array/job.json", job_text);
     ShellRun r = shell(c.env + " timeout 180 " + shell_word(kSource + "/scripts/slurm-render") + " " +
                        shell_word(c.dir / "array/job.json") + " --tasks 4 --wait");
     INFO(r.out << r.err);
@@ -419,7 +409,7 @@ TEST_CASE("slurm cluster: 4 array tasks over three scenes give one batch run's i
         REQUIRE(it != images.end());
         CHECK(it->second == bytes);  // bit for bit
     }
-    const json report = json::parse(slurp(out / "slurm-job/report.json"));
+    const json report = json::parse(test_support::read_file(out / "slurm-job/report.json"));
     CHECK(report["job_frames"].get<size_t>() == reference.size());
     CHECK(report["ok"].get<size_t>() == reference.size());
     CHECK(report["reports"].size() == 4);
@@ -445,7 +435,7 @@ TEST_CASE(
     const auto reference = reference_images(c, c.dir / "reference-resume", job_text);
     REQUIRE(reference.size() == 15);
     const fs::path job = c.dir / "resume/job.json";
-    write_text(job, job_text);
+    test_support::write_file(job, job_text);
     const std::string render = c.env + " timeout 180 " + shell_word(kSource + "/scripts/slurm-render") + " " +
                                shell_word(job) + " --tasks 4 --shard-order interleaved";
     // Held, so task 1 is cancelled before it can start, whatever the machine's speed.
@@ -462,8 +452,8 @@ TEST_CASE(
     const std::vector<size_t> cancelled_share =
         clr::batch::shard_frames(loaded.frames.size(), {2, 4}, ShardOrder::Interleaved);
     const fs::path run_dir = c.dir / "resume/out/slurm-job";
-    CHECK(slurp(run_dir / "merge-status") == "1\n");
-    const json partial = json::parse(slurp(run_dir / "report.json"));
+    CHECK(test_support::read_file(run_dir / "merge-status") == "1\n");
+    const json partial = json::parse(test_support::read_file(run_dir / "report.json"));
     CHECK(indices_of(partial["missing_frames"]) == cancelled_share);
     CHECK(partial["ok"].get<size_t>() == loaded.frames.size() - cancelled_share.size());
     const auto before = images_in(c.dir / "resume/out");
@@ -484,7 +474,7 @@ TEST_CASE(
         INFO(name);
         CHECK(images.at(name) == bytes);
     }
-    const json report = json::parse(slurp(run_dir / "report.json"));
+    const json report = json::parse(test_support::read_file(run_dir / "report.json"));
     CHECK(report["ok"].get<size_t>() == loaded.frames.size());
     CHECK(report["missing"].get<size_t>() == 0);
     // The second submission rendered exactly the cancelled task's frames.
@@ -493,7 +483,7 @@ TEST_CASE(
         const fs::path task_report =
             run_dir / "reports" / (std::to_string(second_array) + "_" + std::to_string(task) + ".json");
         REQUIRE(fs::exists(task_report));
-        const json task_frames = json::parse(slurp(task_report))["frames"];
+        const json task_frames = json::parse(test_support::read_file(task_report))["frames"];
         for (const json& f : task_frames)
             if (f["status"] == "ok") rendered_again.push_back(f["index"].get<size_t>());
     }
@@ -505,15 +495,16 @@ TEST_CASE("slurm cluster: a frame that fails shows in the merged report and the 
           "[.][slurm-cluster]") {
     REQUIRE_CLUSTER();
     const fs::path job = c.dir / "failing/job.json";
-    write_text(job, three_scene_job(",\n  {\"scene\": \"" + kScenes +
-                                    "/Box/Box.gltf\", \"camera\": 7, \"output\": \"out/nocamera.png\"}"));
+    test_support::write_file(
+        job, three_scene_job(",\n  {\"scene\": \"" + kScenes +
+                             "/Box/Box.gltf\", \"camera\": 7, \"output\": \"out/nocamera.png\"}"));
     const clr::batch::Job loaded = clr::batch::load_job(job.string());
     ShellRun r = shell(c.env + " timeout 180 " + shell_word(kSource + "/scripts/slurm-render") + " " +
                        shell_word(job) + " --tasks 2 --wait");
     INFO(r.out << r.err);
     CHECK(r.status == 1);
     CHECK_THAT(r.out, Contains("exit status 1"));
-    const json report = json::parse(slurp(c.dir / "failing/out/slurm-job/report.json"));
+    const json report = json::parse(test_support::read_file(c.dir / "failing/out/slurm-job/report.json"));
     const size_t failing = loaded.frames.size() - 1;
     CHECK(indices_of(report["failed_frames"]) == std::vector<size_t>{failing});
     CHECK(report["ok"].get<size_t>() == loaded.frames.size() - 1);
@@ -540,7 +531,7 @@ TEST_CASE(
     const auto reference = reference_images(c, c.dir / "reference-cancel", job_text);
     REQUIRE(reference.size() == 80);
     const fs::path job = c.dir / "cancel/job.json";
-    write_text(job, job_text);
+    test_support::write_file(job, job_text);
     const std::string render = c.env + " timeout 180 " + shell_word(kSource + "/scripts/slurm-render") + " " +
                                shell_word(job) + " --tasks 1";
     ShellRun first = shell(render);
@@ -550,7 +541,7 @@ TEST_CASE(
     const fs::path log = c.dir / "cancel/out/slurm-job/logs" / (std::to_string(array) + "_0.out");
     size_t frames_logged = 0;
     for (int i = 0; i < 240 && frames_logged < 3; ++i) {
-        const std::string text = slurp(log);
+        const std::string text = test_support::read_file(log);
         frames_logged = 0;
         for (size_t at = text.find("] ok "); at != std::string::npos; at = text.find("] ok ", at + 1))
             ++frames_logged;
@@ -559,7 +550,7 @@ TEST_CASE(
     REQUIRE(frames_logged >= 3);
     REQUIRE(shell(c.env + " scancel " + std::to_string(array) + "_0").status == 0);
     CHECK(wait_for_job(c, array, 60) == "CANCELLED");
-    CHECK_THAT(slurp(log), Contains("stopped by signal 15"));
+    CHECK_THAT(test_support::read_file(log), Contains("stopped by signal 15"));
 
     // Whole images only: none hidden (a temporary file), each one the reference's bytes.
     const auto partial = images_in(c.dir / "cancel/out");
@@ -577,9 +568,9 @@ TEST_CASE(
     CHECK(resumed.status == 0);
     const auto images = images_in(c.dir / "cancel/out");
     CHECK(images == reference);
-    const json task_report =
-        json::parse(slurp(c.dir / "cancel/out/slurm-job/reports" /
-                          (std::to_string(job_id_after(resumed.out, "array")) + "_0.json")));
+    const json task_report = json::parse(
+        test_support::read_file(c.dir / "cancel/out/slurm-job/reports" /
+                                (std::to_string(job_id_after(resumed.out, "array")) + "_0.json")));
     CHECK(task_report["skipped"].get<size_t>() == partial.size());
     CHECK(task_report["rendered"].get<size_t>() == reference.size() - partial.size());
 }
@@ -589,7 +580,7 @@ TEST_CASE(
     "nothing",
     "[slurm]") {
     TempDir dir;
-    write_text(dir / "job.json", three_scene_job());
+    test_support::write_file(dir / "job.json", three_scene_job());
     const std::string batch = "batch " + shell_word(dir / "job.json");
     test_support::CliRun outside = test_support::run_cli_with_env(
         "env -u SLURM_ARRAY_TASK_ID SLURM_JOB_ID=12", batch + " --shard slurm");
@@ -608,7 +599,7 @@ TEST_CASE(
         batch + " --quiet --shard slurm --report " + shell_word(dir / "report.json"));
     INFO(inside.err);
     CHECK(inside.status == 0);
-    const json report = json::parse(slurp(dir / "report.json"));
+    const json report = json::parse(test_support::read_file(dir / "report.json"));
     CHECK(report["shard"] == "5/8");
     const auto [first, last] = clr::batch::shard_range(report["job_frames"].get<size_t>(), {5, 8});
     std::vector<size_t> expected;

@@ -305,6 +305,19 @@ struct TempDir {
     std::string file(const std::string& name) const { return (path / name).string(); }
 };
 
+// A whole file's bytes ("" when it cannot be read).
+inline std::string read_file(const std::filesystem::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+// Writes `text` to `p`, creating its directories.
+inline void write_file(const std::filesystem::path& p, const std::string& text) {
+    std::filesystem::create_directories(p.parent_path());
+    std::ofstream out(p, std::ios::binary);
+    out << text;
+}
+
 // The shared glTF collection (../shared/scenes), absent on some machines: tests skip without it.
 inline std::string shared_scene_path(const std::string& relative) {
     return std::string(CLRASTER_SOURCE_DIR "/../shared/scenes/") + relative;
