@@ -8,6 +8,7 @@
 
 #include <cstdint>
 #include <glm/glm.hpp>
+#include <glm/gtc/quaternion.hpp>
 #include <string>
 #include <vector>
 
@@ -54,9 +55,22 @@ struct Material {
     bool unlit = false;                   // KHR_materials_unlit: colour = base, no lighting
 };
 
-// One glTF primitive after conversion to an indexed triangle list, in object space.
+// Displacements of one glTF morph target, one per position of the mesh (empty where the target
+// does not move that attribute).
+struct MorphTarget {
+    std::vector<glm::vec3> positions;
+    std::vector<glm::vec3> normals;
+    std::vector<glm::vec3> tangents;
+};
+
+// What a mesh's `indices` describe: 3 per triangle, 2 per line segment (LINES, LINE_LOOP and
+// LINE_STRIP converted to segments), or 1 per point.
+enum class Topology { Triangles, Lines, Points };
+
+// One glTF primitive after conversion to an indexed list, in object space.
 struct Mesh {
     std::string name;
+    Topology topology = Topology::Triangles;
     std::vector<glm::vec3> positions;
     std::vector<glm::vec3> normals;  // same count as positions (generated flat when absent)
     // UVs of each texture slot of the material, KHR_texture_transform applied: empty, or one per
@@ -67,14 +81,76 @@ struct Mesh {
     // The base colour slot's UVs without KHR_texture_transform, for --light headlight
     // (CONVENTIONS.md's reference ignores the extension); empty when there is no transform.
     std::vector<glm::vec2> untransformed_texcoords;
-    std::vector<glm::vec4> colors;  // empty, or same count as positions (COLOR_0, linear RGBA)
-    std::vector<uint32_t> indices;  // 3 per triangle, each < positions.size()
-    int material = -1;              // index into Scene::materials, -1 = glTF default material
+    std::vector<glm::vec4> colors;    // empty, or same count as positions (COLOR_0, linear RGBA)
+    std::vector<glm::vec4> tangents;  // empty, or one per position (TANGENT or generated; w = +-1)
+    // Skinning: JOINTS_n / WEIGHTS_n, n = 0, 1; empty, or one per position. Joint numbers index
+    // the skin's joint list (Draw::joint_matrices).
+    std::vector<glm::uvec4> joints[2];
+    std::vector<glm::vec4> weights[2];
+    std::vector<MorphTarget> morph_targets;
+    std::vector<float> default_weights;  // mesh.weights, one per morph target (0 when absent)
+    std::vector<uint32_t> indices;       // per Topology, each < positions.size()
+    int material = -1;                   // index into Scene::materials, -1 = glTF default material
 };
 
+// One drawn instance of a mesh, posed: the loader fills it at rest, pose_scene (animation) at a
+// time. A skinned draw (joint_matrices not empty) ignores `world`: its vertices are placed by
+// the joints alone, as glTF defines.
 struct Draw {
+    Draw() = default;
+    Draw(int mesh_index, const glm::mat4& world_matrix) : mesh(mesh_index), world(world_matrix) {}
+
     int mesh = 0;
     glm::mat4 world{1.0f};
+    int node = -1;                          // Scene::nodes index it came from, -1: none (synthetic)
+    std::vector<glm::mat4> joint_matrices;  // joint world * inverse bind matrix, per skin joint
+    std::vector<float> morph_weights;       // one per mesh morph target: node's, else mesh's
+};
+
+// A glTF node as written, so the scene can be posed again at any time.
+struct Node {
+    std::string name;
+    int parent = -1;
+    std::vector<int> children;
+    bool has_matrix = false;  // matrix given: not animatable (glTF)
+    glm::mat4 matrix{1.0f};
+    glm::vec3 translation{0.0f};
+    glm::quat rotation{1.0f, 0.0f, 0.0f, 0.0f};  // glm order w, x, y, z
+    glm::vec3 scale{1.0f};
+    std::vector<float> weights;  // morph weights given on the node (empty: the mesh's)
+    int mesh = -1;               // glTF mesh index
+    int skin = -1;               // Scene::skins index
+    int camera = -1;             // Scene::cameras index of the camera this node carries
+    int light = -1;              // Scene::lights index of the light this node carries
+};
+
+struct Skin {
+    std::string name;
+    std::vector<int> joints;              // Scene::nodes indices
+    std::vector<glm::mat4> inverse_bind;  // one per joint (identity when absent)
+    int skeleton = -1;
+};
+
+struct AnimationSampler {
+    enum class Interpolation { Step, Linear, CubicSpline };
+    Interpolation interpolation = Interpolation::Linear;
+    std::vector<float> times;   // strictly increasing, seconds
+    std::vector<float> values;  // components per key (x3 for CUBICSPLINE: in-tangent, value, out)
+    int components = 0;         // 3 translation/scale, 4 rotation, morph target count for weights
+};
+
+struct AnimationChannel {
+    enum class Path { Translation, Rotation, Scale, Weights };
+    int node = 0;  // Scene::nodes index
+    Path path = Path::Translation;
+    int sampler = 0;  // index into Animation::samplers
+};
+
+struct Animation {
+    std::string name;
+    std::vector<AnimationSampler> samplers;
+    std::vector<AnimationChannel> channels;
+    float start = 0.0f, end = 0.0f;  // first and last key time over all samplers
 };
 
 struct Camera {
@@ -87,6 +163,7 @@ struct Camera {
     float zfar = 0.0f;  // 0: infinite (perspective only)
     float xmag = 1.0f, ymag = 1.0f;
     glm::mat4 world{1.0f};  // camera node's world transform (looks down its -Z)
+    int node = -1;          // Scene::nodes index carrying it
 };
 
 struct Light {
@@ -99,6 +176,7 @@ struct Light {
     float inner_cone = 0.0f, outer_cone = 0.785398163f;
     glm::vec3 position{0.0f};                // world space
     glm::vec3 direction{0.0f, 0.0f, -1.0f};  // world space, the way the light travels
+    int node = -1;                           // Scene::nodes index carrying it
 };
 
 struct Scene {
@@ -109,8 +187,13 @@ struct Scene {
     std::vector<Texture> textures;
     std::vector<Camera> cameras;
     std::vector<Light> lights;
+    // The node hierarchy, skins and animations as written (empty for synthetic scenes).
+    std::vector<Node> nodes;
+    std::vector<int> roots;  // root nodes of the scene drawn, in draw order
+    std::vector<Skin> skins;
+    std::vector<Animation> animations;
     std::vector<std::string> warnings;  // shown to the user by the CLI
-    uint64_t skipped_primitives = 0;    // points and lines
+    uint64_t skipped_primitives = 0;    // primitives not drawn (unsupported modes)
     // Synthetic scenes fix their camera (CONVENTIONS.md); glTF scenes leave this unset.
     bool has_fixed_camera = false;
     glm::vec3 fixed_eye{0.0f}, fixed_target{0.0f, 0.0f, -1.0f}, fixed_up{0.0f, 1.0f, 0.0f};
