@@ -194,16 +194,19 @@ TEST_CASE("a kernel that fails to compile reports the device, the error name and
     cl::Context context(device.device);
     // Renaming the FrameParams typedef to int turns its declaration into "typedef struct {...} int"
     // and every frame->field into an error: a compile failure on any OpenCL C compiler.
-    std::string message = error_of([&] { clr::build_program(context, device, "-DFrameParams=int"); });
-    CHECK_THAT(message,
-               StartsWith("kernel build on " + device.device_name + " failed (CL_BUILD_PROGRAM_FAILURE):\n"));
+    std::string message = error_of(
+        [&] { clr::build_program(context, device, clr::ProgramGroup::Shading, "-DFrameParams=int"); });
+    CHECK_THAT(message, StartsWith("kernel build (shading program) on " + device.device_name +
+                                   " failed (CL_BUILD_PROGRAM_FAILURE):\n"));
     CHECK_THAT(message, Contains("error"));
     CHECK_THAT(message, Contains("not a structure or union"));  // the compiler's own words, from the log
 
     // An option the compiler rejects is reported the same way, naming the option (PoCL says
     // CL_INVALID_BUILD_OPTIONS, Oclgrind CL_BUILD_PROGRAM_FAILURE).
-    std::string bad_option = error_of([&] { clr::build_program(context, device, "-cl-no-such-option"); });
-    CHECK_THAT(bad_option, StartsWith("kernel build on " + device.device_name + " failed (CL_"));
+    std::string bad_option = error_of(
+        [&] { clr::build_program(context, device, clr::ProgramGroup::Setup, "-cl-no-such-option"); });
+    CHECK_THAT(bad_option,
+               StartsWith("kernel build (setup program) on " + device.device_name + " failed (CL_"));
     CHECK_THAT(bad_option, Contains("-cl-no-such-option"));
 }
 

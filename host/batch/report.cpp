@@ -20,6 +20,7 @@ Json scene_load_entry(const SceneLoad& l) {
     entry["load_ms"] = round_ms(l.load_ms);
     entry["compile_ms"] = round_ms(l.compile_ms);
     entry["program_from_cache"] = l.program_from_cache;
+    entry["program"] = l.general_program ? "general" : "specialised";
     entry["upload_ms"] = round_ms(l.upload_ms);
     if (!l.error.empty()) entry["error"] = l.error;
     return entry;
@@ -38,6 +39,7 @@ Json frame_entry(const Job& job, const FrameResult& r) {
     entry["files"] = task.files;
     entry["status"] = status_name(r.status);
     if (r.status == FrameStatus::Failed) entry["error"] = r.error;
+    if (!r.program.empty()) entry["program"] = r.program;
     Json stages = Json::object();
     for (const StageTime& s : r.times.stages) stages[s.stage] = round_ms(s.ms);
     entry["stages"] = stages;

@@ -5,11 +5,14 @@
 #include <chrono>
 #include <filesystem>
 #include <optional>
+#include <thread>
 
 #include "batch/output_pattern.h"
+#include "batch/program_warmer.h"
 #include "output/aov.h"
 #include "output/frame_writer.h"
 #include "pipeline/opencl_device.h"
+#include "pipeline/program_cache.h"
 #include "pipeline/renderer.h"
 #include "scene/gltf_loader.h"
 #include "scene/synthetic_scenes.h"
@@ -122,6 +125,7 @@ std::string upload_scene(Renderer& renderer, const LoadedScene& loaded, const Re
         load.upload_ms = renderer.upload_ms();
         load.compile_ms = renderer.compile_ms();
         load.program_from_cache = renderer.program_from_cache();
+        load.general_program = renderer.general_program();
         tables.emplace(loaded.scene);
     } catch (const cl::Error& e) {
         return load.scene + ": " + describe_cl_error(e, device);
@@ -170,6 +174,7 @@ bool render_frame(const Job& job, size_t job_frame, Renderer& renderer, const Sc
     const View view =
         make_frame_view(scene, spec.camera, task.frame, spec.settings.width, spec.settings.height);
     r.times = renderer.render(view);
+    r.program = renderer.general_program() ? "general" : "specialised";
     const auto readback_start = Clock::now();
     FrameImages images = read_frame_images(renderer, view, tables, spec.aovs, task.output);
     r.readback_ms = ms_since(readback_start);
@@ -183,16 +188,24 @@ bool render_frame(const Job& job, size_t job_frame, Renderer& renderer, const Sc
     return false;
 }
 
+// The group's specialisation, once the warmer has it ready: every later frame of the group runs it.
+struct WarmState {
+    const ProgramWarmer* warmer;  // null: no warming
+    size_t task;
+};
+
 // Every frame of a group, each failure recorded in its own result.
 void render_group(const Job& job, const Group& group, const std::string& group_error, Renderer& renderer,
                   const Scene& scene, const std::optional<SceneAovTables>& tables, const DeviceInfo& device,
-                  const FrameSink& sink, RunSummary& summary, Observer& observer) {
+                  const FrameSink& sink, const WarmState& warm, RunSummary& summary, Observer& observer) {
     for (size_t i : group.frames) {
         FrameResult& r = result_of(summary, i);
         const auto start = Clock::now();
         bool finished = true;
         try {
             if (!group_error.empty()) throw Error(group_error);
+            if (warm.warmer && renderer.general_program() && warm.warmer->ready(warm.task))
+                renderer.use_ready_specialisation();
             finished = render_frame(job, i, renderer, scene, *tables, sink, r);
             r.status = FrameStatus::Ok;
         } catch (const cl::Error& e) {
@@ -248,8 +261,28 @@ RunSummary run_job(const Job& job, const RunOptions& options, Observer& observer
     const FrameSink sink{options, writer ? &*writer : nullptr};
     std::optional<Renderer> renderer;
     if (!groups.empty()) renderer.emplace(device);
+    // Each group's specialisation compiled on threads of their own while frames render with the
+    // cached general program; switched to as soon as it is ready.
+    std::optional<ProgramWarmer> warmer;
+    if (options.warm_programs && !groups.empty() && !program_cache_directory().empty()) {
+        std::vector<WarmTask> tasks;
+        for (const Group& group : groups) {
+            const RenderSpec& spec = job.renders[size_t(job.frames[group.frames.front()].render)];
+            tasks.push_back({[spec] {
+                                 return spec.synthetic.empty()
+                                            ? load_gltf(spec.scene_path)
+                                            : make_synthetic_scene(spec.synthetic, spec.settings.width,
+                                                                   spec.settings.height);
+                             },
+                             spec.settings});
+        }
+        const unsigned threads = std::max(1u, std::min(4u, std::thread::hardware_concurrency()));
+        warmer.emplace(options.device, std::move(tasks), threads);
+        renderer->set_program_policy(ProgramPolicy::PreferCached);
+    }
     LoadedScene loaded;
-    for (const Group& group : groups) {
+    for (size_t g = 0; g < groups.size(); ++g) {
+        const Group& group = groups[g];
         const RenderSpec& first = job.renders[size_t(job.frames[group.frames.front()].render)];
         SceneLoad load;
         load.scene = first.scene_name();
@@ -257,11 +290,14 @@ RunSummary run_job(const Job& job, const RunOptions& options, Observer& observer
         load.height = first.settings.height;
         load.frames = group.frames.size();
         read_scene(group, first, loaded, load, observer);
+        // Without a cached general program to start on, the warmer's compile is awaited rather
+        // than repeated here.
+        if (warmer && !renderer->general_program_cached(first.settings)) warmer->wait(g);
         std::optional<SceneAovTables> tables;
         load.error = upload_scene(*renderer, loaded, first, device, load, tables);
         summary.scene_loads.push_back(load);
-        render_group(job, group, load.error, *renderer, loaded.scene, tables, device, sink, summary,
-                     observer);
+        render_group(job, group, load.error, *renderer, loaded.scene, tables, device, sink,
+                     WarmState{warmer ? &*warmer : nullptr, g}, summary, observer);
     }
     if (writer) frames_written(writer->finish(), summary, observer);
     summary.total_ms = ms_since(run_start);

@@ -25,6 +25,9 @@ struct FrameResult {
     double write_ms = 0.0;       // encoding and writing its files, on a writer thread
     double write_wait_ms = 0.0;  // how long the renderer waited for room in the writer queue
     double total_ms = 0.0;       // view, render, readback and handing it to a writer (or writing it)
+    // The shading program the frame ran: "specialised", or "general" while its specialisation
+    // was still compiling (the same image); empty when it did not render.
+    std::string program;
 };
 
 // One scene load and upload, shared by the frames rendered after it.
@@ -34,7 +37,8 @@ struct SceneLoad {
     size_t frames = 0;  // frames rendered (or attempted) with it
     double load_ms = 0.0, upload_ms = 0.0, compile_ms = 0.0;
     bool program_from_cache = false;
-    std::string error;  // why the scene could not be loaded or uploaded
+    bool general_program = false;  // the load took the general shading program
+    std::string error;             // why the scene could not be loaded or uploaded
 };
 
 struct RunOptions {
@@ -47,6 +51,10 @@ struct RunOptions {
     std::optional<int> png_compression;
     std::optional<std::string> exr_compression;
     std::string device;  // as --device
+    // Compile the job's specialisations on threads of their own while the first frames render
+    // with the cached general program (needs the disk cache; off: each load compiles what it
+    // needs first).
+    bool warm_programs = true;
 };
 
 // What the runner reports while it works (the CLI draws its progress from this).
@@ -71,8 +79,8 @@ struct RunSummary {
 
 // Renders the shard's frames: grouped by scene and settings so each scene is loaded and uploaded
 // once per group and every frame of a group reuses the device buffers; kernels are built once
-// per specialisation. A frame that fails is recorded and the rest go on. Throws clr::Error only
-// for what stops everything (no such device).
+// per specialisation, up front on threads beside the renderer (RunOptions::warm_programs). A frame that fails
+// is recorded and the rest go on. Throws clr::Error only for what stops everything (no such device).
 RunSummary run_job(const Job& job, const RunOptions& options, Observer& observer);
 
 }  // namespace clr::batch

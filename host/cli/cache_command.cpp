@@ -41,6 +41,15 @@ int run_info() {
     std::printf("directory  %s\n", directory_text(info).c_str());
     std::printf("entries    %zu\n", info.entries);
     std::printf("bytes      %llu\n", static_cast<unsigned long long>(info.bytes));
+    // One line per cached program: its group, key, size, the compile that wrote it, its options.
+    if (!info.programs.empty())
+        std::printf("%-9s %-16s %10s %12s  %s\n", "program", "key", "bytes", "compile", "options");
+    for (const clr::CachedProgram& p : info.programs) {
+        char compile[32] = "?";
+        if (p.compile_ms >= 0.0) std::snprintf(compile, sizeof compile, "%.1f ms", p.compile_ms);
+        std::printf("%-9s %-16s %10llu %12s  %s\n", p.group.c_str(), p.key.c_str(),
+                    static_cast<unsigned long long>(p.bytes), compile, p.options.c_str());
+    }
     return 0;
 }
 
@@ -58,11 +67,15 @@ void warm_one(clr::Renderer& renderer, const clr::Scene& scene, const std::strin
               const clr::RenderSettings& settings) {
     renderer.load(scene, settings);
     renderer.render(clr::make_view(scene, clr::kAutoCamera, settings.width, settings.height));
+    std::string compiled;
+    for (const clr::ProgramBuild& b : renderer.program_builds())
+        if (b.source == clr::ProgramSource::Compiled)
+            compiled += std::string(compiled.empty() ? "" : ",") + clr::program_group_name(b.group);
     std::printf(
-        "%-28s %-10s %-12s %-9s %9.1f ms\n", label.c_str(),
+        "%-28s %-10s %-12s %-9s %9.1f ms  %s\n", label.c_str(),
         settings.general_kernels ? "any" : clr::find_setting_option("light")->format(settings).c_str(),
         renderer.general_program() ? "general" : "specialised",
-        renderer.program_from_cache() ? "cached" : "compiled", renderer.compile_ms());
+        renderer.program_from_cache() ? "cached" : "compiled", renderer.compile_ms(), compiled.c_str());
 }
 
 int run_warm(const WarmArgs& args) {
@@ -84,7 +97,7 @@ int run_warm(const WarmArgs& args) {
     if (clr::program_cache_directory().empty())
         throw Error("cache warm: CLRASTER_CACHE_DIR is empty, so the program cache is off");
     const clr::DeviceInfo device = clr::select_device(args.device);
-    std::printf("%-28s %-10s %-12s %-9s %12s\n", "scene", "light", "program", "", "compile");
+    std::printf("%-28s %-10s %-12s %-9s %12s  %s\n", "scene", "light", "program", "", "compile", "compiled");
     clr::Renderer renderer(device);
     clr::RenderSettings settings;
     settings.width = settings.height = kWarmSize;

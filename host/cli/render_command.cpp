@@ -123,6 +123,15 @@ int run_render(const RenderArgs& args) {
         j["compile_ms"] = renderer.compile_ms();
         j["program"] = renderer.general_program() ? "general" : "specialised";
         j["program_from_cache"] = renderer.program_from_cache();
+        Json programs = Json::object();
+        for (const clr::ProgramBuild& b : renderer.program_builds()) {
+            Json program = Json::object();
+            program["source"] = clr::program_source_name(b.source);
+            program["ms"] = b.ms;
+            program["options"] = b.options;
+            programs[clr::program_group_name(b.group)] = program;
+        }
+        j["programs"] = programs;
         j["upload_ms"] = renderer.upload_ms();
         j["readback_ms"] = readback_ms;
         Json stages = Json::object();
@@ -149,6 +158,9 @@ int run_render(const RenderArgs& args) {
                     static_cast<unsigned long long>(renderer.triangle_count()), w, h);
         std::printf("program      %s, %s (%.2f ms)\n", renderer.general_program() ? "general" : "specialised",
                     renderer.program_from_cache() ? "cached" : "compiled", renderer.compile_ms());
+        for (const clr::ProgramBuild& b : renderer.program_builds())
+            std::printf("  %-18s %-9s %9.2f ms\n", clr::program_group_name(b.group),
+                        clr::program_source_name(b.source), b.ms);
         std::printf("upload       %.2f ms\n", renderer.upload_ms());
         for (const std::string& s : stage_order) {
             std::printf("  %-18s %9.3f ms (median)\n", s.c_str(), median(stage_ms[s]));

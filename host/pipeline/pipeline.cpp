@@ -31,55 +31,102 @@ void create_pipeline(Pipeline& p, const DeviceInfo& device) {
         *placeholder = make_buffer(p, CL_MEM_READ_ONLY, 16, "placeholder");
 }
 
-double build_kernels(Pipeline& p, const std::string& options, bool* from_cache) {
-    if (p.program() && options == p.build_options) {
-        if (from_cache) *from_cache = true;
-        return 0.0;
+namespace {
+
+// Every kernel of the pipeline and the member it lives in; each is created from the program of
+// its file's group (group_of_kernel).
+struct KernelSlot {
+    cl::Kernel Pipeline::*kernel;
+    const char* name;
+    bool needs_int64_atomics;
+};
+constexpr KernelSlot kKernelSlots[] = {
+    {&Pipeline::vertex_transform, "vertex_transform", false},
+    {&Pipeline::project_vertices, "project_vertices", false},
+    {&Pipeline::setup_triangles, "setup_triangles", false},
+    {&Pipeline::setup_attributes, "setup_attributes", false},
+    {&Pipeline::rasterize_atomic, "rasterize_atomic", true},
+    {&Pipeline::rasterize_depth32, "rasterize_depth32", false},
+    {&Pipeline::rasterize_id32, "rasterize_id32", false},
+    {&Pipeline::pack_visibility, "pack_visibility", false},
+    {&Pipeline::count_coverage, "count_coverage", false},
+    {&Pipeline::shade_pixels, "shade_pixels", false},
+    {&Pipeline::shade_pixels_srgb8, "shade_pixels_srgb8", false},
+    {&Pipeline::shade_spans, "shade_spans", false},
+    {&Pipeline::shade_spans_srgb8, "shade_spans_srgb8", false},
+    {&Pipeline::blend_pixels, "blend_pixels", false},
+    {&Pipeline::sample_texture_points, "sample_texture_points", false},
+    {&Pipeline::encode_srgb8, "encode_srgb8", false},
+    {&Pipeline::resolve_samples, "resolve_samples", false},
+    {&Pipeline::resolve_samples_srgb8, "resolve_samples_srgb8", false},
+    {&Pipeline::count_bins, "count_bins", false},
+    {&Pipeline::scan_bin_chunks, "scan_bin_chunks", false},
+    {&Pipeline::scan_tiles, "scan_tiles", false},
+    {&Pipeline::scatter_bins, "scatter_bins", false},
+    {&Pipeline::rasterize_tiles, "rasterize_tiles", false},
+    {&Pipeline::rasterize_small_triangles, "rasterize_small_triangles", true},
+};
+
+}  // namespace
+
+const char* program_source_name(ProgramSource source) {
+    switch (source) {
+        case ProgramSource::Compiled:
+            return "compiled";
+        case ProgramSource::Cached:
+            return "cached";
+        case ProgramSource::Kept:
+            break;
     }
+    return "kept";
+}
+
+std::vector<ProgramBuild> build_kernels(Pipeline& p, const ProgramOptions& options) {
     const DeviceInfo& device = p.device;
-    BuiltProgram built;
-    auto known = p.programs_by_options.find(options);
-    if (known != p.programs_by_options.end()) {
-        built.program = known->second;
-        built.from_cache = true;
-    } else {
-        built = build_program(p.context, device, options);
-        p.programs_by_options.emplace(options, built.program);
-    }
-    p.program = built.program;
-    p.build_options = options;
-    if (from_cache) *from_cache = built.from_cache;
-    try {
-        p.vertex_transform = cl::Kernel(p.program, "vertex_transform");
-        p.project_vertices = cl::Kernel(p.program, "project_vertices");
-        p.setup_triangles = cl::Kernel(p.program, "setup_triangles");
-        p.setup_attributes = cl::Kernel(p.program, "setup_attributes");
-        if (device.int64_atomics) p.rasterize_atomic = cl::Kernel(p.program, "rasterize_atomic");
-        p.rasterize_depth32 = cl::Kernel(p.program, "rasterize_depth32");
-        p.rasterize_id32 = cl::Kernel(p.program, "rasterize_id32");
-        p.pack_visibility = cl::Kernel(p.program, "pack_visibility");
-        p.count_coverage = cl::Kernel(p.program, "count_coverage");
-        p.shade_pixels = cl::Kernel(p.program, "shade_pixels");
-        p.shade_pixels_srgb8 = cl::Kernel(p.program, "shade_pixels_srgb8");
-        p.shade_spans = cl::Kernel(p.program, "shade_spans");
-        p.shade_spans_srgb8 = cl::Kernel(p.program, "shade_spans_srgb8");
-        p.blend_pixels = cl::Kernel(p.program, "blend_pixels");
-        p.sample_texture_points = cl::Kernel(p.program, "sample_texture_points");
-        p.encode_srgb8 = cl::Kernel(p.program, "encode_srgb8");
-        p.resolve_samples = cl::Kernel(p.program, "resolve_samples");
-        p.resolve_samples_srgb8 = cl::Kernel(p.program, "resolve_samples_srgb8");
-        p.count_bins = cl::Kernel(p.program, "count_bins");
-        p.scan_bin_chunks = cl::Kernel(p.program, "scan_bin_chunks");
-        p.scan_tiles = cl::Kernel(p.program, "scan_tiles");
-        p.scatter_bins = cl::Kernel(p.program, "scatter_bins");
-        p.rasterize_tiles = cl::Kernel(p.program, "rasterize_tiles");
-        if (device.int64_atomics)
-            p.rasterize_small_triangles = cl::Kernel(p.program, "rasterize_small_triangles");
+    std::vector<ProgramBuild> builds;
+    for (ProgramGroup group : kProgramGroups) {
+        const size_t g = size_t(group);
+        const std::string& wanted = options[group];
+        ProgramBuild build{group, ProgramSource::Kept, 0.0, wanted};
+        if (p.programs[g]() && p.program_options[group] == wanted) {
+            builds.push_back(build);
+            continue;
+        }
+        auto known = p.programs_built.find({group, wanted});
+        if (known != p.programs_built.end()) {
+            p.programs[g] = known->second;
+        } else {
+            BuiltProgram built = build_program(p.context, device, group, wanted);
+            build.source = built.from_cache ? ProgramSource::Cached : ProgramSource::Compiled;
+            build.ms = built.build_ms;
+            p.programs_built.emplace(std::make_pair(group, wanted), built.program);
+            p.programs[g] = built.program;
+        }
+        p.program_options[group] = wanted;
+        try {
+            for (const KernelSlot& slot : kKernelSlots)
+                if (group_of_kernel(slot.name) == group)
+                    p.*slot.kernel = slot.needs_int64_atomics && !device.int64_atomics
+                                         ? cl::Kernel()
+                                         : cl::Kernel(p.programs[g], slot.name);
+        } catch (const cl::Error& e) {
+            throw Error(describe_cl_error(e, device));
+        }
         p.group_limits.clear();  // new kernel objects
-    } catch (const cl::Error& e) {
-        throw Error(describe_cl_error(e, device));
+        builds.push_back(build);
     }
-    return built.build_ms;
+    return builds;
+}
+
+double build_kernels(Pipeline& p, const std::string& options, bool* from_cache) {
+    double ms = 0.0;
+    bool none_compiled = true;
+    for (const ProgramBuild& b : build_kernels(p, uniform_group_options(options))) {
+        ms += b.ms;
+        none_compiled &= b.source != ProgramSource::Compiled;
+    }
+    if (from_cache) *from_cache = none_compiled;
+    return ms;
 }
 
 static std::string mib(uint64_t bytes) {

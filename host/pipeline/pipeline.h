@@ -4,6 +4,7 @@
 // Tests run single stages through these functions on buffers they fill themselves.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <map>
 #include <string>
@@ -11,6 +12,7 @@
 
 #include "clraster_types.h"
 #include "pipeline/opencl_device.h"
+#include "pipeline/program_groups.h"
 
 namespace clr {
 
@@ -23,11 +25,13 @@ struct Pipeline {
     DeviceInfo device;
     cl::Context context;
     cl::CommandQueue queue;  // in order, with profiling
-    cl::Program program;
-    std::string build_options;
-    // Every program this pipeline has built, by options: a batch that alternates between scenes
-    // of different specialisations builds (or loads from the disk cache) each one only once.
-    std::map<std::string, cl::Program> programs_by_options;
+    // One program per group of stages (program_groups.h) and the options it was built with.
+    std::array<cl::Program, kProgramGroupCount> programs;
+    ProgramOptions program_options;
+    // Every program this pipeline has built, by group and options: a batch that alternates
+    // between scenes of different specialisations builds (or loads from the disk cache) each one
+    // only once.
+    std::map<std::pair<ProgramGroup, std::string>, cl::Program> programs_built;
 
     cl::Kernel vertex_transform, project_vertices, setup_triangles, setup_attributes, rasterize_atomic,
         rasterize_depth32, rasterize_id32, pack_visibility, count_coverage, shade_pixels, shade_pixels_srgb8,
@@ -87,9 +91,26 @@ struct Pipeline {
 // Creates the context and the in-order profiling queue for one device.
 void create_pipeline(Pipeline& p, const DeviceInfo& device);
 
-// Builds the program with `options` (the scene's specialisation) and creates its kernels, unless
-// the program already built has exactly these options. A program built earlier by this pipeline
-// is reused from programs_by_options (*from_cache = true). Returns the build time (0 when kept).
+// Where each group's program came from in a build_kernels call.
+enum class ProgramSource {
+    Compiled,  // compiled from source (and written to the disk cache)
+    Cached,    // loaded from the disk cache
+    Kept,      // already built by this pipeline
+};
+const char* program_source_name(ProgramSource source);  // "compiled", "cached", "kept"
+struct ProgramBuild {
+    ProgramGroup group;
+    ProgramSource source;
+    double ms = 0.0;
+    std::string options;
+};
+
+// Builds each group's program with its options and creates its kernels, keeping a group whose
+// program already has exactly these options; a program built earlier by this pipeline is reused
+// from programs_built. Returns what happened to each group, in pipeline order.
+std::vector<ProgramBuild> build_kernels(Pipeline& p, const ProgramOptions& options);
+// Every group with the same options (the kernel-level tests); *from_cache: nothing was compiled.
+// Returns the build time.
 double build_kernels(Pipeline& p, const std::string& options, bool* from_cache = nullptr);
 
 // Allocates (or keeps, when large enough) the per-vertex, per-triangle and per-pixel buffers;

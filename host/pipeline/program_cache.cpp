@@ -1,6 +1,8 @@
-// program_cache.cpp: the embedded kernel sources built for a device, through the binary cache.
+// program_cache.cpp: a group of the embedded kernel sources built for a device, through the binary
+// cache.
 #include "pipeline/program_cache.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -11,7 +13,6 @@
 
 #include "common/atomic_file.h"
 #include "common/error.h"
-#include "pipeline/embedded_kernels.h"
 
 namespace clr {
 
@@ -28,20 +29,14 @@ std::filesystem::path program_cache_directory() {
     return {};
 }
 
-static std::string program_source() {
-    std::string source;
-    for (const EmbeddedKernel& k : embedded_kernel_sources())
-        source += std::string("/* ---- ") + k.name + " ---- */\n" + k.text + "\n";
-    return source;
-}
-
 static BuiltProgram build_program_unchecked(const cl::Context& context, const DeviceInfo& device,
-                                            const std::string& options);
+                                            ProgramGroup group, const std::string& options);
 
-BuiltProgram build_program(const cl::Context& context, const DeviceInfo& device, const std::string& options) {
+BuiltProgram build_program(const cl::Context& context, const DeviceInfo& device, ProgramGroup group,
+                           const std::string& options) {
     // Every OpenCL failure while building becomes one line naming the call and the device.
     try {
-        return build_program_unchecked(context, device, options);
+        return build_program_unchecked(context, device, group, options);
     } catch (const cl::Error& e) {
         throw Error("kernel build: " + describe_cl_error(e, device));
     }
@@ -57,13 +52,31 @@ std::string full_build_options(const DeviceInfo& device, const std::string& opti
     return full_options;
 }
 
-// The cache file of a build: keyed by the whole source, the options and the device and driver, so
-// a changed kernel, option or driver never finds a stale binary. Empty when caching is off.
-std::filesystem::path cache_file(const std::string& source, const DeviceInfo& device,
+// The cache file of a build: named by its group, keyed by the group's whole source, the options
+// and the device and driver, so a changed kernel, option or driver never finds a stale binary.
+// Empty when caching is off.
+std::filesystem::path cache_file(ProgramGroup group, const DeviceInfo& device,
                                  const std::string& full_options) {
     const std::filesystem::path dir = program_cache_directory();
     if (dir.empty()) return {};
-    return dir / (program_cache_key(source, device, full_options) + kCachedProgramExtension);
+    return dir /
+           (std::string(program_group_name(group)) + "-" +
+            program_cache_key(program_group_source(group), device, full_options) + kCachedProgramExtension);
+}
+
+std::filesystem::path note_file(const std::filesystem::path& binary) {
+    std::filesystem::path note = binary;
+    return note.replace_extension(kCachedProgramNoteExtension);
+}
+
+// GROUP-KEY.txt: "options: ..." and "compile_ms: ...", for cache info.
+void read_note(const std::filesystem::path& binary, CachedProgram* program) {
+    std::ifstream in(note_file(binary));
+    std::string line;
+    while (std::getline(in, line)) {
+        if (line.rfind("options: ", 0) == 0) program->options = line.substr(9);
+        if (line.rfind("compile_ms: ", 0) == 0) program->compile_ms = std::atof(line.c_str() + 12);
+    }
 }
 
 }  // namespace
@@ -78,9 +91,8 @@ std::string program_cache_key(const std::string& source, const DeviceInfo& devic
     return key;
 }
 
-bool program_is_cached(const DeviceInfo& device, const std::string& options) {
-    const std::filesystem::path cached =
-        cache_file(program_source(), device, full_build_options(device, options));
+bool program_is_cached(const DeviceInfo& device, ProgramGroup group, const std::string& options) {
+    const std::filesystem::path cached = cache_file(group, device, full_build_options(device, options));
     std::error_code ec;
     return !cached.empty() && std::filesystem::exists(cached, ec);
 }
@@ -93,8 +105,26 @@ ProgramCacheInfo program_cache_info() {
     for (const auto& entry : std::filesystem::directory_iterator(info.directory, ec)) {
         if (entry.path().extension() != kCachedProgramExtension || !entry.is_regular_file(ec)) continue;
         ++info.entries;
-        info.bytes += entry.file_size(ec);
+        CachedProgram program;
+        const std::string stem = entry.path().stem().string();
+        const size_t dash = stem.rfind('-');
+        program.group = dash == std::string::npos ? "?" : stem.substr(0, dash);
+        program.key = dash == std::string::npos ? stem : stem.substr(dash + 1);
+        program.bytes = entry.file_size(ec);
+        read_note(entry.path(), &program);
+        info.bytes += program.bytes;
+        info.programs.push_back(program);
     }
+    // In pipeline order, then by key.
+    auto rank = [](const std::string& group) {
+        for (ProgramGroup g : kProgramGroups)
+            if (group == program_group_name(g)) return int(g);
+        return int(kProgramGroupCount);
+    };
+    std::sort(info.programs.begin(), info.programs.end(),
+              [&](const CachedProgram& a, const CachedProgram& b) {
+                  return std::make_pair(rank(a.group), a.key) < std::make_pair(rank(b.group), b.key);
+              });
     return info;
 }
 
@@ -103,16 +133,18 @@ ProgramCacheInfo clear_program_cache() {
     std::error_code ec;
     if (removed.entries == 0) return removed;
     for (const auto& entry : std::filesystem::directory_iterator(removed.directory, ec))
-        if (entry.path().extension() == kCachedProgramExtension) std::filesystem::remove(entry.path(), ec);
+        if (entry.path().extension() == kCachedProgramExtension ||
+            entry.path().extension() == kCachedProgramNoteExtension)
+            std::filesystem::remove(entry.path(), ec);
     return removed;
 }
 
 static BuiltProgram build_program_unchecked(const cl::Context& context, const DeviceInfo& device,
-                                            const std::string& options) {
+                                            ProgramGroup group, const std::string& options) {
     auto start = std::chrono::steady_clock::now();
-    const std::string source = program_source();
+    const std::string& source = program_group_source(group);
     const std::string full_options = full_build_options(device, options);
-    const std::filesystem::path cached = cache_file(source, device, full_options);
+    const std::filesystem::path cached = cache_file(group, device, full_options);
     const std::filesystem::path dir = cached.parent_path();
 
     BuiltProgram built;
@@ -143,8 +175,8 @@ static BuiltProgram build_program_unchecked(const cl::Context& context, const De
             } catch (const cl::Error&) {
                 log = "(the build log could not be read)";
             }
-            throw Error("kernel build on " + device.device_name + " failed (" + cl_error_name(e.err()) +
-                        "):\n" + log);
+            throw Error("kernel build (" + std::string(program_group_name(group)) + " program) on " +
+                        device.device_name + " failed (" + cl_error_name(e.err()) + "):\n" + log);
         }
         built.program = program;
         if (!cached.empty()) {
@@ -153,7 +185,12 @@ static BuiltProgram build_program_unchecked(const cl::Context& context, const De
             if (!binaries.empty() && !binaries[0].empty() && !ec) {
                 // Atomic, so a concurrent run never reads half a binary; a cache that cannot be
                 // written only costs the next run a compile.
+                const double compile_ms =
+                    std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+                        .count();
                 try {
+                    write_text_atomically(note_file(cached), "options: " + full_options + "\ncompile_ms: " +
+                                                                 std::to_string(compile_ms) + "\n");
                     write_text_atomically(cached, std::string(binaries[0].begin(), binaries[0].end()));
                 } catch (const Error&) {
                 }

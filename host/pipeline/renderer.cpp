@@ -25,6 +25,11 @@ double ms_since(Clock::time_point start) {
     return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
 }
 
+// The shading kernels' vector width is a build option too.
+std::string lanes_option(int lanes) {
+    return lanes == 16 ? " -DCLR_SHADE_LANES=16" : "";
+}
+
 // The linear value of sRGB byte 26, CONVENTIONS.md's background.
 float background_linear() {
     return float(srgb_decode(26.0 / 255.0));
@@ -147,7 +152,7 @@ void Renderer::load(const Scene& scene, const RenderSettings& settings) {
     settings_ = settings;
     const SceneFeatures features = scene_features(scene, settings);
     pipeline_.shading_lanes = shading_lanes_for(settings.shading_width, pipeline_.device);
-    compile_ms_ = build_kernels(pipeline_, choose_program(features), &program_from_cache_);
+    program_builds_ = build_kernels(pipeline_, choose_program(features));
     pipeline_.coverage_path = coverage_path_for(settings.coverage, pipeline_.device);
 
     auto start = Clock::now();
@@ -159,22 +164,54 @@ void Renderer::load(const Scene& scene, const RenderSettings& settings) {
     set_scene_params(packed, features);
 }
 
-// The specialised program's build options, or the general program's when the policy prefers a
-// cached general program to compiling the specialisation (the image is the same either way).
-std::string Renderer::choose_program(const SceneFeatures& features) {
+// Every group's options: shading specialised, or the general shading program when the policy
+// prefers a cached general program to compiling the specialisation (the image is the same).
+ProgramOptions Renderer::choose_program(const SceneFeatures& features) {
     general_program_ = settings_.general_kernels;
-    // The shading kernels' vector width is a build option too.
-    const std::string lanes = pipeline_.shading_lanes == 16 ? " -DCLR_SHADE_LANES=16" : "";
-    const std::string specialised = program_options(features, settings_) + lanes;
-    if (general_program_ || policy_ != ProgramPolicy::PreferCached ||
-        pipeline_.programs_by_options.count(specialised) || program_is_cached(pipeline_.device, specialised))
-        return specialised;
-    RenderSettings general = settings_;
-    general.general_kernels = true;
-    const std::string general_options = program_options(features, general) + lanes;
-    if (!program_is_cached(pipeline_.device, general_options)) return specialised;
+    const std::string lanes = lanes_option(pipeline_.shading_lanes);
+    specialised_options_ = program_options(features, settings_) + lanes;
+    auto ready = [&](const std::string& shading) {
+        return pipeline_.programs_built.count({ProgramGroup::Shading, shading}) ||
+               program_is_cached(pipeline_.device, ProgramGroup::Shading, shading);
+    };
+    if (general_program_ || policy_ != ProgramPolicy::PreferCached || ready(specialised_options_))
+        return group_options(specialised_options_);
+    const std::string general_options = general_program_options() + lanes;
+    if (!ready(general_options)) return group_options(specialised_options_);
     general_program_ = true;
-    return general_options;
+    return group_options(general_options);
+}
+
+bool Renderer::use_ready_specialisation() {
+    if (!general_program_ || settings_.general_kernels) return false;
+    const std::pair<ProgramGroup, std::string> key{ProgramGroup::Shading, specialised_options_};
+    if (!pipeline_.programs_built.count(key) &&
+        !program_is_cached(pipeline_.device, ProgramGroup::Shading, specialised_options_))
+        return false;
+    std::vector<ProgramBuild> builds = build_kernels(pipeline_, group_options(specialised_options_));
+    for (const ProgramBuild& b : builds)
+        if (b.source != ProgramSource::Kept) program_builds_.push_back(b);
+    general_program_ = false;
+    return true;
+}
+
+bool Renderer::general_program_cached(const RenderSettings& settings) {
+    const std::string options =
+        general_program_options() + lanes_option(shading_lanes_for(settings.shading_width, pipeline_.device));
+    return pipeline_.programs_built.count({ProgramGroup::Shading, options}) ||
+           program_is_cached(pipeline_.device, ProgramGroup::Shading, options);
+}
+
+double Renderer::compile_ms() const {
+    double ms = 0.0;
+    for (const ProgramBuild& b : program_builds_) ms += b.ms;
+    return ms;
+}
+
+bool Renderer::program_from_cache() const {
+    for (const ProgramBuild& b : program_builds_)
+        if (b.source == ProgramSource::Compiled) return false;
+    return true;
 }
 
 void Renderer::upload_scene(const PackedScene& packed, const TextureUpload& textures,

@@ -34,6 +34,13 @@ void validate_scene(const Scene& scene);
 // single render, wrong for a long batch.
 enum class ProgramPolicy { Specialised, PreferCached };
 
+// Where a frame's shading program came from: the program its load chose, or a specialisation
+// that became ready later (Renderer::use_ready_specialisation).
+struct ShadingProgramChoice {
+    bool general = false;
+    std::string options;
+};
+
 class Renderer {
   public:
     explicit Renderer(const DeviceInfo& device);
@@ -58,9 +65,19 @@ class Renderer {
 
     Pipeline& pipeline() { return pipeline_; }
     const DeviceInfo& device() const { return pipeline_.device; }
-    double compile_ms() const { return compile_ms_; }
-    bool program_from_cache() const { return program_from_cache_; }
-    bool general_program() const { return general_program_; }  // the last load ran the general program
+    // What the last load did for each program (program_groups.h), in pipeline order.
+    const std::vector<ProgramBuild>& program_builds() const { return program_builds_; }
+    double compile_ms() const;                                 // the last load's program builds, summed
+    bool program_from_cache() const;                           // the last load compiled nothing
+    bool general_program() const { return general_program_; }  // the shading program is the general one
+    // The shading options the last load's scene and settings specialise to (whether or not the
+    // general program runs instead).
+    const std::string& specialised_options() const { return specialised_options_; }
+    // Switches from the general shading program to the specialisation when `built` holds it or
+    // the disk cache does; returns whether it switched. The image is the same either way.
+    bool use_ready_specialisation();
+    // Whether the general shading program for these settings is built or cached on this device.
+    bool general_program_cached(const RenderSettings& settings);
     double upload_ms() const { return upload_ms_; }
     uint64_t triangle_count() const { return pipeline_.params.triangle_count; }
     uint64_t device_bytes() const { return pipeline_.device_bytes(); }  // every buffer held now
@@ -69,7 +86,7 @@ class Renderer {
     int samples() const { return settings_.samples; }
 
   private:
-    std::string choose_program(const SceneFeatures& features);
+    ProgramOptions choose_program(const SceneFeatures& features);
     void upload_scene(const PackedScene& packed, const TextureUpload& textures, const std::string& source);
     void set_scene_params(const PackedScene& packed, const SceneFeatures& features);
     void upload_lights(const View& view);
@@ -81,8 +98,9 @@ class Renderer {
     std::vector<LightRecord> frame_lights_;   // what the current frame's light upload reads
     std::vector<BlendDraw> blend_draws_;      // alpha-BLEND draws, sorted per frame
     std::vector<uint32_t> frame_blend_list_;  // what the current frame's blend-list upload reads
-    double compile_ms_ = 0.0, upload_ms_ = 0.0;
-    bool program_from_cache_ = false;
+    double upload_ms_ = 0.0;
+    std::vector<ProgramBuild> program_builds_;
+    std::string specialised_options_;
     ProgramPolicy policy_ = ProgramPolicy::Specialised;
     bool general_program_ = false;
     bool linear_color_current_ = false;  // `color` holds the last frame's linear colour

@@ -5,9 +5,12 @@
 
 namespace clr {
 
+std::string general_program_options() {
+    return "-DCLR_GENERAL -DCLR_TEXTURES -DCLR_USE_VERTEX_COLORS -DCLR_USE_EMISSIVE";
+}
+
 std::string program_options(const SceneFeatures& f, const RenderSettings& settings) {
-    if (settings.general_kernels)
-        return "-DCLR_GENERAL -DCLR_TEXTURES -DCLR_USE_VERTEX_COLORS -DCLR_USE_EMISSIVE";
+    if (settings.general_kernels) return general_program_options();
     std::string o = "-DCLR_SHADING_MODE=" + std::to_string(shading_code(settings.shading));
     o += " -DCLR_SPECULAR=" + std::string(settings.specular ? "1" : "0");
     o += " -DCLR_LIGHT_COUNT=" + std::to_string(f.light_count);

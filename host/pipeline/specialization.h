@@ -1,7 +1,7 @@
 // specialization.h: the OpenCL build options that specialise the kernels for one scene and one
 // set of render settings, so a scene compiles in only what it needs (no texture code without
-// textures, no light loop for one light, no per-vertex lighting for Phong). Programs are cached
-// by their options (opencl_device.cpp).
+// textures, no light loop for one light, no per-vertex lighting for Phong). Only the shading program
+// is specialised (program_groups.h); programs are cached by their options (program_cache.cpp).
 #pragma once
 
 #include <string>
@@ -21,6 +21,9 @@ struct SceneFeatures {
     uint32_t light_count = 1;
     bool directional_lights_only = true;
 };
+
+// Every feature compiled in, FrameParams deciding at run time: the same for every scene.
+std::string general_program_options();
 
 // The build options: "-DCLR_GENERAL ..." (every feature compiled in, FrameParams decides at run
 // time) when settings.general_kernels, else the specialisation for `features`.
