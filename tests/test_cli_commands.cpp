@@ -180,6 +180,8 @@ TEST_CASE("a single render takes the cached general program rather than compile,
     const Json stats = Json::parse(plain.out);
     CHECK(stats.at("program").get<std::string>() == "general");
     CHECK(stats.at("program_from_cache").get<bool>());
+    for (const char* group : {"vertex", "setup", "coverage", "shading", "output"})
+        CHECK(stats.at("programs").at(group).at("source").get<std::string>() == "cached");
 
     // --kernels decides: the specialised program is compiled although the general one is cached.
     CliRun specialised =
@@ -188,6 +190,11 @@ TEST_CASE("a single render takes the cached general program rather than compile,
     INFO(specialised.err);
     REQUIRE(specialised.status == 0);
     CHECK_THAT(specialised.out, Catch::Contains("program      specialised, compiled ("));
+    // Per program: only shading is specialised, the other four come from the cache.
+    CHECK_THAT(specialised.out, Catch::Matches("[\\s\\S]*\\n  shading +compiled +[0-9.]+ ms\\n[\\s\\S]*"));
+    for (const char* group : {"vertex", "setup", "coverage", "output"})
+        CHECK_THAT(specialised.out, Catch::Matches("[\\s\\S]*\\n  " + std::string(group) +
+                                                   " +cached +[0-9.]+ ms\\n[\\s\\S]*"));
     CHECK(png_pixels(dir.file("plain.png")) == png_pixels(dir.file("specialised.png")));
     CHECK(png_pixels(dir.file("general.png")) == png_pixels(dir.file("specialised.png")));
     // Now that the specialisation is cached, a plain render takes it.

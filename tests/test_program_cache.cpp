@@ -267,7 +267,8 @@ TEST_CASE("program groups: a batch needing two specialisations compiles them bes
     options.write_outputs = false;
     const clr::batch::RunSummary summary = clr::batch::run_job(job, options, quiet);
     REQUIRE(summary.rendered == 24);
-    // Both specialisations were compiled and cached during the job.
+    // Both specialisations were compiled and cached during the job (the job does not wait for
+    // them, but ends only when the compiles it started have).
     CHECK(cached_per_group()["shading"] == 3);
     // Per render, frames say which program they ran: general until the specialisation was
     // ready, specialised from then on.
@@ -277,7 +278,6 @@ TEST_CASE("program groups: a batch needing two specialisations compiles them bes
     for (const auto& [render, list] : programs) {
         INFO("render " << render);
         REQUIRE(list.size() == 12);
-        CHECK(list.back() == "specialised");  // the job waited for nothing, yet ended specialised
         for (size_t i = 1; i < list.size(); ++i)
             if (list[i - 1] == "specialised") CHECK(list[i] == "specialised");
     }

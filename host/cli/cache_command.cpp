@@ -97,7 +97,7 @@ int run_warm(const WarmArgs& args) {
     if (clr::program_cache_directory().empty())
         throw Error("cache warm: CLRASTER_CACHE_DIR is empty, so the program cache is off");
     const clr::DeviceInfo device = clr::select_device(args.device);
-    std::printf("%-28s %-10s %-12s %-9s %12s  %s\n", "scene", "light", "program", "", "compile", "compiled");
+    std::printf("%-28s %-10s %-12s %-9s %12s  %s\n", "scene", "light", "program", "", "compile", "built now");
     clr::Renderer renderer(device);
     clr::RenderSettings settings;
     settings.width = settings.height = kWarmSize;
