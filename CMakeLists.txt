@@ -12,6 +12,7 @@ add_compile_options(-Wall -Wextra -ffp-contract=off)
 
 option(CLRASTER_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(CLRASTER_FUZZ "Build the libFuzzer target fuzz/fuzz_scene_loader (clang)" OFF)
+option(CLRASTER_PYTHON "Build the Python module (python/; needs nanobind in Python_EXECUTABLE's environment)" OFF)
 if(CLRASTER_FUZZ)
   add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
@@ -62,8 +63,10 @@ add_custom_command(
   COMMENT "Embedding OpenCL kernels" VERBATIM)
 
 file(GLOB LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/*/*.cpp)
-list(FILTER LIB_SOURCES EXCLUDE REGEX "/host/cli/")
+list(FILTER LIB_SOURCES EXCLUDE REGEX "/host/(cli|api)/")
 add_library(clraster_lib STATIC ${LIB_SOURCES} ${EMBEDDED_KERNELS})
+# Position-independent: linked into libclraster.so and the Python module as well as the CLI.
+set_target_properties(clraster_lib PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_include_directories(clraster_lib PUBLIC ${CMAKE_SOURCE_DIR}/host ${CMAKE_SOURCE_DIR}/kernels)
 target_compile_definitions(clraster_lib PUBLIC CLRASTER_VERSION="${PROJECT_VERSION}")
 target_link_libraries(clraster_lib PUBLIC OpenCL::OpenCL glm::glm TinyGLTF::TinyGLTF PkgConfig::OIIO
@@ -160,3 +163,9 @@ foreach(device ${CLRASTER_TEST_DEVICES})
   endif()
 endforeach()
 add_subdirectory(bench)
+
+# The installed C++ library (include/clraster/, host/api/) and the Python module (python/).
+add_subdirectory(host/api)
+if(CLRASTER_PYTHON)
+  add_subdirectory(python)
+endif()
