@@ -45,6 +45,13 @@ if(NOT SKBUILD)
   install(FILES ${CMAKE_CURRENT_BINARY_DIR}/clraster.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig
           COMPONENT clraster)
 
+  # The public API as a linked program sees it, against the oracle (tests/api/).
+  add_executable(clraster_api_tests ${CMAKE_SOURCE_DIR}/tests/api/test_public_api.cpp)
+  target_link_libraries(clraster_api_tests PRIVATE clraster_shared clraster_lib Catch2::Catch2)
+  target_compile_definitions(clraster_api_tests PRIVATE CLRASTER_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  add_test(NAME api.public COMMAND clraster_api_tests)
+  set_tests_properties(api.public PROPERTIES LABELS api SKIP_RETURN_CODE 77 TIMEOUT 300)
+
   # examples/render_scene built against `cmake --install` into a temporary prefix, through
   # find_package and through pkg-config, and its image compared with `clraster render`'s.
   find_package(Python3 COMPONENTS Interpreter)

@@ -1,6 +1,7 @@
-"""Reading the images the tests compare, with the standard library only: 8-bit RGBA PNG (what
-`clraster render` writes) and PAM (what examples/render_scene writes). As a script:
-    python3 image_files.py A B [C ...]   exits 0 when every image has A's size and pixels."""
+"""Reading the images the tests compare, with the standard library only: PNG (`clraster render`
+writes 8-bit RGB colour, 16-bit grey or RGB passes) and PAM (examples/render_scene writes RGBA).
+As a script:
+    python3 image_files.py A B [C ...]   exits 0 when every image has A's size and RGB pixels."""
 
 import struct
 import sys
@@ -57,36 +58,47 @@ def read_png(path):
     return width, height, channels, depth, bytes(out)
 
 
-def read_png_rgba8(path):
+def rgb8(width, height, channels, data):
+    """RGB bytes of 8-bit RGB or RGBA pixels."""
+    if channels == 3:
+        return data
+    out = bytearray(width * height * 3)
+    for i in range(3):
+        out[i::3] = data[i::channels]
+    return bytes(out)
+
+
+def read_png_rgb8(path):
     width, height, channels, depth, data = read_png(path)
-    if channels != 4 or depth != 8:
-        raise ValueError(f"{path}: expected 8-bit RGBA")
-    return width, height, data
+    if channels not in (3, 4) or depth != 8:
+        raise ValueError(f"{path}: expected 8-bit RGB or RGBA")
+    return width, height, rgb8(width, height, channels, data)
 
 
-def read_pam_rgba8(path):
+def read_pam_rgb8(path):
     data = open(path, "rb").read()
     end = data.index(b"ENDHDR\n") + len(b"ENDHDR\n")
     fields = dict(line.split(" ", 1) for line in data[:end].decode().splitlines()[1:-1])
     if fields.get("DEPTH") != "4" or fields.get("MAXVAL") != "255":
         raise ValueError(f"{path}: expected an RGBA PAM with MAXVAL 255")
-    return int(fields["WIDTH"]), int(fields["HEIGHT"]), data[end:]
+    width, height = int(fields["WIDTH"]), int(fields["HEIGHT"])
+    return width, height, rgb8(width, height, 4, data[end:])
 
 
-def read_rgba8(path):
-    return read_pam_rgba8(path) if path.endswith(".pam") else read_png_rgba8(path)
+def read_rgb8(path):
+    return read_pam_rgb8(path) if path.endswith(".pam") else read_png_rgb8(path)
 
 
 if __name__ == "__main__":
-    want = read_rgba8(sys.argv[1])
+    want = read_rgb8(sys.argv[1])
     status = 0
     for other in sys.argv[2:]:
-        got = read_rgba8(other)
+        got = read_rgb8(other)
         if got[:2] != want[:2]:
             print(f"{other}: {got[0]}x{got[1]}, {sys.argv[1]} is {want[0]}x{want[1]}")
             status = 1
         elif got[2] != want[2]:
-            differing = sum(1 for i in range(0, len(want[2]), 4) if got[2][i:i + 4] != want[2][i:i + 4])
+            differing = sum(1 for i in range(0, len(want[2]), 3) if got[2][i:i + 3] != want[2][i:i + 3])
             print(f"{other}: {differing} pixels differ from {sys.argv[1]}")
             status = 1
         else:

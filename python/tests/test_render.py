@@ -39,11 +39,16 @@ def test_image_equals_cli_png(clraster, renderer, cli, tmp_path, name, kwargs, f
     image = renderer.render(clraster.Scene.load(str(path)), width=160, height=120, **kwargs)
     want = png_array(cli_image(cli, tmp_path, [path], "--width", 160, "--height", 120, *flags))
     assert image.dtype == np.uint8 and image.shape == (120, 160, 4)
-    assert want.shape == image.shape
-    differing = int(np.count_nonzero(np.any(image != want, axis=2)))
+    # The CLI writes RGB (alpha is 255 everywhere: the frame is opaque).
+    assert want.shape == (120, 160, 3)
+    assert np.all(image[..., 3] == 255)
+    differing = int(np.count_nonzero(np.any(image[..., :3] != want, axis=2)))
     assert differing == 0, f"{differing} pixels differ from clraster render's"
-    # Not an empty picture: the scene covers part of the frame, and not all of it one colour.
-    assert len(np.unique(image.reshape(-1, 4), axis=0)) > 10
+    # Not an empty picture: the scene covers a good part of the frame in several shades (a
+    # flat-shaded box shows three faces).
+    background = image[0, 0]
+    assert np.count_nonzero(np.any(image != background, axis=2)) > image.shape[0] * image.shape[1] // 10
+    assert len(np.unique(image.reshape(-1, 4), axis=0)) >= 4
 
 
 @pytest.mark.parametrize("spec,size", [("sphere:2000", (96, 64)), ("quads:3:tex", (80, 120))])
@@ -51,12 +56,12 @@ def test_synthetic_equals_cli(clraster, renderer, cli, tmp_path, spec, size):
     scene = clraster.Scene.synthetic(spec)
     image = renderer.render(scene, width=size[0], height=size[1])
     want = png_array(cli_image(cli, tmp_path, ["--synthetic", spec], "--width", size[0], "--height", size[1]))
-    assert np.array_equal(image, want)
+    assert np.array_equal(image[..., :3], want)
     # Rendering at another size rebuilds what depends on the viewport (quads fill it).
     again = renderer.render(scene, width=size[1], height=size[0])
     want_again = png_array(cli_image(cli, tmp_path, ["--synthetic", spec], "--width", size[1], "--height",
                                      size[0], name="again.png"))
-    assert np.array_equal(again, want_again)
+    assert np.array_equal(again[..., :3], want_again)
 
 
 def test_look_at_camera_equals_batch_job(clraster, renderer, cli, tmp_path):
@@ -68,7 +73,7 @@ def test_look_at_camera_equals_batch_job(clraster, renderer, cli, tmp_path):
     cli("batch", tmp_path / "job.json", "--quiet")
     camera = clraster.Camera.look_at(eye, target, yfov=35)
     image = renderer.render(clraster.Scene.load(str(path)), camera=camera, width=128, height=96)
-    assert np.array_equal(image, png_array(tmp_path / "job.png"))
+    assert np.array_equal(image[..., :3], png_array(tmp_path / "job.png"))
     auto = renderer.render(clraster.Scene.load(str(path)), width=128, height=96)
     assert not np.array_equal(image, auto)  # the camera was used
 
