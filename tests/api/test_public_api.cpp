@@ -116,9 +116,9 @@ TEST_CASE("stages: triangle setup and coverage on given inputs equal the oracle"
             clip.insert(clip.end(), {x * wv, y * wv, (unit(rng) * 1.8f - 0.9f) * wv, wv});
         }
     }
-    std::vector<uint32_t> indices(3 * triangles);
-    for (uint32_t i = 0; i < indices.size(); ++i) indices[i] = i;
     const uint32_t half = triangles / 2;
+    std::vector<uint32_t> indices(3 * triangles);  // relative to each draw's first vertex
+    for (uint32_t i = 0; i < indices.size(); ++i) indices[i] = i < 3 * half ? i : i - 3 * half;
     std::vector<clraster::SetupDraw> draws(2);
     draws[0] = {0, 3 * half, 0, 0, half, false, false};
     draws[1] = {3 * half, 3 * (triangles - half), 3 * half, half, triangles - half, true, true};
