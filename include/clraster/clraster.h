@@ -179,7 +179,8 @@ struct RenderOptions {
     ColorFormat color = ColorFormat::Srgb8;
     std::vector<Pass> passes;  // need samples 1
     // Seconds into the scene's animations. Empty: the rest pose the loader built. Scenes without
-    // animations look the same at every time.
+    // animations look the same at every time; for a scene with animations a time throws Error
+    // until the animation player (host/scene/animation.h, pose_scene) is in this build.
     std::optional<double> time;
 };
 

@@ -2,6 +2,7 @@
 
 import json
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -114,24 +115,30 @@ def test_time_is_the_rest_pose_for_a_static_scene(clraster, renderer):
 
 
 def test_gil_released_while_rendering(clraster, renderer):
+    # One long render on another thread; this thread notes the longest pause between two of its
+    # own iterations meanwhile. Were the GIL held, that pause would be the whole render.
     scene = clraster.Scene.synthetic("sphere:200000")
     other = clraster.Renderer(renderer.device)
-    other.render(scene, width=256, height=256)  # compile and upload first
-    counted = [0]
-    done = threading.Event()
+    started, finished = threading.Event(), threading.Event()
+    took = []
 
-    def render_many():
-        for _ in range(5):
-            other.render(scene, width=256, height=256, shading="flat")
-        done.set()
+    def render_once():
+        started.set()
+        t = time.perf_counter()
+        other.render(scene, width=1024, height=1024, samples=4)  # upload and frame, ~a second
+        took.append(time.perf_counter() - t)
+        finished.set()
 
-    thread = threading.Thread(target=render_many)
+    thread = threading.Thread(target=render_once)
     thread.start()
-    while not done.is_set():
-        counted[0] += 1
+    started.wait()
+    longest, last = 0.0, time.perf_counter()
+    while not finished.is_set():
+        now = time.perf_counter()
+        longest, last = max(longest, now - last), now
     thread.join()
-    # With the GIL held during rendering, this loop would hardly run at all.
-    assert counted[0] > 10000
+    assert took[0] > 0.1, "the render was too short to tell"
+    assert longest < took[0] / 2, f"this thread stalled {longest:.3f} s of a {took[0]:.3f} s render"
 
 
 def test_stats_and_reuse(clraster, renderer):
@@ -146,7 +153,8 @@ def test_stats_and_reuse(clraster, renderer):
 def test_devices_are_the_clis(clraster, cli):
     listed = cli("devices").stdout
     devices = clraster.devices()
-    assert devices
+    if not devices:
+        pytest.skip("no OpenCL device")
     for d in devices:
         assert d.name in listed
         assert d.type in ("cpu", "gpu", "accelerator", "other")
