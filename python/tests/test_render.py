@@ -67,7 +67,7 @@ def test_synthetic_equals_cli(clraster, renderer, cli, tmp_path, spec, size):
 
 def test_look_at_camera_equals_batch_job(clraster, renderer, cli, tmp_path):
     path = scene_path("Duck")
-    eye, target = [150.0, 120.0, 260.0], [0.0, 70.0, 0.0]
+    eye, target = [2.0, 1.5, 3.0], [0.0, 0.8, 0.0]
     job = {"renders": [{"scene": str(path), "width": 128, "height": 96, "output": str(tmp_path / "job.png"),
                         "camera": {"eye": eye, "target": target, "fov_degrees": 35}}]}
     (tmp_path / "job.json").write_text(json.dumps(job))
@@ -77,6 +77,7 @@ def test_look_at_camera_equals_batch_job(clraster, renderer, cli, tmp_path):
     assert np.array_equal(image[..., :3], png_array(tmp_path / "job.png"))
     auto = renderer.render(clraster.Scene.load(str(path)), width=128, height=96)
     assert not np.array_equal(image, auto)  # the camera was used
+    assert np.count_nonzero(np.any(image != image[0, 0], axis=2)) > 128 * 96 // 10  # and sees the duck
 
 
 def test_from_memory_equals_from_file(clraster, renderer):
