@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 namespace clr::batch {
 
@@ -11,6 +12,16 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 
 }  // namespace
+
+std::string format_time(double seconds) {
+    char text[64];
+    std::snprintf(text, sizeof text, "%.3f", seconds);
+    return text;
+}
+
+int render_frame_count(const RenderSpec& spec) {
+    return spec.animation.enabled ? spec.animation.frames : spec.camera.frame_count();
+}
 
 std::string CameraSpec::label() const {
     switch (kind) {
@@ -54,7 +65,8 @@ View make_frame_view(const Scene& scene, const CameraSpec& camera, int frame, in
     const double elevation = camera.orbit_elevation_given
                                  ? camera.orbit_elevation_degrees * kPi / 180.0
                                  : std::asin(std::clamp(offset.y / distance, -1.0, 1.0));
-    const double azimuth = std::atan2(offset.x, offset.z) + 2.0 * kPi * frame / camera.orbit_frames;
+    const double azimuth =
+        std::atan2(offset.x, offset.z) + 2.0 * kPi * (frame % camera.orbit_frames) / camera.orbit_frames;
     distance *= camera.orbit_distance_scale;
     const glm::dvec3 eye = glm::dvec3(centre) +
                            distance * glm::dvec3(std::cos(elevation) * std::sin(azimuth), std::sin(elevation),

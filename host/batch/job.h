@@ -34,12 +34,29 @@ struct CameraSpec {
 // for one) naming the camera.
 View make_frame_view(const Scene& scene, const CameraSpec& camera, int frame, int width, int height);
 
+// "animation": the frames of one glTF animation, `fps` apart from `start`: `frames` of them.
+// The job file gives "index" or "name", "fps", and "start"/"end" seconds or "frames" (default:
+// from the animation's first key to its last, the last included when it falls on a frame).
+struct AnimationSpec {
+    bool enabled = false;
+    int index = 0;  // resolved from "name" when the file gives a name
+    std::string name;
+    double fps = 0.0, start = 0.0;
+    int frames = 1;
+
+    double time_of(int frame) const { return start + double(frame) / fps; }
+};
+
+// {time}: a frame's animation time in seconds with 3 decimals ("1.250").
+std::string format_time(double seconds);
+
 struct RenderSpec {
     int index = 0;            // position in "renders"
     std::string scene_path;   // resolved against the job file's directory; empty when synthetic
     std::string synthetic;    // the synthetic spec, or empty
     std::string scene_label;  // {scene}: the file's stem or the spec with ':' as '-'
     CameraSpec camera;
+    AnimationSpec animation;
     RenderSettings settings;
     std::vector<AovPass> aovs;
     std::string output_pattern;
@@ -50,10 +67,15 @@ struct RenderSpec {
 
 struct FrameTask {
     int render = 0;                  // index into Job::renders
-    int frame = 0;                   // the camera's frame
+    int frame = 0;                   // the render's frame (orbit: the camera's frame modulo its frames)
     std::string output;              // the colour file
     std::vector<std::string> files;  // the colour file and the pass files (what --resume looks for)
+    bool animated = false;           // posed at `time` of the render's animation, else at rest
+    double time = 0.0;
 };
+
+// The frames a render expands to: the animation's when it has one, else the camera's.
+int render_frame_count(const RenderSpec& spec);
 
 struct Job {
     std::string path;  // the job file as given, for messages and the report

@@ -12,6 +12,7 @@
 #include "batch/output_pattern.h"
 #include "common/json_reader.h"
 #include "output/image_output.h"
+#include "scene/gltf_loader.h"
 
 namespace clr::batch {
 
@@ -389,6 +390,118 @@ void parse_scene(const Json& item, const Where& at, const fs::path& base, Proble
     }
 }
 
+// The animations of the job's scenes, each file read once while the job is checked.
+using AnimationTable = std::map<std::string, std::vector<Animation>>;
+
+const std::vector<Animation>* scene_animations(const RenderSpec& spec, const Where& scene_at,
+                                               Problems& problems, AnimationTable& table) {
+    auto known = table.find(spec.scene_path);
+    if (known != table.end()) return &known->second;
+    try {
+        Scene scene = load_gltf(spec.scene_path);
+        for (Animation& a : scene.animations) {
+            a.samplers.clear();  // only names and key ranges are needed here
+            a.channels.clear();
+        }
+        return &table.emplace(spec.scene_path, std::move(scene.animations)).first->second;
+    } catch (const Error& e) {
+        problems.add(scene_at, e.what());
+        return nullptr;
+    }
+}
+
+// "animation": {"index": N | "name": S, "fps": F, "start": S0, "end": S1 | "frames": K}.
+void parse_animation(const Json& v, const Where& at, const Where& scene_at, Problems& problems,
+                     AnimationTable& table, RenderSpec& spec) {
+    if (!v.is_object()) {
+        problems.add(at, "expected an object {\"index\": N or \"name\": S, \"fps\": F, ...}" + found(v));
+        return;
+    }
+    const size_t problems_before = problems.count();
+    check_keys(v, at, {"index", "name", "fps", "start", "end", "frames"}, problems);
+    AnimationSpec& a = spec.animation;
+    a.enabled = true;
+    if (v.contains("index") && v.contains("name"))
+        problems.add(at, "give either \"index\" or \"name\", not both");
+    if (v.contains("index")) get_integer(v["index"], at.member("index"), 0, 1 << 30, problems, &a.index);
+    if (v.contains("name")) {
+        if (!v["name"].is_string() || v["name"].get<std::string>().empty())
+            problems.add(at.member("name"), "expected the animation's name" + found(v["name"]));
+        else
+            a.name = v["name"].get<std::string>();
+    }
+    float fps = 0.0f;
+    if (!v.contains("fps"))
+        problems.add(at, "missing \"fps\" (frames per second of animation time)");
+    else
+        get_number(v["fps"], at.member("fps"), 0.0, 10000.0, "frames per second, a number > 0", problems,
+                   &fps);
+    a.fps = fps;
+    float start = 0.0f, end = 0.0f;
+    const bool has_start = v.contains("start"), has_end = v.contains("end"),
+               has_frames = v.contains("frames");
+    if (has_start)
+        get_number(v["start"], at.member("start"), -1e30, 1e30, "a time in seconds", problems, &start);
+    if (has_end) get_number(v["end"], at.member("end"), -1e30, 1e30, "a time in seconds", problems, &end);
+    if (has_end && has_frames) problems.add(at, "give either \"end\" or \"frames\", not both");
+    if (has_frames) get_integer(v["frames"], at.member("frames"), 1, 1000000, problems, &a.frames);
+    if (!spec.synthetic.empty()) {
+        problems.add(at, "a synthetic scene has no animations");
+        return;
+    }
+    if (problems.count() != problems_before || spec.scene_path.empty()) return;
+    const std::vector<Animation>* animations = scene_animations(spec, scene_at, problems, table);
+    if (!animations) return;
+    const std::string file = fs::path(spec.scene_path).filename().string();
+    if (animations->empty()) {
+        problems.add(at, "'" + file + "' has no animations");
+        return;
+    }
+    if (!a.name.empty()) {
+        const auto named = std::find_if(animations->begin(), animations->end(),
+                                        [&](const Animation& x) { return x.name == a.name; });
+        if (named == animations->end()) {
+            std::string names;
+            for (const Animation& x : *animations)
+                if (!x.name.empty()) names += (names.empty() ? "" : ", ") + ("'" + x.name + "'");
+            problems.add(at.member("name"),
+                         "'" + file + "' has no animation named '" + a.name + "'" +
+                             (names.empty() ? std::string(" (its animations have no names)")
+                                            : " (it has " + names + ")"));
+            return;
+        }
+        a.index = int(named - animations->begin());
+    } else if (!v.contains("index") && animations->size() > 1) {
+        problems.add(at, "'" + file + "' has " + std::to_string(animations->size()) +
+                             " animations: choose one with \"index\" or \"name\"");
+        return;
+    } else if (size_t(a.index) >= animations->size()) {
+        problems.add(at.member("index"), "'" + file + "' has " + std::to_string(animations->size()) +
+                                             (animations->size() == 1 ? " animation" : " animations") +
+                                             ", so the index must be below that");
+        return;
+    }
+    const Animation& animation = (*animations)[size_t(a.index)];
+    a.start = has_start ? double(start) : double(animation.start);
+    if (has_frames) return;
+    const double last = has_end ? double(end) : double(animation.end);
+    if (last < a.start) {
+        problems.add(
+            has_end ? at.member("end") : at,
+            "the end " + format_time(last) + " s is before the start " + format_time(a.start) + " s");
+        return;
+    }
+    // Every frame from the start to the end, the end included when it falls on a frame (a small
+    // tolerance absorbs the rounding of durations written in decimal).
+    const double count = std::floor((last - a.start) * a.fps + 1e-6) + 1.0;
+    if (count > 1000000.0) {
+        problems.add(at, format_time(last - a.start) + " s at " + number_text(a.fps) +
+                             " fps is more than 1000000 frames");
+        return;
+    }
+    a.frames = int(count);
+}
+
 // What the whole job's frames share while their files are checked.
 struct OutputChecks {
     fs::path base;
@@ -403,10 +516,12 @@ std::vector<FrameTask> expand_frames(const RenderSpec& spec, const Where& output
     const int r = spec.index;
     std::vector<FrameTask> frames;
     bool directory_reported = false;
-    for (int f = 0; f < spec.camera.frame_count(); ++f) {
+    for (int f = 0; f < render_frame_count(spec); ++f) {
         std::string name;
+        const double time = spec.animation.enabled ? spec.animation.time_of(f) : 0.0;
         try {
-            name = expand_output_pattern(spec.output_pattern, spec.scene_label, spec.camera.label(), f, r);
+            name = expand_output_pattern(spec.output_pattern, spec.scene_label, spec.camera.label(), f, r,
+                                         spec.animation.enabled ? format_time(time) : std::string());
         } catch (const Error& e) {
             problems.add(output_at, "'" + spec.output_pattern + "': " + e.what());
             break;
@@ -415,6 +530,8 @@ std::vector<FrameTask> expand_frames(const RenderSpec& spec, const Where& output
         FrameTask task;
         task.render = r;
         task.frame = f;
+        task.animated = spec.animation.enabled;
+        task.time = time;
         task.output = (p.is_absolute() ? p : checks.base / p).lexically_normal().string();
         try {
             encoding_for_path(task.output);
@@ -459,10 +576,10 @@ std::vector<FrameTask> expand_frames(const RenderSpec& spec, const Where& output
 // One entry of "renders": its settings over the defaults, its scene and camera, and the checks
 // that need all of them. Returns false when it has problems (its frames are then not expanded).
 bool parse_render(const Json& item, const Where& at, const SettingsSpec& defaults, bool defaults_give_output,
-                  const fs::path& base, Problems& problems, RenderSpec& spec) {
+                  const fs::path& base, Problems& problems, AnimationTable& animations, RenderSpec& spec) {
     const size_t problems_before = problems.count();
     std::vector<std::string> render_keys = setting_keys();
-    render_keys.insert(render_keys.end(), {"scene", "synthetic", "camera"});
+    render_keys.insert(render_keys.end(), {"scene", "synthetic", "camera", "animation"});
     check_keys(item, at, render_keys, problems);
     SettingsSpec settings = defaults;
     apply_settings(item, at, settings, problems);
@@ -478,6 +595,9 @@ bool parse_render(const Json& item, const Where& at, const SettingsSpec& default
                      "render passes need \"samples\": 1 (they are per sample, not per pixel)");
     parse_scene(item, at, base, problems, spec);
     if (item.contains("camera")) parse_camera(item["camera"], at.member("camera"), problems, &spec.camera);
+    if (item.contains("animation") && problems.count() == problems_before)
+        parse_animation(item["animation"], at.member("animation"), at.member("scene"), problems, animations,
+                        spec);
     if (!item.contains("output") && !defaults_give_output)
         problems.add(at, "missing \"output\" (set it here or in \"defaults\")");
     return problems.count() == problems_before && !spec.output_pattern.empty();
@@ -545,6 +665,7 @@ Job parse_job(const std::string& text, const std::string& path, const std::strin
 
     OutputChecks checks;
     checks.base = fs::path(base_dir);
+    AnimationTable animations;
     for (size_t r = 0; renders && r < renders->size(); ++r) {
         const Json& item = (*renders)[r];
         const Where at = top.member("renders").item(r);
@@ -554,7 +675,8 @@ Job parse_job(const std::string& text, const std::string& path, const std::strin
         }
         RenderSpec spec;
         spec.index = int(r);
-        const bool ok = parse_render(item, at, defaults, defaults_give_output, checks.base, problems, spec);
+        const bool ok =
+            parse_render(item, at, defaults, defaults_give_output, checks.base, problems, animations, spec);
         job.renders.push_back(spec);
         if (!ok) continue;
         // The output pattern is where it was set: the render's own or the defaults'.

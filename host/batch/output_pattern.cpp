@@ -1,4 +1,4 @@
-// output_pattern.cpp: {scene} {camera} {frame} {frame:0N} {render} patterns and output checks.
+// output_pattern.cpp: {scene} {camera} {frame} {frame:0N} {time} {render} patterns and output checks.
 #include "batch/output_pattern.h"
 
 #include <unistd.h>
@@ -40,7 +40,7 @@ bool all_exist(const std::vector<std::string>& files) {
 }
 
 std::string expand_output_pattern(const std::string& pattern, const std::string& scene,
-                                  const std::string& camera, int frame, int render) {
+                                  const std::string& camera, int frame, int render, const std::string& time) {
     std::string out;
     for (size_t i = 0; i < pattern.size(); ++i) {
         const char c = pattern[i];
@@ -68,6 +68,9 @@ std::string expand_output_pattern(const std::string& pattern, const std::string&
             out += scene;
         } else if (name == "camera") {
             out += camera;
+        } else if (name == "time") {
+            if (time.empty()) throw Error("'{time}' needs an \"animation\" (the render is at rest)");
+            out += time;
         } else if (name == "render") {
             out += std::to_string(render);
         } else if (name == "frame") {
@@ -84,7 +87,7 @@ std::string expand_output_pattern(const std::string& pattern, const std::string&
             out += std::string(size_t(std::max(0, width - int(digits.size()))), '0') + digits;
         } else {
             throw Error("unknown placeholder '{" + name +
-                        "}' (expected {scene}, {camera}, {frame}, {frame:0N} or {render})");
+                        "}' (expected {scene}, {camera}, {frame}, {frame:0N}, {time} or {render})");
         }
         i = close;
     }

@@ -7,9 +7,11 @@
 
 namespace clr::batch {
 
-// Expands an output pattern. Throws clr::Error for an unknown placeholder or a stray brace.
+// Expands an output pattern; `time` is {time} (format_time), empty for a render without an
+// animation. Throws clr::Error for an unknown placeholder, {time} without a time, or a stray brace.
 std::string expand_output_pattern(const std::string& pattern, const std::string& scene,
-                                  const std::string& camera, int frame, int render);
+                                  const std::string& camera, int frame, int render,
+                                  const std::string& time = std::string());
 
 // {scene} for a synthetic spec: characters a file name should not hold become '-'.
 std::string file_name_safe(const std::string& text);

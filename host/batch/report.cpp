@@ -34,6 +34,10 @@ Json frame_entry(const Job& job, const FrameResult& r) {
     entry["scene"] = spec.scene_name();
     entry["camera"] = spec.camera.label();
     entry["frame"] = task.frame;
+    if (task.animated) {
+        entry["animation"] = spec.animation.index;
+        entry["time"] = task.time;
+    }
     entry["output"] = task.output;
     entry["files"] = task.files;
     entry["status"] = status_name(r.status);

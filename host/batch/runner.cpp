@@ -11,6 +11,7 @@
 #include "output/frame_writer.h"
 #include "pipeline/opencl_device.h"
 #include "pipeline/renderer.h"
+#include "scene/animation.h"
 #include "scene/gltf_loader.h"
 #include "scene/synthetic_scenes.h"
 
@@ -93,6 +94,9 @@ std::vector<Group> group_frames(const Job& job, const std::vector<size_t>& to_re
 struct LoadedScene {
     std::string key, error;
     Scene scene;
+    // How `scene` is posed now (what the renderer holds once it is uploaded or re-posed).
+    int animation = kRestPose;
+    double time = 0.0;
 };
 
 void read_scene(const Group& group, const RenderSpec& first, LoadedScene& loaded, SceneLoad& load,
@@ -100,6 +104,8 @@ void read_scene(const Group& group, const RenderSpec& first, LoadedScene& loaded
     if (group.scene == loaded.key) return;
     loaded.key = group.scene;
     loaded.scene = Scene{};
+    loaded.animation = kRestPose;
+    loaded.time = 0.0;
     loaded.error.clear();
     const auto start = Clock::now();
     try {
@@ -163,10 +169,21 @@ ImageWriteOptions image_options_for(const RenderSpec& spec, const RunOptions& op
 
 // Renders and reads back one frame, and hands its images to a writer. Returns whether the frame
 // is finished (nothing to write) rather than queued.
-bool render_frame(const Job& job, size_t job_frame, Renderer& renderer, const Scene& scene,
+bool render_frame(const Job& job, size_t job_frame, Renderer& renderer, LoadedScene& loaded,
                   const SceneAovTables& tables, const FrameSink& sink, FrameResult& r) {
     const FrameTask& task = job.frames[job_frame];
     const RenderSpec& spec = job.renders[size_t(task.render)];
+    Scene& scene = loaded.scene;
+    // Frames of one group may differ in pose (an animation's frames, or a render at rest after
+    // an animated one): re-pose only what changed.
+    const int animation = task.animated ? spec.animation.index : kRestPose;
+    const double time = task.animated ? task.time : 0.0;
+    if (animation != loaded.animation || time != loaded.time) {
+        pose_scene(scene, animation, float(time));
+        renderer.set_pose(scene);
+        loaded.animation = animation;
+        loaded.time = time;
+    }
     const View view =
         make_frame_view(scene, spec.camera, task.frame, spec.settings.width, spec.settings.height);
     r.times = renderer.render(view);
@@ -185,7 +202,7 @@ bool render_frame(const Job& job, size_t job_frame, Renderer& renderer, const Sc
 
 // Every frame of a group, each failure recorded in its own result.
 void render_group(const Job& job, const Group& group, const std::string& group_error, Renderer& renderer,
-                  const Scene& scene, const std::optional<SceneAovTables>& tables, const DeviceInfo& device,
+                  LoadedScene& loaded, const std::optional<SceneAovTables>& tables, const DeviceInfo& device,
                   const FrameSink& sink, RunSummary& summary, Observer& observer) {
     for (size_t i : group.frames) {
         FrameResult& r = result_of(summary, i);
@@ -193,7 +210,7 @@ void render_group(const Job& job, const Group& group, const std::string& group_e
         bool finished = true;
         try {
             if (!group_error.empty()) throw Error(group_error);
-            finished = render_frame(job, i, renderer, scene, *tables, sink, r);
+            finished = render_frame(job, i, renderer, loaded, *tables, sink, r);
             r.status = FrameStatus::Ok;
         } catch (const cl::Error& e) {
             r.status = FrameStatus::Failed;
@@ -260,8 +277,7 @@ RunSummary run_job(const Job& job, const RunOptions& options, Observer& observer
         std::optional<SceneAovTables> tables;
         load.error = upload_scene(*renderer, loaded, first, device, load, tables);
         summary.scene_loads.push_back(load);
-        render_group(job, group, load.error, *renderer, loaded.scene, tables, device, sink, summary,
-                     observer);
+        render_group(job, group, load.error, *renderer, loaded, tables, device, sink, summary, observer);
     }
     if (writer) frames_written(writer->finish(), summary, observer);
     summary.total_ms = ms_since(run_start);

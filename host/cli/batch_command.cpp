@@ -41,9 +41,16 @@ const char* kBatchHelp =
     "                                       \"fov_degrees\": F, \"near\": N, \"far\": F}\n"
     "                          | {\"orbit\": {\"frames\": N, \"elevation_degrees\": E,\n"
     "                                       \"distance_scale\": S}},\n"
+    "                \"animation\": {\"index\": N | \"name\": S, \"fps\": F,\n"
+    "                              \"start\": S0, \"end\": S1 | \"frames\": K},\n"
     "                SETTINGS}, ...]}\n"
+    "  animation: frames fps apart from start (default: the animation's first key) to end (default:\n"
+    "  its last key, included when it falls on a frame), or K frames; index or name may be left out\n"
+    "  when the scene has one animation. The auto camera fits each frame's pose; an orbit camera\n"
+    "  turns once every N frames of the animation.\n"
     "  SETTINGS: every render option ('clraster render --help') by its name, aov, and output, a\n"
-    "  pattern with {scene} {camera} {frame} {frame:04} {render}";
+    "  pattern with {scene} {camera} {frame} {frame:04} {render} {time} (animation time in seconds,\n"
+    "  3 decimals: 1.250)";
 
 // Everything `batch` reads from the command line.
 struct BatchArgs {
@@ -66,7 +73,9 @@ std::string describe_frame(const batch::Job& job, size_t job_frame) {
     const batch::FrameTask& task = job.frames[job_frame];
     const batch::RenderSpec& spec = job.renders[size_t(task.render)];
     return "renders[" + std::to_string(task.render) + "] " + spec.scene_label + " " + spec.camera.label() +
-           " frame " + std::to_string(task.frame) + " -> " + task.output;
+           " frame " + std::to_string(task.frame) +
+           (task.animated ? " t=" + batch::format_time(task.time) + " s" : std::string()) + " -> " +
+           task.output;
 }
 
 // Thrown out of the batch when a stop signal arrived (batch/stop_request.h).

@@ -9,6 +9,7 @@
 
 #include "common/error.h"
 #include "output/image_output.h"
+#include "scene/animation.h"
 #include "scene/camera.h"
 #include "scene/gltf_loader.h"
 #include "scene/synthetic_scenes.h"
@@ -42,11 +43,72 @@ void add_settings_options(CLI::App& command, SettingsOptions& options, const std
         if (!only.empty() && std::find(only.begin(), only.end(), entry.name) == only.end()) continue;
         add_text_option(command, options.values[entry.name], "--" + entry.name, entry.value_form, entry.help);
     }
-    add_text_option(command, options.camera, "--camera", "auto|N",
-                    "auto-fit camera (default) or the scene's glTF camera N");
+    add_text_option(command, options.camera, "--camera", "auto|N|lookat:EX,EY,EZ,TX,TY,TZ[,UX,UY,UZ]",
+                    "auto-fit camera (default; it fits the scene as posed), the scene's glTF camera N, or a "
+                    "look-at camera from eye E to target T (up U, default 0,1,0)");
+    add_text_option(command, options.fov, "--fov", "DEG",
+                    "vertical field of view of the look-at camera in degrees (default 45)");
+    add_text_option(command, options.znear, "--near", "N",
+                    "near plane of the look-at camera (default |E - T| / 100)");
+    add_text_option(command, options.zfar, "--far", "F",
+                    "far plane of the look-at camera (default |E - T| x 10)");
 }
 
-int read_settings_options(const SettingsOptions& options, clr::RenderSettings& settings) {
+namespace {
+
+// --camera lookat:EX,EY,EZ,TX,TY,TZ[,UX,UY,UZ] with --fov, --near, --far.
+clr::batch::CameraSpec look_at_camera(const SettingsOptions& options) {
+    const std::string& text = options.camera.text;
+    const std::string what = "--camera '" + text + "'";
+    std::vector<float> numbers;
+    std::string list = text.substr(7);
+    size_t start = 0;
+    while (true) {
+        const size_t comma = list.find(',', start);
+        const std::string item =
+            list.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+        char* end = nullptr;
+        const float v = std::strtof(item.c_str(), &end);
+        if (item.empty() || *end != '\0' || !std::isfinite(v))
+            throw Error(what + ": '" + item +
+                        "' is not a number (expected lookat:EX,EY,EZ,TX,TY,TZ[,UX,UY,UZ])");
+        numbers.push_back(v);
+        if (comma == std::string::npos) break;
+        start = comma + 1;
+    }
+    if (numbers.size() != 6 && numbers.size() != 9)
+        throw Error(what + ": " + std::to_string(numbers.size()) +
+                    " numbers, expected 6 (eye, target) or 9 (eye, target, up)");
+    clr::batch::CameraSpec camera;
+    camera.kind = clr::batch::CameraSpec::Kind::LookAt;
+    camera.eye = glm::vec3(numbers[0], numbers[1], numbers[2]);
+    camera.target = glm::vec3(numbers[3], numbers[4], numbers[5]);
+    if (numbers.size() == 9) camera.up = glm::vec3(numbers[6], numbers[7], numbers[8]);
+    if (options.fov.given()) {
+        camera.fov_degrees = parse_float(options.fov.text, "--fov");
+        if (!(camera.fov_degrees > 0.0f && camera.fov_degrees < 180.0f))
+            throw Error("--fov '" + options.fov.text + "': expected degrees between 0 and 180 (exclusive)");
+    }
+    auto plane = [](const TextOption& option, const char* name) {
+        const float v = parse_float(option.text, name);
+        if (!(v > 0.0f)) throw Error(std::string(name) + " '" + option.text + "': expected a number > 0");
+        return v;
+    };
+    if (options.znear.given()) camera.znear = plane(options.znear, "--near");
+    if (options.zfar.given()) camera.zfar = plane(options.zfar, "--far");
+    try {
+        // The checks every frame makes (distinct eye and target, up off the view axis, far > near),
+        // before anything loads.
+        clr::batch::make_frame_view(clr::Scene{}, camera, 0, 1, 1);
+    } catch (const Error& e) {
+        throw Error(what + ": " + e.what());
+    }
+    return camera;
+}
+
+}  // namespace
+
+clr::batch::CameraSpec read_settings_options(const SettingsOptions& options, clr::RenderSettings& settings) {
     for (const clr::SettingOption& entry : clr::setting_options()) {
         auto value = options.values.find(entry.name);
         if (value == options.values.end() || !value->second.given()) continue;
@@ -64,8 +126,54 @@ int read_settings_options(const SettingsOptions& options, clr::RenderSettings& s
                                      : clr::find_setting_option(name)->format(settings);
         throw Error("--" + name + " '" + text + "': " + problem);
     }
-    if (!options.camera.given() || options.camera.text == "auto") return clr::kAutoCamera;
-    return parse_int(options.camera.text, "--camera", 0, 1 << 30);
+    const std::string& text = options.camera.text;
+    if (options.camera.given() && text.rfind("lookat:", 0) == 0) return look_at_camera(options);
+    const std::pair<const TextOption*, const char*> look_at_only[] = {
+        {&options.fov, "--fov"}, {&options.znear, "--near"}, {&options.zfar, "--far"}};
+    for (const auto& [option, name] : look_at_only) {
+        if (option->given())
+            throw Error(std::string(name) + " '" + option->text +
+                        "': only for a look-at camera (--camera lookat:EX,EY,EZ,TX,TY,TZ)");
+    }
+    clr::batch::CameraSpec camera;
+    if (!options.camera.given() || text == "auto") return camera;
+    char* end = nullptr;
+    const long index = std::strtol(text.c_str(), &end, 10);
+    if (text.empty() || *end != '\0' || index < 0 || index > (1 << 30))
+        throw Error("--camera '" + text +
+                    "': expected auto, a glTF camera index or lookat:EX,EY,EZ,TX,TY,TZ[,UX,UY,UZ]");
+    camera.kind = clr::batch::CameraSpec::Kind::Gltf;
+    camera.gltf_index = int(index);
+    return camera;
+}
+
+void add_pose_options(CLI::App& command, PoseOptions& options) {
+    add_text_option(command, options.animation, "--animation", "N|NAME",
+                    "the glTF animation that poses the scene: its index or name (at its first key without "
+                    "--time)");
+    add_text_option(command, options.time, "--time", "SECONDS",
+                    "pose the scene at this time of the animation, clamped to its keys (with one animation, "
+                    "--animation may be left out); without either the scene is at rest");
+}
+
+void apply_pose_options(const PoseOptions& options, clr::Scene& scene) {
+    if (!options.animation.given() && !options.time.given()) return;
+    int animation = 0;
+    if (options.animation.given()) {
+        try {
+            animation = clr::find_animation(scene, options.animation.text);
+        } catch (const Error& e) {
+            throw Error("--animation " + std::string(e.what()));
+        }
+    } else if (scene.animations.size() != 1) {
+        throw Error("--time '" + options.time.text + "': " + scene.source +
+                    (scene.animations.empty() ? std::string(" has no animations")
+                                              : " has " + std::to_string(scene.animations.size()) +
+                                                    " animations; choose one with --animation N|NAME"));
+    }
+    float time = scene.animations[size_t(animation)].start;
+    if (options.time.given()) time = parse_float(options.time.text, "--time");
+    clr::pose_scene(scene, animation, time);
 }
 
 int parse_int(const std::string& text, const std::string& what, long lo, long hi) {

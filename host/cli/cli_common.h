@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "batch/job.h"
 #include "pipeline/renderer.h"
 #include "scene/scene.h"
 
@@ -50,15 +51,27 @@ void add_text_option(CLI::App& command, TextOption& into, const std::string& nam
 // jobs'. Held by pointer: the options point into it.
 struct SettingsOptions {
     std::map<std::string, TextOption> values;  // by table name
-    TextOption camera;
-    bool allow_64_samples = false;  // the oracle's 8x8 grid
+    TextOption camera, fov, znear, zfar;       // --camera and the look-at camera's --fov --near --far
+    bool allow_64_samples = false;             // the oracle's 8x8 grid
 };
-// Adds every table option (or those named in `only`) and --camera to `command`.
+// Adds every table option (or those named in `only`), --camera, --fov, --near and --far.
 void add_settings_options(CLI::App& command, SettingsOptions& options,
                           const std::vector<std::string>& only = {});
 // Reads the given values into `settings` and checks what depends on several of them; returns
-// --camera (an index, or clr::kAutoCamera). Throws clr::Error "--NAME 'TEXT': problem".
-int read_settings_options(const SettingsOptions& options, clr::RenderSettings& settings);
+// the camera: --camera auto (the default), N (the scene's glTF camera N) or
+// lookat:EX,EY,EZ,TX,TY,TZ[,UX,UY,UZ] with --fov DEG --near N --far F, the look-at camera of
+// batch jobs (make_frame_view renders it). Throws clr::Error "--NAME 'TEXT': problem".
+clr::batch::CameraSpec read_settings_options(const SettingsOptions& options, clr::RenderSettings& settings);
+
+// --animation N|NAME and --time SECONDS: which animation poses the scene, and when.
+struct PoseOptions {
+    TextOption animation, time;
+};
+void add_pose_options(CLI::App& command, PoseOptions& options);
+// Poses `scene` as the options ask (pose_scene): at rest without either; --animation alone at
+// the animation's first key; --time alone with the scene's only animation (an error when it has
+// none or several). Throws clr::Error naming the option.
+void apply_pose_options(const PoseOptions& options, clr::Scene& scene);
 
 int parse_int(const std::string& text, const std::string& what, long lo, long hi);
 float parse_float(const std::string& text, const std::string& what);

@@ -70,6 +70,34 @@ int run_info(const InfoArgs& args) {
                                                             : "spot",
                     l.intensity);
     }
+    std::printf("animations  %zu\n", scene.animations.size());
+    for (size_t i = 0; i < scene.animations.size(); ++i) {
+        const clr::Animation& a = scene.animations[i];
+        std::printf("  %zu %s %.3f .. %.3f s (%.3f s), %zu channel%s:", i,
+                    a.name.empty() ? "(unnamed)" : a.name.c_str(), a.start, a.end, a.end - a.start,
+                    a.channels.size(), a.channels.size() == 1 ? "" : "s");
+        // Each target node once, with the paths animated on it, in channel order.
+        std::vector<std::pair<int, std::string>> targets;
+        for (const clr::AnimationChannel& c : a.channels) {
+            static const char* const paths[] = {"translation", "rotation", "scale", "weights"};
+            auto found = std::find_if(targets.begin(), targets.end(),
+                                      [&](const auto& t) { return t.first == c.node; });
+            if (found == targets.end()) found = targets.insert(targets.end(), {c.node, ""});
+            found->second += std::string(found->second.empty() ? "" : "+") + paths[int(c.path)];
+        }
+        constexpr size_t kListed = 8;
+        for (size_t t = 0; t < targets.size() && t < kListed; ++t) {
+            const std::string& name = scene.nodes[size_t(targets[t].first)].name;
+            std::printf("%s %s %s", t ? "," : "",
+                        name.empty() ? ("node " + std::to_string(targets[t].first)).c_str() : name.c_str(),
+                        targets[t].second.c_str());
+        }
+        if (targets.size() > kListed) std::printf(", ... (%zu nodes)", targets.size());
+        std::printf("\n");
+    }
+    std::printf("skins       %zu\n", scene.skins.size());
+    for (size_t i = 0; i < scene.skins.size(); ++i)
+        std::printf("  %zu %s %zu joints\n", i, scene.skins[i].name.c_str(), scene.skins[i].joints.size());
     if (has_bounds)
         std::printf("bounds      (%.6g, %.6g, %.6g) .. (%.6g, %.6g, %.6g)\n", lo.x, lo.y, lo.z, hi.x, hi.y,
                     hi.z);
@@ -82,7 +110,9 @@ int run_info(const InfoArgs& args) {
 
 CommandRun define_info(CLI::App& command) {
     auto args = std::make_shared<InfoArgs>();
-    command.description("prints triangles, meshes, materials, textures, cameras, lights and world bounds");
+    command.description(
+        "prints triangles, meshes, materials, textures, cameras, lights, animations, skins and world bounds "
+        "(at rest)");
     add_scene_options(command, args->scene, args->synthetic);
     add_text_option(command, args->width, "--width", "W",
                     "image width a synthetic scene is built for (default 1024)");

@@ -24,6 +24,7 @@ struct ReferenceArgs {
     std::string scene, synthetic;
     TextOption output, ids;
     SettingsOptions settings;
+    PoseOptions pose;
 };
 
 // Each output pixel the mean of its k x k samples (window rows), in double.
@@ -45,14 +46,15 @@ std::vector<glm::dvec3> box_filter(const std::vector<glm::dvec3>& samples, int w
 int run_reference_render(const ReferenceArgs& args) {
     const std::string output = checked_output_path(args.output.text, "reference-render");
     clr::RenderSettings settings;
-    const int camera_index = read_settings_options(args.settings, settings);
+    const clr::batch::CameraSpec camera = read_settings_options(args.settings, settings);
     if (args.ids.given() && settings.samples > 1)
         throw Error("--ids: triangle ids need --samples 1 (they are per sample, not per pixel)");
 
     clr::Scene scene = load_scene(args.scene, args.synthetic, settings.width, settings.height);
     print_warnings(scene);
+    apply_pose_options(args.pose, scene);
     clr::validate_scene(scene);
-    clr::View view = clr::make_view(scene, camera_index, settings.width, settings.height);
+    clr::View view = clr::batch::make_frame_view(scene, camera, 0, settings.width, settings.height);
     // The same camera over a k-times-larger viewport (make_view depends on the aspect ratio only,
     // and k W / k H rounds to the same float as W / H since k is a power of two).
     const int k = clr::samples_per_axis(settings.samples, true);
@@ -107,6 +109,7 @@ CommandRun define_reference_render(CLI::App& command) {
     add_text_option(command, args->output, "-o,--output", "OUT",
                     ".png .tif ... (8-bit sRGB, exactly rounded) or .exr (linear float)");
     add_settings_options(command, args->settings, {"width", "height", "light", "samples"});
+    add_pose_options(command, args->pose);
     args->settings.values.at("samples").option->description(
         "samples per pixel on an ordered 1x1, 2x2, 4x4 or 8x8 grid, box-filtered in linear light, in double "
         "(default 1)");

@@ -47,6 +47,7 @@ struct RenderArgs {
     std::string scene, synthetic, device;
     TextOption output, aov, frames, stats, png_compression, exr_compression;
     SettingsOptions settings;
+    PoseOptions pose;
 };
 
 int run_render(const RenderArgs& args) {
@@ -62,7 +63,7 @@ int run_render(const RenderArgs& args) {
     for (const std::string& file : clr::frame_output_files(output, aovs)) clr::check_output_path(file);
 
     clr::RenderSettings settings;
-    const int camera_index = read_settings_options(args.settings, settings);
+    const clr::batch::CameraSpec camera = read_settings_options(args.settings, settings);
     if (!aovs.empty() && settings.samples > 1)
         throw Error("--aov: render passes need --samples 1 (they are per sample, not per pixel)");
     const int frames = args.frames.given() ? parse_int(args.frames.text, "--frames", 1, 100000) : 1;
@@ -78,7 +79,8 @@ int run_render(const RenderArgs& args) {
 
     clr::Scene scene = load_scene(args.scene, args.synthetic, settings.width, settings.height);
     print_warnings(scene);
-    clr::View view = clr::make_view(scene, camera_index, settings.width, settings.height);
+    apply_pose_options(args.pose, scene);
+    clr::View view = clr::batch::make_frame_view(scene, camera, 0, settings.width, settings.height);
     clr::DeviceInfo device = clr::select_device(args.device);
     clr::Renderer renderer(device);
     // One render should not wait for a compile the cached general program makes unnecessary,
@@ -170,6 +172,7 @@ CommandRun define_render(CLI::App& command) {
     add_text_option(command, args->output, "-o,--output", "OUT",
                     ".png .jpg .tif .bmp .tga (8-bit sRGB) or .exr (linear float)");
     add_settings_options(command, args->settings);
+    add_pose_options(command, args->pose);
     command
         .add_option("--device", args->device,
                     "OpenCL device: index or part of its name (see 'clraster devices')")

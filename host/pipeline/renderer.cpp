@@ -157,6 +157,25 @@ void Renderer::load(const Scene& scene, const RenderSettings& settings) {
     scene_lights_ = std::move(packed.lights);
     blend_draws_ = std::move(packed.blend_draws);
     set_scene_params(packed, features);
+    features_ = features;
+    loaded_draws_ = uint32_t(packed.draws.size());
+}
+
+void Renderer::set_pose(const Scene& scene) {
+    PackedScene packed = pack_pose(scene, settings_, features_);
+    if (packed.draws.size() != loaded_draws_ || packed.draws.empty())
+        throw Error(scene.source + ": posed scene has " + std::to_string(packed.draws.size()) +
+                    " draws where the loaded one has " + std::to_string(loaded_draws_));
+    Pipeline& p = pipeline_;
+    try {
+        p.queue.enqueueWriteBuffer(p.draws, CL_TRUE, 0, packed.draws.size() * sizeof(DrawRecord),
+                                   packed.draws.data());
+    } catch (const cl::Error& e) {
+        throw Error(scene.source + ": pose upload: " + describe_cl_error(e, p.device));
+    }
+    scene_lights_ = std::move(packed.lights);
+    blend_draws_ = std::move(packed.blend_draws);
+    linear_color_current_ = resolved_current_ = false;
 }
 
 // The specialised program's build options, or the general program's when the policy prefers a

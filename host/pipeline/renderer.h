@@ -10,6 +10,7 @@
 #include "pipeline/frame_times.h"
 #include "pipeline/pipeline.h"
 #include "pipeline/scene_packing.h"
+#include "pipeline/specialization.h"
 #include "scene/camera.h"
 #include "scene/scene.h"
 #include "settings/render_settings.h"
@@ -43,6 +44,10 @@ class Renderer {
     // Validates and uploads the scene, and builds (or fetches from the cache) the program
     // specialised for it. Frame buffers are (re)allocated only when the size grows or changes.
     void load(const Scene& scene, const RenderSettings& settings);
+    // The scene last loaded, posed again (pose_scene): uploads only what posing changes (the
+    // draws' transforms and the lights), keeping the program and every other buffer. Throws
+    // clr::Error when the scene's draws are not those of the last load.
+    void set_pose(const Scene& scene);
 
     // Renders one frame from `view` into the device colour buffers and waits for it.
     FrameTimes render(const View& view);
@@ -81,6 +86,8 @@ class Renderer {
     std::vector<LightRecord> frame_lights_;   // what the current frame's light upload reads
     std::vector<BlendDraw> blend_draws_;      // alpha-BLEND draws, sorted per frame
     std::vector<uint32_t> frame_blend_list_;  // what the current frame's blend-list upload reads
+    SceneFeatures features_;                  // of the last load, for set_pose
+    uint32_t loaded_draws_ = 0;               // draw records of the last load
     double compile_ms_ = 0.0, upload_ms_ = 0.0;
     bool program_from_cache_ = false;
     ProgramPolicy policy_ = ProgramPolicy::Specialised;

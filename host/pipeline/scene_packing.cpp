@@ -76,9 +76,10 @@ struct MeshLayout {
     uint32_t vertex_offset = 0, index_offset = 0, material = 0;
 };
 
-// Vertex streams, indices and one material record per (material, textured slots) in use.
+// Vertex streams and indices (unless only the layout is wanted), and one material record per
+// (material, textured slots) in use.
 std::vector<MeshLayout> pack_meshes(const Scene& scene, const RenderSettings& settings,
-                                    const SceneFeatures& features, PackedScene& out) {
+                                    const SceneFeatures& features, bool with_vertices, PackedScene& out) {
     const bool scene_lighting = settings.light == LightMode::Scene;
     auto texture_record = [&](int texture, bool srgb) -> int {
         auto use = std::make_pair(texture, srgb);
@@ -90,13 +91,18 @@ std::vector<MeshLayout> pack_meshes(const Scene& scene, const RenderSettings& se
     std::vector<MeshLayout> layout(scene.meshes.size());
     std::vector<std::pair<std::pair<int, int>, uint32_t>>
         material_variants;  // (material, slot mask) -> record
+    uint32_t vertex_offset = 0, index_offset = 0;
     for (size_t m = 0; m < scene.meshes.size(); ++m) {
         const Mesh& mesh = scene.meshes[m];
-        layout[m].vertex_offset = uint32_t(out.positions.size() / 3);
-        layout[m].index_offset = uint32_t(out.indices.size());
+        layout[m].vertex_offset = vertex_offset;
+        layout[m].index_offset = index_offset;
+        vertex_offset += uint32_t(mesh.positions.size());
+        index_offset += uint32_t(mesh.indices.size());
         const MeshUvSets uv = uv_sets(mesh, scene_lighting);
-        append_vertices(mesh, uv, features, out);
-        out.indices.insert(out.indices.end(), mesh.indices.begin(), mesh.indices.end());
+        if (with_vertices) {
+            append_vertices(mesh, uv, features, out);
+            out.indices.insert(out.indices.end(), mesh.indices.begin(), mesh.indices.end());
+        }
 
         // Its material with only the slots it has UVs for (the glTF default material for
         // primitives without one).
@@ -189,7 +195,15 @@ float shininess_from_roughness(float roughness) {
 
 PackedScene pack_scene(const Scene& scene, const RenderSettings& settings, const SceneFeatures& features) {
     PackedScene out;
-    const std::vector<MeshLayout> layout = pack_meshes(scene, settings, features, out);
+    const std::vector<MeshLayout> layout = pack_meshes(scene, settings, features, true, out);
+    pack_draws(scene, layout, features, out);
+    pack_lights(scene, settings, out);
+    return out;
+}
+
+PackedScene pack_pose(const Scene& scene, const RenderSettings& settings, const SceneFeatures& features) {
+    PackedScene out;
+    const std::vector<MeshLayout> layout = pack_meshes(scene, settings, features, false, out);
     pack_draws(scene, layout, features, out);
     pack_lights(scene, settings, out);
     return out;

@@ -48,6 +48,9 @@ inline void store3(float* out, glm::vec3 v) {
 }
 
 PackedScene pack_scene(const Scene& scene, const RenderSettings& settings, const SceneFeatures& features);
+// What changes when the same scene is posed again (animation.h): draw records, lights and BLEND
+// draws, and the material records they refer to; no vertex streams or indices.
+PackedScene pack_pose(const Scene& scene, const RenderSettings& settings, const SceneFeatures& features);
 
 // The glTF metallic-roughness -> Blinn-Phong mapping of CONVENTIONS.md.
 float specular_from_roughness(float roughness);

@@ -16,6 +16,7 @@
 #include <future>
 #include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/quaternion.hpp>
+#include <glm/gtc/type_ptr.hpp>
 #include <limits>
 #include <map>
 #include <new>
@@ -26,6 +27,7 @@
 #include <vector>
 
 #include "common/error.h"
+#include "scene/animation.h"
 
 namespace clr {
 
@@ -37,7 +39,8 @@ constexpr int kMaxTextureSize = 16384;
 constexpr size_t kMaxUnbackedAccessorElements = size_t(1) << 24;
 
 const char* const kSupportedExtensions[] = {"KHR_lights_punctual", "KHR_materials_emissive_strength",
-                                            "KHR_texture_transform", "KHR_materials_unlit"};
+                                            "KHR_texture_transform", "KHR_materials_unlit",
+                                            "EXT_mesh_gpu_instancing"};
 
 bool is_supported_extension(const std::string& name) {
     for (const char* supported : kSupportedExtensions) {
@@ -413,12 +416,20 @@ class SceneBuilder {
         mesh_primitives_.assign(model_.meshes.size(), {});
         mesh_skipped_.assign(model_.meshes.size(), 0);
         mesh_converted_.assign(model_.meshes.size(), 0);
-        walk_nodes(scene_roots());
+        const std::vector<int> roots = scene_roots();
+        scene_.roots = roots;
+        convert_nodes();
+        convert_skins();
+        walk_nodes(roots);
         if (scene_.triangle_count() == 0) fail("the scene has no triangles to draw");
+        convert_animations();
+        // The rest pose: the same posing as at any time, with no channel applied.
+        pose_scene(scene_, kRestPose, 0.0f);
     }
 
   private:
     static constexpr int kNotConverted = -2;
+    static constexpr int kMat4Components = 16;
 
     // How one texture slot of a material reads its UVs.
     struct SlotUv {
@@ -502,18 +513,37 @@ class SceneBuilder {
         return roots;
     }
 
-    glm::mat4 local_transform(size_t node_index) const {
+    // Every node of the file as written (Scene::nodes has the file's node indices), its
+    // transform checked; cameras and lights are attached when the walk reaches them.
+    void convert_nodes() {
+        const size_t node_count = model_.nodes.size();
+        scene_.nodes.assign(node_count, Node{});
+        for (size_t n = 0; n < node_count; ++n) {
+            const tinygltf::Node& source = model_.nodes[n];
+            Node& node = scene_.nodes[n];
+            node.name = source.name;
+            node.children = source.children;  // checked by scene_roots
+            node.mesh = source.mesh;
+            node.skin = source.skin;
+            for (double w : source.weights) node.weights.push_back(static_cast<float>(w));
+            set_local_transform(n, node);
+        }
+        for (size_t n = 0; n < node_count; ++n)
+            for (int child : scene_.nodes[n].children) scene_.nodes[size_t(child)].parent = int(n);
+    }
+
+    void set_local_transform(size_t node_index, Node& out) const {
         const tinygltf::Node& node = model_.nodes[node_index];
         const std::string what = "node " + std::to_string(node_index);
         if (!node.matrix.empty()) {
             if (node.matrix.size() != 16)
                 fail(what + ": matrix has " + std::to_string(node.matrix.size()) + " elements, not 16");
-            glm::mat4 matrix;
             for (int column = 0; column < 4; ++column) {
                 for (int row = 0; row < 4; ++row)
-                    matrix[column][row] = static_cast<float>(node.matrix[size_t(column * 4 + row)]);
+                    out.matrix[column][row] = static_cast<float>(node.matrix[size_t(column * 4 + row)]);
             }
-            return matrix;
+            out.has_matrix = true;
+            return;
         }
         auto check_size = [&](const std::vector<double>& values, size_t expected, const char* name) {
             if (!values.empty() && values.size() != expected) {
@@ -524,36 +554,32 @@ class SceneBuilder {
         check_size(node.translation, 3, "translation");
         check_size(node.rotation, 4, "rotation");
         check_size(node.scale, 3, "scale");
-        glm::mat4 transform(1.0f);
         if (!node.translation.empty()) {
-            transform = glm::translate(transform, glm::vec3(static_cast<float>(node.translation[0]),
-                                                            static_cast<float>(node.translation[1]),
-                                                            static_cast<float>(node.translation[2])));
+            out.translation =
+                glm::vec3(static_cast<float>(node.translation[0]), static_cast<float>(node.translation[1]),
+                          static_cast<float>(node.translation[2]));
         }
         if (!node.rotation.empty()) {
             // glTF stores x, y, z, w; glm::quat takes w first.
             glm::quat rotation(static_cast<float>(node.rotation[3]), static_cast<float>(node.rotation[0]),
                                static_cast<float>(node.rotation[1]), static_cast<float>(node.rotation[2]));
             const float length = glm::length(rotation);
-            if (length > 0.0f && std::isfinite(length)) transform *= glm::mat4_cast(rotation / length);
+            if (length > 0.0f && std::isfinite(length)) out.rotation = rotation / length;
         }
         if (!node.scale.empty()) {
-            transform = glm::scale(
-                transform, glm::vec3(static_cast<float>(node.scale[0]), static_cast<float>(node.scale[1]),
-                                     static_cast<float>(node.scale[2])));
+            out.scale = glm::vec3(static_cast<float>(node.scale[0]), static_cast<float>(node.scale[1]),
+                                  static_cast<float>(node.scale[2]));
         }
-        return transform;
     }
 
     // Depth first, children in declared order, without recursion (chains can be deep).
     void walk_nodes(const std::vector<int>& roots) {
         struct Pending {
             int node;
-            glm::mat4 parent_world;
         };
         std::vector<char> on_path(model_.nodes.size(), 0), visited(model_.nodes.size(), 0);
         for (int root : roots) {
-            std::vector<Pending> stack{{root, glm::mat4(1.0f)}};
+            std::vector<Pending> stack{{root}};
             std::vector<int> path;  // the ancestors of the node being visited, for cycle detection
             std::vector<size_t> path_stack_size;
             while (!stack.empty()) {
@@ -575,22 +601,23 @@ class SceneBuilder {
                     continue;
                 }
                 visited[n] = 1;
-                const glm::mat4 world = pending.parent_world * local_transform(n);
-                visit_node(n, world);
+                visit_node(n);
                 const tinygltf::Node& node = model_.nodes[n];
                 if (node.children.empty()) continue;
                 on_path[n] = 1;
                 path.push_back(int(n));
                 path_stack_size.push_back(stack.size());
                 for (auto child = node.children.rbegin(); child != node.children.rend(); ++child) {
-                    stack.push_back({*child, world});
+                    stack.push_back({*child});
                 }
             }
             for (int n : path) on_path[size_t(n)] = 0;
         }
     }
 
-    void visit_node(size_t node_index, const glm::mat4& world) {
+    // The node's draws (one per primitive, per instance when instanced), camera and light, in
+    // draw order; pose_scene places them.
+    void visit_node(size_t node_index) {
         const tinygltf::Node& node = model_.nodes[node_index];
         const std::string what = "node " + std::to_string(node_index);
         if (node.mesh >= 0) {
@@ -598,15 +625,26 @@ class SceneBuilder {
                 fail(what + ": mesh " + std::to_string(node.mesh) + " does not exist");
             const size_t mesh_index = size_t(node.mesh);
             if (!mesh_converted_[mesh_index]) convert_mesh(mesh_index);
-            for (int mesh_id : mesh_primitives_[mesh_index]) {
-                if (mesh_id >= 0) scene_.draws.push_back(Draw{mesh_id, world});
+            Node& out = scene_.nodes[node_index];
+            out.instances = read_instances(node_index);
+            const int instance_count = out.instances.empty() ? 1 : int(out.instances.size());
+            for (int instance = 0; instance < instance_count; ++instance) {
+                for (int mesh_id : mesh_primitives_[mesh_index]) {
+                    if (mesh_id < 0) continue;
+                    Draw draw(mesh_id, glm::mat4(1.0f));
+                    draw.node = int(node_index);
+                    draw.instance = out.instances.empty() ? -1 : instance;
+                    scene_.draws.push_back(std::move(draw));
+                }
+                scene_.skipped_primitives += mesh_skipped_[mesh_index];
             }
-            scene_.skipped_primitives += mesh_skipped_[mesh_index];
+        } else if (node.extensions.count("EXT_mesh_gpu_instancing")) {
+            warn(what + ": EXT_mesh_gpu_instancing on a node without a mesh; ignored");
         }
         if (node.camera >= 0) {
             if (size_t(node.camera) >= model_.cameras.size())
                 fail(what + ": camera " + std::to_string(node.camera) + " does not exist");
-            add_camera(size_t(node.camera), world);
+            add_camera(size_t(node.camera), node_index);
         }
         const auto lights = node.extensions.find("KHR_lights_punctual");
         if (lights != node.extensions.end() && lights->second.IsObject() && lights->second.Has("light")) {
@@ -615,15 +653,15 @@ class SceneBuilder {
             if (light_index < 0 || size_t(light_index) >= model_.lights.size()) {
                 fail(what + ": KHR_lights_punctual light " + std::to_string(light_index) + " does not exist");
             }
-            add_light(size_t(light_index), world);
+            add_light(size_t(light_index), node_index);
         }
     }
 
-    void add_camera(size_t camera_index, const glm::mat4& world) {
+    void add_camera(size_t camera_index, size_t node_index) {
         const tinygltf::Camera& source = model_.cameras[camera_index];
         Camera camera;
         camera.name = source.name;
-        camera.world = world;
+        camera.node = int(node_index);
         if (source.type == "orthographic") {
             camera.type = Camera::Type::Orthographic;
             camera.xmag = static_cast<float>(source.orthographic.xmag);
@@ -639,6 +677,7 @@ class SceneBuilder {
         } else {
             return warn_unknown_type("camera", source.name, camera_index, source.type);
         }
+        scene_.nodes[node_index].camera = int(scene_.cameras.size());
         scene_.cameras.push_back(camera);
     }
 
@@ -646,7 +685,7 @@ class SceneBuilder {
         warn(quoted_or_index(what, name, index) + " has unknown type '" + type + "'; ignored");
     }
 
-    void add_light(size_t light_index, const glm::mat4& world) {
+    void add_light(size_t light_index, size_t node_index) {
         const tinygltf::Light& source = model_.lights[light_index];
         Light light;
         light.name = source.name;
@@ -667,13 +706,278 @@ class SceneBuilder {
         }
         light.intensity = static_cast<float>(source.intensity);
         light.range = static_cast<float>(source.range);
-        light.position = glm::vec3(world[3]);
-        // A light shines down its node's -Z.
-        const glm::vec3 direction = glm::mat3(world) * glm::vec3(0.0f, 0.0f, -1.0f);
-        const float length = glm::length(direction);
-        light.direction =
-            length > 0.0f && std::isfinite(length) ? direction / length : glm::vec3(0.0f, 0.0f, -1.0f);
+        light.node = int(node_index);
+        scene_.nodes[node_index].light = int(scene_.lights.size());
         scene_.lights.push_back(light);
+    }
+
+    // ---- skins, instancing and animations -------------------------------------------------------
+
+    // Accessor `index` as `components` floats per element: FLOAT, or where allowed (rotations and
+    // morph weights) normalized 8- and 16-bit integers, converted.
+    std::vector<float> read_floats(int index, const std::string& owner, int components,
+                                   bool normalized_integers_allowed) const {
+        const tinygltf::Accessor& a = accessor(index, owner);
+        const int type = a.componentType;
+        if (type != TINYGLTF_COMPONENT_TYPE_FLOAT &&
+            !(normalized_integers_allowed && a.normalized &&
+              (type == TINYGLTF_COMPONENT_TYPE_BYTE || type == TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE ||
+               type == TINYGLTF_COMPONENT_TYPE_SHORT || type == TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT))) {
+            fail("accessor " + std::to_string(index) + " (" + owner + "): component type " +
+                 std::to_string(type) + " where FLOAT" +
+                 (normalized_integers_allowed ? " or normalized 8- or 16-bit integers are" : " is") +
+                 " expected");
+        }
+        const int size = component_size(type);
+        const bool normalized = a.normalized;
+        std::vector<float> result;
+        visit_accessor(
+            index, owner, components, [&](size_t count) { result.assign(count * size_t(components), 0.0f); },
+            [&](size_t element, const unsigned char* bytes) {
+                for (int c = 0; c < components; ++c) {
+                    result[element * size_t(components) + size_t(c)] =
+                        component_as_float(bytes + c * size, type, normalized);
+                }
+            });
+        return result;
+    }
+
+    void convert_skins() {
+        const size_t node_count = model_.nodes.size();
+        for (size_t k = 0; k < model_.skins.size(); ++k) {
+            const tinygltf::Skin& source = model_.skins[k];
+            const std::string what = quoted_or_index("skin", source.name, k);
+            Skin skin;
+            skin.name = source.name;
+            if (source.joints.empty()) fail(what + ": no joints");
+            for (int joint : source.joints) {
+                if (joint < 0 || size_t(joint) >= node_count)
+                    fail(what + ": joint node " + std::to_string(joint) + " does not exist");
+                skin.joints.push_back(joint);
+            }
+            if (source.skeleton >= 0 && size_t(source.skeleton) >= node_count)
+                fail(what + ": skeleton node " + std::to_string(source.skeleton) + " does not exist");
+            skin.skeleton = source.skeleton;
+            if (source.inverseBindMatrices >= 0) {
+                const std::vector<float> matrices = read_floats(
+                    source.inverseBindMatrices, what + " inverseBindMatrices", kMat4Components, false);
+                if (matrices.size() / 16 < skin.joints.size()) {
+                    fail(what + ": inverseBindMatrices has " + std::to_string(matrices.size() / 16) +
+                         " matrices for " + std::to_string(skin.joints.size()) + " joints");
+                }
+                for (size_t j = 0; j < skin.joints.size(); ++j) {
+                    glm::mat4 m;
+                    std::memcpy(&m[0][0], &matrices[j * 16], sizeof m);  // both column-major
+                    for (int c = 0; c < 16; ++c) {
+                        if (!std::isfinite(matrices[j * 16 + size_t(c)]))
+                            fail(what + ": inverse bind matrix " + std::to_string(j) + " is not finite");
+                    }
+                    skin.inverse_bind.push_back(m);
+                }
+            } else {
+                skin.inverse_bind.assign(skin.joints.size(), glm::mat4(1.0f));
+            }
+            scene_.skins.push_back(std::move(skin));
+        }
+        for (size_t n = 0; n < node_count; ++n) {
+            const int skin = model_.nodes[n].skin;
+            if (skin >= 0 && size_t(skin) >= scene_.skins.size())
+                fail("node " + std::to_string(n) + ": skin " + std::to_string(skin) + " does not exist");
+            if (skin >= 0 && model_.nodes[n].mesh < 0)
+                warn("node " + std::to_string(n) + " has a skin but no mesh; the skin is unused");
+        }
+    }
+
+    // EXT_mesh_gpu_instancing of a node: each instance's T * R * S (the attributes it lacks are
+    // the identity's); empty when the node has no such extension.
+    std::vector<glm::mat4> read_instances(size_t node_index) {
+        const tinygltf::Node& node = model_.nodes[node_index];
+        const auto extension = node.extensions.find("EXT_mesh_gpu_instancing");
+        if (extension == node.extensions.end()) return {};
+        const std::string what = "node " + std::to_string(node_index) + " EXT_mesh_gpu_instancing";
+        const tinygltf::Value& ext = extension->second;
+        if (!ext.IsObject() || !ext.Has("attributes") || !ext.Get("attributes").IsObject())
+            fail(what + ": no \"attributes\" object");
+        const tinygltf::Value& attributes = ext.Get("attributes");
+        const char* const names[3] = {"TRANSLATION", "ROTATION", "SCALE"};
+        std::vector<float> values[3];
+        size_t count = 0;
+        bool any = false;
+        for (int a = 0; a < 3; ++a) {
+            if (!attributes.Has(names[a])) continue;
+            const tinygltf::Value& index = attributes.Get(names[a]);
+            if (!index.IsNumber()) fail(what + ": " + names[a] + " is not an accessor index");
+            const int components = a == 1 ? 4 : 3;
+            values[a] = read_floats(index.GetNumberAsInt(), what + " " + names[a], components, a == 1);
+            const size_t n = values[a].size() / size_t(components);
+            if (any && n != count) {
+                fail(what + ": " + names[a] + " has " + std::to_string(n) +
+                     " instances where the others have " + std::to_string(count));
+            }
+            count = n;
+            any = true;
+        }
+        if (!any) fail(what + ": none of TRANSLATION, ROTATION and SCALE is given");
+        if (count == 0) fail(what + ": zero instances");
+        std::vector<glm::mat4> instances(count);
+        for (size_t i = 0; i < count; ++i) {
+            Node local;
+            if (!values[0].empty()) local.translation = glm::make_vec3(&values[0][i * 3]);
+            if (!values[1].empty()) {
+                const float* q = &values[1][i * 4];
+                const glm::quat rotation(q[3], q[0], q[1], q[2]);
+                const float length = glm::length(rotation);
+                if (length > 0.0f && std::isfinite(length)) local.rotation = rotation / length;
+            }
+            if (!values[2].empty()) local.scale = glm::make_vec3(&values[2][i * 3]);
+            instances[i] = node_local_matrix(local);
+            for (int c = 0; c < 4; ++c) {
+                if (!is_finite(glm::vec3(instances[i][c])) || !std::isfinite(instances[i][c][3]))
+                    fail(what + ": instance " + std::to_string(i) + " has a non-finite transform");
+            }
+        }
+        return instances;
+    }
+
+    // Morph targets of a glTF node's mesh (its first primitive's; glTF asks every primitive to
+    // have the same number).
+    size_t morph_target_count(int node) const {
+        const int mesh = model_.nodes[size_t(node)].mesh;
+        if (mesh < 0 || size_t(mesh) >= model_.meshes.size() ||
+            model_.meshes[size_t(mesh)].primitives.empty())
+            return 0;
+        return model_.meshes[size_t(mesh)].primitives[0].targets.size();
+    }
+
+    void convert_animations() {
+        for (size_t a = 0; a < model_.animations.size(); ++a) {
+            const tinygltf::Animation& source = model_.animations[a];
+            const std::string what = quoted_or_index("animation", source.name, a);
+            Animation animation;
+            animation.name = source.name;
+            // Each channel decides how many components its sampler's keys have.
+            std::vector<int> sampler_components(source.samplers.size(), 0);
+            std::vector<int> sampler_channel(source.samplers.size(), -1);
+            for (size_t c = 0; c < source.channels.size(); ++c) {
+                const tinygltf::AnimationChannel& channel = source.channels[c];
+                const std::string channel_what = what + " channel " + std::to_string(c);
+                if (channel.sampler < 0 || size_t(channel.sampler) >= source.samplers.size())
+                    fail(channel_what + ": sampler " + std::to_string(channel.sampler) + " does not exist");
+                if (channel.target_node < 0) continue;  // no target: ignored, as glTF allows
+                if (size_t(channel.target_node) >= model_.nodes.size())
+                    fail(channel_what + ": target node " + std::to_string(channel.target_node) +
+                         " does not exist");
+                AnimationChannel out;
+                out.node = channel.target_node;
+                out.sampler = channel.sampler;
+                int components = 0;
+                if (channel.target_path == "translation") {
+                    out.path = AnimationChannel::Path::Translation, components = 3;
+                } else if (channel.target_path == "rotation") {
+                    out.path = AnimationChannel::Path::Rotation, components = 4;
+                } else if (channel.target_path == "scale") {
+                    out.path = AnimationChannel::Path::Scale, components = 3;
+                } else if (channel.target_path == "weights") {
+                    out.path = AnimationChannel::Path::Weights;
+                    components = int(morph_target_count(out.node));
+                    if (components == 0) {
+                        fail(channel_what + ": animates the weights of node " + std::to_string(out.node) +
+                             ", whose mesh has no morph targets");
+                    }
+                } else {
+                    warn(channel_what + ": target path '" + channel.target_path +
+                         "' is not supported; ignored");
+                    continue;
+                }
+                if (scene_.nodes[size_t(out.node)].has_matrix &&
+                    out.path != AnimationChannel::Path::Weights) {
+                    fail(channel_what + ": animates node " + std::to_string(out.node) +
+                         ", which has a matrix (glTF allows only TRS on animated nodes)");
+                }
+                int& known = sampler_components[size_t(out.sampler)];
+                if (known != 0 && known != components) {
+                    fail(channel_what + ": sampler " + std::to_string(out.sampler) + " drives channel " +
+                         std::to_string(sampler_channel[size_t(out.sampler)]) + " with " +
+                         std::to_string(known) + " components and this one with " +
+                         std::to_string(components));
+                }
+                known = components;
+                sampler_channel[size_t(out.sampler)] = int(c);
+                animation.channels.push_back(out);
+            }
+            bool any_key = false;
+            for (size_t k = 0; k < source.samplers.size(); ++k) {
+                const tinygltf::AnimationSampler& sampler = source.samplers[k];
+                const std::string sampler_what = what + " sampler " + std::to_string(k);
+                AnimationSampler out;
+                if (sampler.interpolation == "STEP") {
+                    out.interpolation = AnimationSampler::Interpolation::Step;
+                } else if (sampler.interpolation == "CUBICSPLINE") {
+                    out.interpolation = AnimationSampler::Interpolation::CubicSpline;
+                } else if (sampler.interpolation == "LINEAR" || sampler.interpolation.empty()) {
+                    out.interpolation = AnimationSampler::Interpolation::Linear;
+                } else {
+                    fail(sampler_what + ": unknown interpolation '" + sampler.interpolation + "'");
+                }
+                out.components = sampler_components[k];
+                if (out.components == 0) {  // drives no channel: kept so indices stay, never sampled
+                    animation.samplers.push_back(std::move(out));
+                    continue;
+                }
+                out.times = read_floats(sampler.input, sampler_what + " input", 1, false);
+                if (out.times.empty()) fail(sampler_what + ": input has no keys");
+                for (size_t t = 0; t < out.times.size(); ++t) {
+                    if (!std::isfinite(out.times[t]))
+                        fail(sampler_what + ": input time " + std::to_string(t) + " is not finite");
+                    if (t > 0 && !(out.times[t] > out.times[t - 1])) {
+                        fail(sampler_what + ": input times are not strictly increasing (key " +
+                             std::to_string(t) + ": " + format_number(out.times[t]) + " after " +
+                             format_number(out.times[t - 1]) + ")");
+                    }
+                }
+                const bool weights = animation_path_of(animation, int(k)) == AnimationChannel::Path::Weights;
+                const bool rotation =
+                    animation_path_of(animation, int(k)) == AnimationChannel::Path::Rotation;
+                // Weights are scalars, out.components of them per key; the others vectors.
+                std::vector<float> values = read_floats(sampler.output, sampler_what + " output",
+                                                        weights ? 1 : out.components, weights || rotation);
+                const size_t per_key =
+                    size_t(out.components) *
+                    (out.interpolation == AnimationSampler::Interpolation::CubicSpline ? 3 : 1);
+                if (values.size() != out.times.size() * per_key) {
+                    const size_t elements = weights ? values.size() : values.size() / size_t(out.components);
+                    const size_t expected =
+                        out.times.size() * per_key / (weights ? 1 : size_t(out.components));
+                    fail(sampler_what + ": output has " + std::to_string(elements) + " elements where its " +
+                         std::to_string(out.times.size()) + " keys need " + std::to_string(expected) +
+                         (out.interpolation == AnimationSampler::Interpolation::CubicSpline
+                              ? " (CUBICSPLINE: in-tangent, value and out-tangent per key)"
+                              : ""));
+                }
+                for (size_t v = 0; v < values.size(); ++v) {
+                    if (!std::isfinite(values[v]))
+                        fail(sampler_what + ": output value " + std::to_string(v) + " is not finite");
+                }
+                out.values = std::move(values);
+                animation.start = any_key ? std::min(animation.start, out.times.front()) : out.times.front();
+                animation.end = any_key ? std::max(animation.end, out.times.back()) : out.times.back();
+                any_key = true;
+                animation.samplers.push_back(std::move(out));
+            }
+            scene_.animations.push_back(std::move(animation));
+        }
+    }
+
+    static AnimationChannel::Path animation_path_of(const Animation& animation, int sampler) {
+        for (const AnimationChannel& channel : animation.channels)
+            if (channel.sampler == sampler) return channel.path;
+        return AnimationChannel::Path::Translation;
+    }
+
+    static std::string format_number(float value) {
+        std::ostringstream text;
+        text << value;
+        return text.str();
     }
 
     // ---- accessors ------------------------------------------------------------------------------
@@ -726,14 +1030,20 @@ class SceneBuilder {
                         Store&& store) const {
         const tinygltf::Accessor& a = accessor(index, owner);
         const std::string what = "accessor " + std::to_string(index) + " (" + owner + ")";
-        const int components = component_count(a.type);
+        // kMat4Components asks for MAT4 elements (inverse bind matrices), not a vertex attribute.
+        const int components = expected_components == kMat4Components && a.type == TINYGLTF_TYPE_MAT4
+                                   ? 16
+                                   : component_count(a.type);
         const int size = component_size(a.componentType);
         if (size == 0)
             fail(what + ": component type " + std::to_string(a.componentType) + " is not allowed in glTF");
-        if (components == 0) fail(what + ": type " + type_name(a.type) + " is not a vertex attribute type");
+        if (components == 0 && expected_components != kMat4Components)
+            fail(what + ": type " + type_name(a.type) + " is not a vertex attribute type");
         if (components != expected_components) {
             fail(what + ": type " + type_name(a.type) + " where " +
-                 type_name(expected_components == 1 ? TINYGLTF_TYPE_SCALAR : expected_components) +
+                 type_name(expected_components == 1                 ? TINYGLTF_TYPE_SCALAR
+                           : expected_components == kMat4Components ? TINYGLTF_TYPE_MAT4
+                                                                    : expected_components) +
                  " is expected");
         }
         if (a.normalized && (a.componentType == TINYGLTF_COMPONENT_TYPE_FLOAT ||

@@ -76,6 +76,8 @@ bool Scene::bounds(glm::vec3& lo, glm::vec3& hi) const {
             scanned[m] = 1;
         }
         for (uint32_t v : referenced[m]) {
+            // The posed vertex: for skinned or morphed draws this must be the vertex after
+            // morphing and skinning (posed_geometry), which draw.world alone does not give.
             const glm::vec3 p = glm::vec3(draw.world * glm::vec4(mesh->positions[v], 1.0f));
             if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) continue;
             box_lo = glm::min(box_lo, p);

@@ -102,7 +102,8 @@ struct Draw {
 
     int mesh = 0;
     glm::mat4 world{1.0f};
-    int node = -1;                          // Scene::nodes index it came from, -1: none (synthetic)
+    int node = -1;      // Scene::nodes index it came from, -1: none (synthetic)
+    int instance = -1;  // Node::instances index (EXT_mesh_gpu_instancing), -1: the node itself
     std::vector<glm::mat4> joint_matrices;  // joint world * inverse bind matrix, per skin joint
     std::vector<float> morph_weights;       // one per mesh morph target: node's, else mesh's
 };
@@ -122,6 +123,9 @@ struct Node {
     int skin = -1;               // Scene::skins index
     int camera = -1;             // Scene::cameras index of the camera this node carries
     int light = -1;              // Scene::lights index of the light this node carries
+    // EXT_mesh_gpu_instancing: one local transform (T * R * S) per instance, drawn as
+    // node world * instance; empty when the node is not instanced.
+    std::vector<glm::mat4> instances;
 };
 
 struct Skin {
