@@ -3,6 +3,7 @@
 // posed rendering through `render --time` and batch animation jobs, and their errors.
 #include <OpenImageIO/imageio.h>
 
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstring>
@@ -172,7 +173,7 @@ std::vector<uint8_t> read_rgba8(const std::string& path, int* width, int* height
     *width = spec.width;
     *height = spec.height;
     std::vector<uint8_t> pixels(size_t(spec.width) * size_t(spec.height) * size_t(spec.nchannels));
-    REQUIRE(in->read_image(OIIO::TypeDesc::UINT8, pixels.data()));
+    REQUIRE(in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::UINT8, pixels.data()));
     std::vector<uint8_t> rgba;
     for (size_t p = 0; p < size_t(spec.width) * size_t(spec.height); ++p)
         for (int c = 0; c < 4; ++c)
@@ -574,4 +575,109 @@ TEST_CASE("{time} has three decimals; info lists animations", "[animation][cli]"
     CHECK_THAT(r.out, Contains("animations  9"));
     // From the file: "Step Scale" keys from 0.041667 to 1.666667 s on node 'Cube'.
     CHECK_THAT(r.out, Contains("Step Scale 0.042 .. 1.667 s (1.625 s), 1 channel: Cube scale"));
+}
+
+namespace {
+
+// A one-triangle glTF (node 0 draws it) with one animation on node 0 whose sampler reads
+// `times` and `values` (floats of `type`), written with its .bin into `dir`.
+std::string write_animated_triangle(const TempDir& dir, const std::vector<float>& times,
+                                    const std::vector<float>& values, const std::string& type,
+                                    const std::string& path, const std::string& interpolation,
+                                    int target_node = 0) {
+    std::vector<float> data = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+    const size_t times_offset = data.size() * 4;
+    data.insert(data.end(), times.begin(), times.end());
+    const size_t values_offset = data.size() * 4;
+    data.insert(data.end(), values.begin(), values.end());
+    const size_t components = type == "VEC4" ? 4 : type == "VEC3" ? 3 : 1;
+    std::string bytes(data.size() * 4, '\0');
+    std::memcpy(&bytes[0], data.data(), bytes.size());
+    test_support::write_file(dir / "a.bin", bytes);
+    nlohmann::json g = {
+        {"asset", {{"version", "2.0"}}},
+        {"scenes", {{{"nodes", {0}}}}},
+        {"nodes", {{{"mesh", 0}}}},
+        {"meshes", {{{"primitives", {{{"attributes", {{"POSITION", 0}}}}}}}}},
+        {"buffers", {{{"uri", "a.bin"}, {"byteLength", bytes.size()}}}},
+        {"bufferViews",
+         {{{"buffer", 0}, {"byteOffset", 0}, {"byteLength", 36}},
+          {{"buffer", 0}, {"byteOffset", times_offset}, {"byteLength", times.size() * 4}},
+          {{"buffer", 0},
+           {"byteOffset", values_offset},
+           {"byteLength", std::max<size_t>(values.size() * 4, 4)}}}},
+        {"accessors",
+         {{{"bufferView", 0}, {"componentType", 5126}, {"count", 3}, {"type", "VEC3"}},
+          {{"bufferView", 1}, {"componentType", 5126}, {"count", times.size()}, {"type", "SCALAR"}},
+          {{"bufferView", 2},
+           {"componentType", 5126},
+           {"count", values.size() / components},
+           {"type", type}}}},
+        {"animations",
+         {{{"name", "move"},
+           {"samplers", {{{"input", 1}, {"output", 2}, {"interpolation", interpolation}}}},
+           {"channels", {{{"sampler", 0}, {"target", {{"node", target_node}, {"path", path}}}}}}}}}};
+    const std::string file = dir.file("a.gltf");
+    test_support::write_file(file, g.dump());
+    return file;
+}
+
+}  // namespace
+
+TEST_CASE("animation data is validated: one clear error per problem", "[animation][errors]") {
+    TempDir dir;
+    struct Case {
+        std::vector<float> times, values;
+        std::string type, path, interpolation, message;
+        int node = 0;
+    };
+    const Case cases[] = {
+        {{0, 1, 1},
+         {0, 0, 0, 1, 1, 1, 2, 2, 2},
+         "VEC3",
+         "translation",
+         "LINEAR",
+         "sampler 0: input times are not strictly increasing (key 2: 1 after 1)"},
+        {{0, NAN}, {0, 0, 0, 1, 1, 1}, "VEC3", "translation", "LINEAR", "input time 1 is not finite"},
+        {{0, 1},
+         {0, 0, 0, 1, 1, 1, 2, 2, 2},
+         "VEC3",
+         "translation",
+         "LINEAR",
+         "output has 3 elements where its 2 keys need 2"},
+        {{0, 1},
+         {0, 0, 0, 1, 1, 1},
+         "VEC3",
+         "translation",
+         "CUBICSPLINE",
+         "output has 2 elements where its 2 keys need 6 (CUBICSPLINE"},
+        {{0, 1}, {0, 0, 0, 1, 1, 1}, "VEC3", "rotation", "LINEAR", "type VEC3 where VEC4 is expected"},
+        {{0, 1}, {0, 0, 0, 1, 1, 1}, "VEC3", "translation", "LINEAR", "target node 5 does not exist", 5},
+        {{0, 1}, {0, 1}, "SCALAR", "weights", "LINEAR", "whose mesh has no morph targets"},
+        {{0, 1}, {0, 0, 0, 1, 1, 1}, "VEC3", "translation", "SMOOTH", "unknown interpolation 'SMOOTH'"},
+    };
+    for (const Case& c : cases) {
+        const std::string file =
+            write_animated_triangle(dir, c.times, c.values, c.type, c.path, c.interpolation, c.node);
+        INFO(c.message);
+        try {
+            clr::load_gltf(file);
+            FAIL("loaded");
+        } catch (const clr::Error& e) {
+            const std::string what = e.what();
+            CHECK_THAT(what, Contains(file));
+            CHECK_THAT(what, Contains("animation 'move'"));
+            CHECK_THAT(what, Contains(c.message));
+            CHECK(what.find('\n') == std::string::npos);
+        }
+    }
+    // A valid one loads, and its key range is the animation's.
+    const std::string good =
+        write_animated_triangle(dir, {0.5f, 2.0f}, {0, 0, 0, 3, 0, 0}, "VEC3", "translation", "LINEAR");
+    clr::Scene scene = clr::load_gltf(good);
+    REQUIRE(scene.animations.size() == 1);
+    CHECK(scene.animations[0].start == 0.5f);
+    CHECK(scene.animations[0].end == 2.0f);
+    clr::pose_scene(scene, 0, 1.25f);  // half way
+    CHECK(scene.draws[0].world[3][0] == Approx(1.5f));
 }

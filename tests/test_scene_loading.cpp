@@ -316,7 +316,7 @@ TEST_CASE("every shared scene loads with the triangle count of INDEX.md", "[scen
         const char* file;
         uint64_t triangles;
     };
-    // SimpleInstancing: 12, as EXT_mesh_gpu_instancing is not applied (INDEX.md).
+    // SimpleInstancing: 12 x 125 instances (EXT_mesh_gpu_instancing, INDEX.md).
     const Expected expected[] = {
         {"Box/Box.gltf", 12},
         {"BoxTextured/BoxTextured.gltf", 12},
@@ -344,7 +344,19 @@ TEST_CASE("every shared scene loads with the triangle count of INDEX.md", "[scen
         {"TextureLinearInterpolationTest/TextureLinearInterpolationTest.gltf", 642},
         {"TextureEncodingTest/TextureEncodingTest.gltf", 3844},
         {"SimpleSparseAccessor/SimpleSparseAccessor.gltf", 12},
-        {"SimpleInstancing/SimpleInstancing.gltf", 12},
+        {"SimpleInstancing/SimpleInstancing.gltf", 1500},
+        {"AnimatedTriangle/AnimatedTriangle.gltf", 1},
+        {"AnimatedCube/AnimatedCube.gltf", 12},
+        {"BoxAnimated/BoxAnimated.gltf", 254},
+        {"InterpolationTest/InterpolationTest.gltf", 110},
+        {"SimpleSkin/SimpleSkin.gltf", 8},
+        {"RiggedSimple/RiggedSimple.gltf", 188},
+        {"RiggedFigure/RiggedFigure.gltf", 256},
+        {"CesiumMan/CesiumMan.gltf", 4672},
+        {"RecursiveSkeletons/RecursiveSkeletons.gltf", 6384},
+        {"SimpleMorph/SimpleMorph.gltf", 1},
+        {"AnimatedMorphCube/AnimatedMorphCube.gltf", 12},
+        {"MorphPrimitivesTest/MorphPrimitivesTest.gltf", 32},
         {"MultipleScenes/MultipleScenes.gltf", 2},
         {"TextureTransformTest/TextureTransformTest.gltf", 24},
         {"UnlitTest/UnlitTest.gltf", 88},
