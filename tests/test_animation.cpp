@@ -276,15 +276,76 @@ TEST_CASE("posing applies channels, parent transforms, and leaves the rest pose 
     animation.end = 1.0f;
     scene.animations.push_back(animation);
 
+    // A camera and a light on the animated node follow it.
+    clr::Camera camera;
+    camera.node = 1;
+    scene.cameras.push_back(camera);
+    scene.nodes[1].camera = 0;
+    clr::Light light;
+    light.node = 1;
+    scene.lights.push_back(light);
+    scene.nodes[1].light = 0;
+
     clr::pose_scene(scene, clr::kRestPose, 0.0f);
     CHECK(glm::vec3(scene.draws[0].world[3]) == glm::vec3(10, 1, 0));
+    CHECK(glm::vec3(scene.cameras[0].world[3]) == glm::vec3(10, 1, 0));
     clr::pose_scene(scene, 0, 0.25f);  // the child's translation replaced by (0, 0, 1)
     CHECK(glm::vec3(scene.draws[0].world[3]) == glm::vec3(10, 0, 1));
+    CHECK(glm::vec3(scene.cameras[0].world[3]) == glm::vec3(10, 0, 1));
+    CHECK(scene.lights[0].position == glm::vec3(10, 0, 1));
+    CHECK(scene.lights[0].direction == glm::vec3(0, 0, -1));
     clr::pose_scene(scene, 0, 7.0f);  // clamped to the last key
     CHECK(glm::vec3(scene.draws[0].world[3]) == glm::vec3(10, 0, 4));
     clr::pose_scene(scene, clr::kRestPose, 0.0f);
     CHECK(glm::vec3(scene.draws[0].world[3]) == glm::vec3(10, 1, 0));
     CHECK_THROWS_WITH(clr::pose_scene(scene, 3, 0.0f), Contains("animation 3 does not exist"));
+}
+
+TEST_CASE("posing fills joint matrices and morph weights", "[animation]") {
+    clr::Scene scene = test_support::triangles_scene({{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}, {0, 1, 2});
+    scene.meshes[0].morph_targets.resize(2);
+    scene.meshes[0].default_weights = {0.25f, 0.5f};
+    // Node 0 (the skinned mesh, moved away: its own transform must not matter), joint nodes 1 and
+    // its child 2.
+    scene.nodes.resize(3);
+    scene.nodes[0].mesh = 0;
+    scene.nodes[0].skin = 0;
+    scene.nodes[0].translation = glm::vec3(100, 0, 0);
+    scene.nodes[1].translation = glm::vec3(0, 2, 0);
+    scene.nodes[1].children = {2};
+    scene.nodes[2].parent = 1;
+    scene.nodes[2].scale = glm::vec3(3, 3, 3);
+    scene.roots = {0, 1};
+    scene.draws[0].node = 0;
+    clr::Skin skin;
+    skin.joints = {1, 2};
+    // Inverse bind matrices: translate by (0, -2, 0) and scale by 1/2.
+    skin.inverse_bind = {glm::mat4(1.0f), glm::mat4(1.0f)};
+    skin.inverse_bind[0][3] = glm::vec4(0, -2, 0, 1);
+    skin.inverse_bind[1][0][0] = skin.inverse_bind[1][1][1] = skin.inverse_bind[1][2][2] = 0.5f;
+    scene.skins.push_back(skin);
+    clr::Animation animation;  // weights of node 0 from (1, 0) to (0, 1)
+    animation.samplers.push_back(
+        sampler(AnimationSampler::Interpolation::Linear, {0.0f, 1.0f}, {1, 0, 0, 1}, 2));
+    animation.channels.push_back({0, clr::AnimationChannel::Path::Weights, 0});
+    scene.animations.push_back(animation);
+
+    clr::pose_scene(scene, clr::kRestPose, 0.0f);
+    const clr::Draw& draw = scene.draws[0];
+    REQUIRE(draw.joint_matrices.size() == 2);
+    // Joint 0: world translate(0, 2, 0) x translate(0, -2, 0) = identity.
+    CHECK(draw.joint_matrices[0] == glm::mat4(1.0f));
+    // Joint 1: world translate(0, 2, 0) scale 3, times scale 1/2: scale 1.5 at (0, 2, 0).
+    CHECK(draw.joint_matrices[1][0][0] == 1.5f);
+    CHECK(glm::vec3(draw.joint_matrices[1][3]) == glm::vec3(0, 2, 0));
+    CHECK(draw.morph_weights == std::vector<float>{0.25f, 0.5f});  // the mesh's defaults
+    scene.nodes[0].weights = {0.75f, 0.0f};
+    clr::pose_scene(scene, clr::kRestPose, 0.0f);
+    CHECK(scene.draws[0].morph_weights == std::vector<float>{0.75f, 0.0f});  // the node's
+    clr::pose_scene(scene, 0, 0.25f);
+    REQUIRE(scene.draws[0].morph_weights.size() == 2);
+    CHECK(scene.draws[0].morph_weights[0] == Approx(0.75f));  // animated
+    CHECK(scene.draws[0].morph_weights[1] == Approx(0.25f));
 }
 
 // ---- the shared scenes ------------------------------------------------------------------------
