@@ -176,6 +176,12 @@ void pose_scene(Scene& scene, int animation, float time) {
             if (channel.node < 0 || size_t(channel.node) >= poses.size()) continue;
             if (channel.sampler < 0 || size_t(channel.sampler) >= a.samplers.size()) continue;
             const AnimationSampler& sampler = a.samplers[size_t(channel.sampler)];
+            // A sampler whose values do not match its keys (the loader rejects those) is skipped
+            // rather than read out of bounds.
+            const size_t per_key =
+                size_t(std::max(sampler.components, 0)) *
+                (sampler.interpolation == AnimationSampler::Interpolation::CubicSpline ? 3 : 1);
+            if (sampler.times.empty() || sampler.values.size() != sampler.times.size() * per_key) continue;
             NodePose& pose = poses[size_t(channel.node)];
             const bool rotation = channel.path == AnimationChannel::Path::Rotation;
             sampled.assign(size_t(std::max(sampler.components, 0)), 0.0f);
