@@ -11,10 +11,12 @@
  *
  *   positions   float[3 * Vsrc]   host upload      R vertex_transform           object space
  *   normals     float[3 * Vsrc]   host upload      R vertex_transform
- *   texcoords   float[6 * Vsrc]   host upload      R shade_pixels, rasterize_* (alpha mask)
- *                                                   UVs of the base colour, emissive and
- *                                                   metallicRoughness slots; only when the
- *                                                   scene samples textures
+ *   texcoords   float[2 * CLR_UV_SLOTS * Vsrc]  host upload  R shade_pixels, rasterize_* (alpha
+ *                                                   mask)  UVs of the base colour, emissive,
+ *                                                   metallicRoughness, normal and occlusion
+ *                                                   slots; only when the scene samples textures
+ *   tangents    float[4 * Vsrc]   host upload      R vertex_transform   (only with normal maps)
+ *                                                   xyz object space, w = handedness
  *   colors      float[4 * Vsrc]   host upload      R shade_pixels   (only with COLOR_0)
  *   textures    TextureRecord[X]  host upload      R shade_pixels, rasterize_*
  *   texels      uchar4[...]       host upload      R shade_pixels, rasterize_*  all mip levels
@@ -27,6 +29,8 @@
  *   clip_pos    float[4 * V]      W vertex_transform   R setup_triangles, shade_pixels
  *   world_pos   float[3 * V]      W vertex_transform   R shade_pixels
  *   world_nrm   float[3 * V]      W vertex_transform   R shade_pixels
+ *   world_tan   float[4 * V]      W vertex_transform   R shade_pixels   (only with normal maps)
+ *                                 mat3(world) * tangent, w = handedness x sign(det(world))
  *   vtx_light   float[12 * V]     W vertex_transform   R shade_pixels   (flat and Gouraud only)
  *                                 diffuse+ambient RGB and specular RGB, front then back face
  *   window_pos  WindowVertex[V]   W project_vertices   R setup_triangles
@@ -135,11 +139,15 @@ typedef struct {
 #define CLR_MATERIAL_DOUBLE_SIDED 1u
 #define CLR_MATERIAL_UNLIT 2u /* KHR_materials_unlit: colour = base colour, no lighting */
 
+/* UV channels per vertex in `texcoords`, one per material texture slot. */
+#define CLR_UV_SLOTS 5
+
 /* One texture reference of a material (glTF textureInfo). */
 typedef struct {
     clr_i32 texture; /* index into the TextureRecord table, -1: none */
-    clr_u32 channel; /* UV channel in `texcoords`: 0 base colour, 1 emissive, 2 metallicRoughness
-                        (the loader bakes each slot's TEXCOORD_n and KHR_texture_transform) */
+    clr_u32 channel; /* UV channel in `texcoords`: 0 base colour, 1 emissive, 2 metallicRoughness,
+                        3 normal, 4 occlusion (the loader bakes each slot's TEXCOORD_n and
+                        KHR_texture_transform) */
 } TextureSlot;
 
 typedef struct {
@@ -155,6 +163,11 @@ typedef struct {
     TextureSlot base_color_texture;         /* sRGB RGB, linear alpha */
     TextureSlot emissive_texture;           /* sRGB */
     TextureSlot metallic_roughness_texture; /* linear; roughness in G */
+    /* Normal and occlusion maps: set only with scene lighting (and, for the normal map, tangents). */
+    TextureSlot normal_texture;    /* linear; tangent-space normal in RGB */
+    TextureSlot occlusion_texture; /* linear; occlusion in R */
+    clr_f32 normal_scale;          /* normalTexture.scale: X and Y of the map */
+    clr_f32 occlusion_strength;    /* ambient x (1 + strength (occlusion - 1)) */
 } MaterialRecord;
 
 /* TextureRecord.wrap_* */
@@ -227,6 +240,8 @@ typedef struct {
     clr_u32 blend_count;   /* triangles in the blend list (alpha BLEND, back to front) */
     clr_u32 scene_lighting; /* (runtime) vertex colours, emissive, unlit, blending */
     clr_u32 vertex_colors;  /* (runtime) the colors buffer holds COLOR_0 */
+    clr_u32 normal_maps;    /* (runtime) tangents are uploaded and transformed into world_tan */
+    clr_u32 pad_normal_maps;
 } FrameParams;
 
 /* WindowVertex.outside: where a clip-space vertex lies. */
@@ -300,6 +315,7 @@ typedef struct {
     X(__global const, float, clip_pos) S()           \
     X(__global const, float, world_pos) S()          \
     X(__global const, float, world_nrm) S()          \
+    X(__global const, float, world_tan) S()          \
     X(__global const, float, vtx_light) S()          \
     X(__global const, float, texcoords) S()          \
     X(__global const, float, colors) S()             \

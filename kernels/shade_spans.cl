@@ -135,10 +135,10 @@ float3L interpolate3_strided(__global const float* a, uint3 v, uint stride, cons
 /* sample_slot for every active lane: UVs and their derivatives in vectors, the filter per lane. */
 float4L sample_slot_lanes(const SurfaceInputs* in, const Fragment* f, const Barycentrics* b,
                           __global const TextureSlot* slot, intL active) {
-    uint channel = slot->channel * 2;
-    float2 uv0 = vload2(0, in->texcoords + 6 * f->src.x + channel),
-           uv1 = vload2(0, in->texcoords + 6 * f->src.y + channel),
-           uv2 = vload2(0, in->texcoords + 6 * f->src.z + channel);
+    uint channel = slot->channel * 2, stride = 2 * CLR_UV_SLOTS;
+    float2 uv0 = vload2(0, in->texcoords + stride * f->src.x + channel),
+           uv1 = vload2(0, in->texcoords + stride * f->src.y + channel),
+           uv2 = vload2(0, in->texcoords + stride * f->src.z + channel);
     float2 shift = 2.0f * floor(0.5f * uv0);
     uv0 -= shift;
     uv1 -= shift;
@@ -292,6 +292,31 @@ float3L view_direction_lanes(__constant FrameParams* frame, float3L p, float3L n
     return select3(n, scale3(v, 1.0f / vl), vl > 0.0f);
 }
 
+#if defined(CLR_NORMAL_MAPS) && defined(CLR_TEXTURES)
+/* mapped_normal (surface.cl) in every lane. */
+float3L mapped_normal_lanes(const SurfaceInputs* in, const Fragment* f, const Barycentrics* b, float3L n,
+                            intL active) {
+    __global const float* wt = in->world_tan;
+    float4 t0 = vload4(f->v.x, wt), t1 = vload4(f->v.y, wt), t2 = vload4(f->v.z, wt);
+    float3L t = {(t0.x * b->b0 + t1.x * b->b1) + t2.x * b->b2, (t0.y * b->b0 + t1.y * b->b1) + t2.y * b->b2,
+                 (t0.z * b->b0 + t1.z * b->b1) + t2.z * b->b2};
+    floatL tw = (t0.w * b->b0 + t1.w * b->b1) + t2.w * b->b2;
+    t = sub3(t, scale3(n, dot3(n, t)));
+    floatL tl = length3(t);
+    intL usable = (tl > 1e-20f) & isfinite(tl);
+    t = scale3(t, 1.0f / tl);
+    floatL w = select((floatL)(1.0f), (floatL)(-1.0f), tw < 0.0f);
+    float3L bt = {(n.y * t.z - n.z * t.y) * w, (n.z * t.x - n.x * t.z) * w, (n.x * t.y - n.y * t.x) * w};
+    float4L texel = sample_slot_lanes(in, f, b, &f->material->normal_texture, active & usable);
+    float scale = f->material->normal_scale;
+    floatL mx = (2.0f * texel.x - 1.0f) * scale, my = (2.0f * texel.y - 1.0f) * scale, mz = 2.0f * texel.z - 1.0f;
+    float3L p = add3(add3(scale3(t, mx), scale3(bt, my)), scale3(n, mz));
+    floatL pl = length3(p);
+    usable &= (pl > 1e-20f) & isfinite(pl);
+    return select3(n, scale3(p, 1.0f / pl), usable);
+}
+#endif
+
 /* shade_fragment in every lane. */
 float3L shade_lanes(const SurfaceInputs* in, const Fragment* f, const Barycentrics* b, float4L base,
                     intL active) {
@@ -306,6 +331,13 @@ float3L shade_lanes(const SurfaceInputs* in, const Fragment* f, const Barycentri
     floatL ks = (floatL)(material->specular);
     float3L color;
     bool back = (f->flags & CLR_TRI_BACKFACE) != 0;
+    /* The occlusion map's factor on the ambient term, as occlusion_at. */
+    floatL ambient = (floatL)(frame->ambient);
+#ifdef CLR_TEXTURES
+    if (SCENE_LIGHTING(frame) && material->occlusion_texture.texture >= 0)
+        ambient *= 1.0f + material->occlusion_strength *
+                              (sample_slot_lanes(in, f, b, &material->occlusion_texture, active).x - 1.0f);
+#endif
     if (SHADING_MODE(frame) == CLR_SHADING_PHONG) {
         float3L pos = interpolate3_lanes(in->world_pos, f->v, b);
         float3L n = interpolate3_lanes(in->world_nrm, f->v, b);
@@ -321,6 +353,9 @@ float3L shade_lanes(const SurfaceInputs* in, const Fragment* f, const Barycentri
             nl = select(nl, (floatL)(gl), broken);
         }
         n = select3(splat3((float3)(0.0f, 0.0f, 1.0f)), scale3(n, 1.0f / nl), nl > 0.0f);
+#if defined(CLR_NORMAL_MAPS) && defined(CLR_TEXTURES)
+        if (material->normal_texture.texture >= 0) n = mapped_normal_lanes(in, f, b, n, active);
+#endif
         if (back) n = scale3(n, (floatL)(-1.0f));
         floatL shininess = (floatL)(material->shininess);
 #ifdef CLR_TEXTURES
@@ -335,7 +370,6 @@ float3L shade_lanes(const SurfaceInputs* in, const Fragment* f, const Barycentri
         float3L diffuse, specular;
         accumulate_lights_lanes(in->lights, frame, n, pos, view_direction_lanes(frame, pos, n), shininess,
                                 &diffuse, &specular);
-        float ambient = frame->ambient;
         color.x = base.x * (ambient + diffuse.x) + ks * specular.x;
         color.y = base.y * (ambient + diffuse.y) + ks * specular.y;
         color.z = base.z * (ambient + diffuse.z) + ks * specular.z;
@@ -350,9 +384,11 @@ float3L shade_lanes(const SurfaceInputs* in, const Fragment* f, const Barycentri
             diffuse = interpolate3_strided(in->vtx_light + side, f->v, 12, b);
             specular = interpolate3_strided(in->vtx_light + side + 3, f->v, 12, b);
         }
-        color.x = base.x * diffuse.x + ks * specular.x;
-        color.y = base.y * diffuse.y + ks * specular.y;
-        color.z = base.z * diffuse.z + ks * specular.z;
+        /* The stored sums hold the unoccluded ambient: replace it, as shade_fragment. */
+        floatL occluded = ambient - frame->ambient;
+        color.x = base.x * (diffuse.x + occluded) + ks * specular.x;
+        color.y = base.y * (diffuse.y + occluded) + ks * specular.y;
+        color.z = base.z * (diffuse.z + occluded) + ks * specular.z;
     }
 #ifdef CLR_USE_EMISSIVE
     if (SCENE_LIGHTING(frame)) {

@@ -6,6 +6,7 @@
  *   CLR_TEXTURES            texture slots are sampled
  *   CLR_USE_VERTEX_COLORS   COLOR_0 multiplies the base colour
  *   CLR_USE_EMISSIVE        emissive factor and texture are added
+ *   CLR_NORMAL_MAPS         normal maps perturb the normal (world_tan holds tangents)
  *   CLR_SHADING_MODE        CLR_SHADING_FLAT / GOURAUD / PHONG
  *   CLR_GENERAL             one program for every scene: the FrameParams fields marked (runtime)
  *                           decide, and every feature above is compiled in. */
@@ -100,9 +101,10 @@ Fragment fragment_from_clip(const SurfaceInputs* in, uint t, int px, int py) {
  * vertex before interpolating, so coordinates far outside [0, 1] keep their fraction exactly;
  * repeat and mirrored repeat are unchanged by the shift, clamp adds it back. */
 float4 sample_slot(const SurfaceInputs* in, const Fragment* f, __global const TextureSlot* slot) {
-    uint channel = slot->channel * 2;
-    float2 uv[3] = {vload2(0, in->texcoords + 6 * f->src.x + channel), vload2(0, in->texcoords + 6 * f->src.y + channel),
-                    vload2(0, in->texcoords + 6 * f->src.z + channel)};
+    uint channel = slot->channel * 2, stride = 2 * CLR_UV_SLOTS;
+    float2 uv[3] = {vload2(0, in->texcoords + stride * f->src.x + channel),
+                    vload2(0, in->texcoords + stride * f->src.y + channel),
+                    vload2(0, in->texcoords + stride * f->src.z + channel)};
     float2 shift = 2.0f * floor(0.5f * uv[0]);
     for (int i = 0; i < 3; ++i) uv[i] -= shift;
     float2 at = uv[0] * f->b.x + uv[1] * f->b.y + uv[2] * f->b.z;
@@ -135,6 +137,37 @@ float3 interpolate3(__global const float* a, uint3 v, float3 b) {
     return vload3(v.x, a) * b.x + vload3(v.y, a) * b.y + vload3(v.z, a) * b.z;
 }
 
+#if defined(CLR_NORMAL_MAPS) && defined(CLR_TEXTURES)
+/* The normal map's unit normal at the fragment, for the front face's unit normal n: the texel's
+ * linear RGB mapped from [0, 1] to [-1, 1], X and Y times normalTexture.scale, in the frame of the
+ * interpolated tangent made perpendicular to n, the bitangent cross(n, t) * w, and n. Without a
+ * usable tangent or result, n itself. */
+float3 mapped_normal(const SurfaceInputs* in, const Fragment* f, float3 n) {
+    __global const float* wt = in->world_tan;
+    float4 t4 = vload4(f->v.x, wt) * f->b.x + vload4(f->v.y, wt) * f->b.y + vload4(f->v.z, wt) * f->b.z;
+    float3 t = t4.xyz - n * dot(n, t4.xyz);
+    float tl = length(t);
+    if (!(tl > 1e-20f) || !isfinite(tl)) return n;
+    t *= 1.0f / tl;
+    float3 b = cross(n, t) * (t4.w < 0.0f ? -1.0f : 1.0f);
+    float4 texel = sample_slot(in, f, &f->material->normal_texture);
+    float scale = f->material->normal_scale;
+    float3 m = (float3)((2.0f * texel.x - 1.0f) * scale, (2.0f * texel.y - 1.0f) * scale, 2.0f * texel.z - 1.0f);
+    float3 p = (t * m.x + b * m.y) + n * m.z;
+    float pl = length(p);
+    return pl > 1e-20f && isfinite(pl) ? p * (1.0f / pl) : n;
+}
+#endif
+
+#ifdef CLR_TEXTURES
+/* The occlusion map's factor on the ambient term: 1 + strength (R - 1). */
+float occlusion_at(const SurfaceInputs* in, const Fragment* f) {
+    __global const MaterialRecord* material = f->material;
+    if (!SCENE_LIGHTING(in->frame) || material->occlusion_texture.texture < 0) return 1.0f;
+    return 1.0f + material->occlusion_strength * (sample_slot(in, f, &material->occlusion_texture).x - 1.0f);
+}
+#endif
+
 /* The lit, linear colour of a fragment with base colour `base`. */
 float3 shade_fragment(const SurfaceInputs* in, const Fragment* f, float4 base) {
     __constant FrameParams* frame = in->frame;
@@ -147,6 +180,10 @@ float3 shade_fragment(const SurfaceInputs* in, const Fragment* f, float4 base) {
     float ks = material->specular;
     float3 color;
     bool back = (f->flags & CLR_TRI_BACKFACE) != 0;
+    float ambient = frame->ambient;
+#ifdef CLR_TEXTURES
+    ambient *= occlusion_at(in, f);
+#endif
     if (SHADING_MODE(frame) == CLR_SHADING_PHONG) {
         float3 pos = interpolate3(in->world_pos, f->v, f->b);
         float3 n = interpolate3(in->world_nrm, f->v, f->b);
@@ -159,6 +196,10 @@ float3 shade_fragment(const SurfaceInputs* in, const Fragment* f, float4 base) {
             if (f->draw->flags & CLR_DRAW_MIRRORED) n = -n;
         }
         n = nl > 0.0f ? n * (1.0f / nl) : (float3)(0.0f, 0.0f, 1.0f);
+#if defined(CLR_NORMAL_MAPS) && defined(CLR_TEXTURES)
+        /* The map perturbs the front face's normal; a back face sees the result negated. */
+        if (material->normal_texture.texture >= 0) n = mapped_normal(in, f, n);
+#endif
         if (back) n = -n;
         float shininess = material->shininess;
 #ifdef CLR_TEXTURES
@@ -171,7 +212,7 @@ float3 shade_fragment(const SurfaceInputs* in, const Fragment* f, float4 base) {
 #endif
         float3 diffuse, specular;
         accumulate_lights(in->lights, frame, n, pos, view_direction(frame, pos, n), shininess, &diffuse, &specular);
-        color = base.xyz * (frame->ambient + diffuse) + ks * specular;
+        color = base.xyz * (ambient + diffuse) + ks * specular;
     } else {
         /* Per-vertex lighting from vertex_transform: (ambient + diffuse, specular) for the front
          * and the back face; flat takes the provoking vertex's, Gouraud interpolates. */
@@ -187,7 +228,8 @@ float3 shade_fragment(const SurfaceInputs* in, const Fragment* f, float4 base) {
             specular = vload3(0, l + 12 * f->v.x + 3) * f->b.x + vload3(0, l + 12 * f->v.y + 3) * f->b.y +
                        vload3(0, l + 12 * f->v.z + 3) * f->b.z;
         }
-        color = base.xyz * diffuse + ks * specular;
+        /* The stored sums hold the unoccluded ambient: replace it (exactly 0 without occlusion). */
+        color = base.xyz * (diffuse + (ambient - frame->ambient)) + ks * specular;
     }
 #ifdef CLR_USE_EMISSIVE
     if (SCENE_LIGHTING(frame)) {

@@ -24,19 +24,26 @@ ReferenceFrame reference_render(const Scene& scene, const View& view, const Rend
     auto material_of = [&](const Mesh& mesh) {
         return mesh.material >= 0 ? scene.materials[size_t(mesh.material)] : Material{};
     };
-    bool any_colors = false, any_emissive = false;
+    bool any_colors = false, any_emissive = false, any_normal_maps = false;
+    // A normal map applies with scene lighting where the mesh has its UVs and tangents (the
+    // loader's, TANGENT or generated: the same tangents the renderer uploads).
+    auto normal_map_applies = [&](const Mesh& mesh, const Material& m) {
+        return scene_lighting && m.normal_texture >= 0 && !mesh.normal_texcoords.empty() &&
+               mesh.tangents.size() == mesh.positions.size();
+    };
     for (const Draw& d : scene.draws) {
         const Mesh& mesh = scene.meshes[size_t(d.mesh)];
         if (mesh.indices.empty()) continue;
         Material m = material_of(mesh);
         any_colors = any_colors || (scene_lighting && !mesh.colors.empty());
+        any_normal_maps = any_normal_maps || normal_map_applies(mesh, m);
         any_emissive = any_emissive || (scene_lighting &&
                                         (m.emissive.x > 0.0f || m.emissive.y > 0.0f || m.emissive.z > 0.0f));
     }
 
     // Scene data laid end to end, each mesh once; one material per mesh with the texture slots it
     // has UVs for (emissive and metallicRoughness only with scene lighting).
-    std::vector<float> positions, normals;
+    std::vector<float> positions, normals, tangents;
     std::vector<uint32_t> indices, mesh_vertex_offset, mesh_index_offset;
     std::vector<std::pair<int, bool>> texture_uses;  // (scene texture, sRGB) -> shading.textures
     auto texture_slot = [&](int texture, bool srgb) {
@@ -53,9 +60,9 @@ ReferenceFrame reference_render(const Scene& scene, const View& view, const Rend
         // The headlight reproduces CONVENTIONS.md, which ignores KHR_texture_transform.
         const bool untransformed =
             settings.light == LightMode::Headlight && !mesh.untransformed_texcoords.empty();
-        const std::vector<glm::vec2>* uv[3] = {
+        const std::vector<glm::vec2>* uv[CLR_UV_SLOTS] = {
             untransformed ? &mesh.untransformed_texcoords : &mesh.texcoords, &mesh.emissive_texcoords,
-            &mesh.roughness_texcoords};
+            &mesh.roughness_texcoords, &mesh.normal_texcoords, &mesh.occlusion_texcoords};
         for (size_t v = 0; v < mesh.positions.size(); ++v) {
             for (int c = 0; c < 3; ++c) {
                 positions.push_back(mesh.positions[v][c]);
@@ -63,7 +70,9 @@ ReferenceFrame reference_render(const Scene& scene, const View& view, const Rend
             }
             glm::vec4 color = mesh.colors.empty() ? glm::vec4(1.0f) : mesh.colors[v];
             for (int c = 0; c < 4; ++c) shading.colors.push_back(color[c]);
-            for (int slot = 0; slot < 3; ++slot) {
+            glm::vec4 tangent = mesh.tangents.empty() ? glm::vec4(1.0f, 0.0f, 0.0f, 1.0f) : mesh.tangents[v];
+            for (int c = 0; c < 4; ++c) tangents.push_back(tangent[c]);
+            for (int slot = 0; slot < CLR_UV_SLOTS; ++slot) {
                 glm::vec2 t = uv[slot]->empty() ? glm::vec2(0.0f) : (*uv[slot])[v];
                 shading.texcoords.push_back(t.x);
                 shading.texcoords.push_back(t.y);
@@ -73,12 +82,17 @@ ReferenceFrame reference_render(const Scene& scene, const View& view, const Rend
 
         const Material material = material_of(mesh);
         ReferenceMaterial r = reference_material(material);
-        int slot_texture[3] = {material.base_color_texture, scene_lighting ? material.emissive_texture : -1,
-                               scene_lighting ? material.metallic_roughness_texture : -1};
-        int* slot_index[3] = {&r.base_color_texture, &r.emissive_texture, &r.metallic_roughness_texture};
-        for (int slot = 0; slot < 3; ++slot)
+        int slot_texture[CLR_UV_SLOTS] = {material.base_color_texture,
+                                          scene_lighting ? material.emissive_texture : -1,
+                                          scene_lighting ? material.metallic_roughness_texture : -1,
+                                          normal_map_applies(mesh, material) ? material.normal_texture : -1,
+                                          scene_lighting ? material.occlusion_texture : -1};
+        int* slot_index[CLR_UV_SLOTS] = {&r.base_color_texture, &r.emissive_texture,
+                                         &r.metallic_roughness_texture, &r.normal_texture,
+                                         &r.occlusion_texture};
+        for (int slot = 0; slot < CLR_UV_SLOTS; ++slot)
             if (slot_texture[slot] >= 0 && !uv[slot]->empty())
-                *slot_index[slot] = texture_slot(slot_texture[slot], slot != 2);
+                *slot_index[slot] = texture_slot(slot_texture[slot], slot < 2);  // colours are sRGB
         shading.materials.push_back(r);
 
         // MASK: tested per fragment where the alpha can vary (a texture or vertex colours), else
@@ -143,6 +157,7 @@ ReferenceFrame reference_render(const Scene& scene, const View& view, const Rend
     // The frame's world -> clip matrix is, by definition, glm's float product proj * view.
     glm::mat4 view_proj = view.proj * view.view;
     shading.vertices = reference_vertex_transform(positions, normals, shading.draws, &view_proj[0][0]);
+    if (any_normal_maps) shading.world_tangents = reference_transform_tangents(tangents, shading.draws);
     frame.triangles = reference_setup_triangles(indices, shading.draws, setup_materials,
                                                 shading.vertices.clip, width, height);
 

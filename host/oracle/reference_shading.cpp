@@ -79,8 +79,8 @@ void fragment_uv(const ReferenceShadingState& s, const ReferenceFragment& f, int
     std::array<glm::dvec2, 3> t;
     for (size_t i = 0; i < 3; ++i) {
         size_t src = size_t(f.vertex[i]) - draw.dst_vertex_offset + draw.src_vertex_offset;
-        t[i] = glm::dvec2(s.texcoords[6 * src + 2 * size_t(channel)],
-                          s.texcoords[6 * src + 2 * size_t(channel) + 1]);
+        const size_t at = 2 * CLR_UV_SLOTS * src + 2 * size_t(channel);
+        t[i] = glm::dvec2(s.texcoords[at], s.texcoords[at + 1]);
         *uv += f.b[int(i)] * t[i];
         *d_dx += f.db_dx[int(i)] * t[i];
         *d_dy += f.db_dy[int(i)] * t[i];
@@ -106,6 +106,29 @@ glm::dvec4 sample_slot(const ReferenceShadingState& s, const ReferenceFragment& 
     return reference_sample(tex, uv.x, uv.y, std::log2(rho) + lod_offset, s.filter_min, s.filter_mag);
 }
 
+// The normal map's unit normal for the front face's unit normal n (kernels/surface.cl's
+// mapped_normal): the texel's RGB in [-1, 1], X and Y scaled, in the frame of the interpolated
+// tangent made perpendicular to n, the bitangent cross(n, t) * w, and n.
+glm::dvec3 mapped_normal(const ReferenceShadingState& s, const ReferenceFragment& f,
+                         const ReferenceMaterial& material, const glm::dvec3& n) {
+    glm::dvec4 t4(0.0);
+    for (size_t i = 0; i < 3; ++i) {
+        const float* t = &s.world_tangents[4 * size_t(f.vertex[i])];
+        t4 += f.b[int(i)] * glm::dvec4(t[0], t[1], t[2], t[3]);
+    }
+    glm::dvec3 t = glm::dvec3(t4) - n * glm::dot(n, glm::dvec3(t4));
+    const double tl = glm::length(t);
+    if (!(tl > 1e-20) || !std::isfinite(tl)) return n;
+    t /= tl;
+    const glm::dvec3 b = glm::cross(n, t) * (t4.w < 0.0 ? -1.0 : 1.0);
+    const glm::dvec4 texel = sample_slot(s, f, material.normal_texture, 3);
+    const glm::dvec3 m((2.0 * texel.x - 1.0) * material.normal_scale,
+                       (2.0 * texel.y - 1.0) * material.normal_scale, 2.0 * texel.z - 1.0);
+    const glm::dvec3 p = t * m.x + b * m.y + n * m.z;
+    const double pl = glm::length(p);
+    return pl > 1e-20 && std::isfinite(pl) ? p / pl : n;
+}
+
 }  // namespace
 
 double reference_specular(double roughness) {
@@ -126,6 +149,8 @@ ReferenceMaterial reference_material(const Material& m) {
     r.shininess = reference_shininess(m.roughness);
     r.alpha_cutoff = m.alpha_cutoff;
     r.unlit = m.unlit;
+    r.normal_scale = m.normal_scale;
+    r.occlusion_strength = m.occlusion_strength;
     return r;
 }
 
@@ -138,6 +163,8 @@ ReferenceMaterial reference_material(const MaterialRecord& m) {
     r.roughness = m.roughness;
     r.alpha_cutoff = m.alpha_cutoff;
     r.unlit = (m.flags & CLR_MATERIAL_UNLIT) != 0;
+    r.normal_scale = m.normal_scale;
+    r.occlusion_strength = m.occlusion_strength;
     return r;
 }
 
@@ -256,6 +283,11 @@ glm::dvec3 reference_shade(const ReferenceShadingState& s, const ReferenceFragme
 
     double ks = material.specular;
     glm::dvec3 color;
+    // The occlusion map scales the ambient term: ambient (1 + strength (R - 1)).
+    double ambient = s.ambient;
+    if (s.scene_lighting && material.occlusion_texture >= 0)
+        ambient *=
+            1.0 + material.occlusion_strength * (sample_slot(s, f, material.occlusion_texture, 4).x - 1.0);
     if (s.shading_mode == CLR_SHADING_PHONG) {
         glm::dvec3 pos(0.0), n(0.0);
         for (size_t i = 0; i < 3; ++i) {
@@ -271,6 +303,7 @@ glm::dvec3 reference_shade(const ReferenceShadingState& s, const ReferenceFragme
             if (draw.flags & CLR_DRAW_MIRRORED) n = -n;
         }
         n = nl > 0.0 ? n / nl : glm::dvec3(0.0, 0.0, 1.0);
+        if (s.scene_lighting && material.normal_texture >= 0) n = mapped_normal(s, f, material, n);
         if (f.backface) n = -n;
         double shininess = material.shininess;
         if (s.scene_lighting && material.metallic_roughness_texture >= 0) {
@@ -281,7 +314,7 @@ glm::dvec3 reference_shade(const ReferenceShadingState& s, const ReferenceFragme
         }
         glm::dvec3 diffuse, specular;
         accumulate_lights(s, n, pos, view_direction(s, pos, n), shininess, &diffuse, &specular);
-        color = glm::dvec3(base) * (s.ambient + diffuse) + ks * specular;
+        color = glm::dvec3(base) * (ambient + diffuse) + ks * specular;
     } else {
         // Per-vertex lighting, (ambient + diffuse, specular) of the vertex normal (back faces: its
         // negation): flat takes the provoking (first) vertex's, Gouraud interpolates.
@@ -305,7 +338,7 @@ glm::dvec3 reference_shade(const ReferenceShadingState& s, const ReferenceFragme
                 specular += f.b[int(i)] * sp;
             }
         }
-        color = glm::dvec3(base) * diffuse + ks * specular;
+        color = glm::dvec3(base) * (diffuse + (ambient - s.ambient)) + ks * specular;
     }
     if (s.use_emissive && s.scene_lighting) {
         glm::dvec3 emissive = material.emissive;

@@ -22,6 +22,9 @@ struct ReferenceMaterial {
     double roughness = 1.0, alpha_cutoff = 0.5;
     // Index into ReferenceShadingState::textures of each slot (UV channel 0, 1, 2), -1: none.
     int base_color_texture = -1, emissive_texture = -1, metallic_roughness_texture = -1;
+    // Normal map (UV channel 3) and occlusion map (channel 4), with scene lighting only.
+    int normal_texture = -1, occlusion_texture = -1;
+    double normal_scale = 1.0, occlusion_strength = 1.0;
     bool unlit = false;
 };
 
@@ -44,8 +47,9 @@ ReferenceLight reference_light(const LightRecord& r);
 struct ReferenceShadingState {
     int width = 0, height = 0;
     ReferenceVertices vertices;
-    std::vector<float> colors;     // COLOR_0 per source vertex (4 each), with use_vertex_colors
-    std::vector<float> texcoords;  // per source vertex: UVs of channels 0, 1, 2 (6 floats)
+    std::vector<float> colors;          // COLOR_0 per source vertex (4 each), with use_vertex_colors
+    std::vector<float> texcoords;       // per source vertex: UVs of channels 0 .. CLR_UV_SLOTS - 1
+    std::vector<float> world_tangents;  // per transformed vertex (4 each), where normal maps apply
     std::vector<DrawRecord> draws;
     std::vector<ReferenceMaterial> materials;  // indexed by DrawRecord::material
     std::vector<ReferenceTexture> textures;

@@ -38,4 +38,23 @@ ReferenceVertices reference_vertex_transform(const std::vector<float>& positions
     return out;
 }
 
+std::vector<float> reference_transform_tangents(const std::vector<float>& tangents,
+                                                const std::vector<DrawRecord>& draws) {
+    size_t total = 0;
+    for (const DrawRecord& d : draws)
+        total = std::max<size_t>(total, size_t(d.dst_vertex_offset) + d.vertex_count);
+    std::vector<float> out(4 * total, 0.0f);
+    for (const DrawRecord& d : draws) {
+        const float* m = d.world;
+        const bool mirrored = (d.flags & CLR_DRAW_MIRRORED) != 0;
+        for (uint32_t i = 0; i < d.vertex_count; ++i) {
+            const size_t src = size_t(d.src_vertex_offset) + i, dst = size_t(d.dst_vertex_offset) + i;
+            const float tx = tangents[4 * src], ty = tangents[4 * src + 1], tz = tangents[4 * src + 2];
+            for (int r = 0; r < 3; ++r) out[4 * dst + r] = m[r] * tx + m[4 + r] * ty + m[8 + r] * tz;
+            out[4 * dst + 3] = mirrored ? -tangents[4 * src + 3] : tangents[4 * src + 3];
+        }
+    }
+    return out;
+}
+
 }  // namespace clr

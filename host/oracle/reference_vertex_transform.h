@@ -20,4 +20,9 @@ ReferenceVertices reference_vertex_transform(const std::vector<float>& positions
                                              const std::vector<float>& normals,
                                              const std::vector<DrawRecord>& draws, const float view_proj[16]);
 
+// World-space tangents (4 per transformed vertex) from tangents (4 floats per source vertex):
+// mat3(world) * xyz in the stage's float order, w negated for mirroring draws.
+std::vector<float> reference_transform_tangents(const std::vector<float>& tangents,
+                                                const std::vector<DrawRecord>& draws);
+
 }  // namespace clr

@@ -26,8 +26,8 @@ void create_pipeline(Pipeline& p, const DeviceInfo& device) {
         make_buffer(p, CL_MEM_READ_ONLY, thresholds.size() * 4, "sRGB table", thresholds.data());
     p.srgb8_first_code =
         make_buffer(p, CL_MEM_READ_ONLY, first_codes.size(), "sRGB table", first_codes.data());
-    for (cl::Buffer* placeholder :
-         {&p.texcoords, &p.colors, &p.textures, &p.texels, &p.blend_list, &p.vtx_light})
+    for (cl::Buffer* placeholder : {&p.texcoords, &p.colors, &p.textures, &p.texels, &p.blend_list,
+                                    &p.vtx_light, &p.tangents, &p.world_tan})
         *placeholder = make_buffer(p, CL_MEM_READ_ONLY, 16, "placeholder");
 }
 
@@ -124,6 +124,8 @@ uint64_t Pipeline::device_bytes() const {
                                 &tile_offsets,
                                 &bins})
         if ((*b)()) total += b->getInfo<CL_MEM_SIZE>();
+    for (const cl::Buffer* b : {&tangents, &world_tan})  // normal maps
+        if ((*b)()) total += b->getInfo<CL_MEM_SIZE>();
     return total;
 }
 
@@ -146,6 +148,12 @@ cl::Buffer make_buffer(Pipeline& p, cl_mem_flags flags, size_t bytes, const char
     } catch (const cl::Error& e) {
         throw Error(std::string(what) + ": " + describe_cl_error(e, p.device));
     }
+}
+
+void allocate_tangent_buffer(Pipeline& p, uint32_t vertex_count) {
+    if (vertex_count <= p.tangent_capacity) return;
+    p.world_tan = make_buffer(p, CL_MEM_READ_WRITE, size_t(vertex_count) * 16, "world-space tangents");
+    p.tangent_capacity = vertex_count;
 }
 
 void allocate_frame_buffers(Pipeline& p, uint32_t vertex_count, uint32_t triangle_count, int width,
@@ -296,11 +304,11 @@ double events_span_ms(const std::vector<cl::Event>& events) {
 // The layouts in clraster_types.h are shared with the kernels: these sizes are what OpenCL C
 // gives the same structs (no padding anywhere).
 static_assert(sizeof(DrawRecord) == 144, "DrawRecord layout");
-static_assert(sizeof(MaterialRecord) == 88, "MaterialRecord layout");
+static_assert(sizeof(MaterialRecord) == 112, "MaterialRecord layout");
 static_assert(sizeof(TextureSlot) == 8, "TextureSlot layout");
 static_assert(sizeof(TextureRecord) == 96, "TextureRecord layout");
 static_assert(sizeof(LightRecord) == 64, "LightRecord layout");
-static_assert(sizeof(FrameParams) == 160, "FrameParams layout");
+static_assert(sizeof(FrameParams) == 168, "FrameParams layout");
 static_assert(sizeof(TriSetup) == 112, "TriSetup layout");
 static_assert(sizeof(TriAttributes) == 64, "TriAttributes layout");
 static_assert(sizeof(BinGrid) == 32, "BinGrid layout");

@@ -36,6 +36,10 @@ struct Pipeline {
 
     // Scene data (uploaded once per scene); unused ones are 16-byte placeholders.
     cl::Buffer positions, normals, texcoords, colors, indices, draws, materials, textures, texels;
+    // Normal maps: object-space tangents (scene data) and world-space tangents (a stage output),
+    // placeholders unless the scene has them; world_tan grows with allocate_tangent_buffer.
+    cl::Buffer tangents, world_tan;
+    uint32_t tangent_capacity = 0;
     // Per-frame inputs.
     cl::Buffer frame, lights, blend_list;
     // Written once per pipeline: byte -> linear (textures) and linear -> byte (output) tables.
@@ -98,6 +102,9 @@ double build_kernels(Pipeline& p, const std::string& options, bool* from_cache =
 // k > 1 the per-sample buffers are k width x k height.
 void allocate_frame_buffers(Pipeline& p, uint32_t vertex_count, uint32_t triangle_count, int width,
                             int height, uint32_t light_count, bool vertex_lighting, int samples_per_axis = 1);
+
+// world_tan for `vertex_count` transformed vertices (kept when large enough), for normal maps.
+void allocate_tangent_buffer(Pipeline& p, uint32_t vertex_count);
 
 // The linear colour buffer (16 bytes per sample), allocated the first time a frame needs it:
 // blending, supersampling or a float readback; frames shaded straight to 8 bits never do.

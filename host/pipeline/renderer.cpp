@@ -54,6 +54,13 @@ void validate_scene(const Scene& scene) {
             throw Error(name + ": " + where + " has a texture coordinate count different from its positions");
         if (!mesh.colors.empty() && mesh.colors.size() != n)
             throw Error(name + ": " + where + " has a colour count different from its positions");
+        if (!mesh.tangents.empty() && mesh.tangents.size() != n)
+            throw Error(name + ": " + where + " has a tangent count different from its positions");
+        for (const std::vector<glm::vec2>* uv : {&mesh.emissive_texcoords, &mesh.roughness_texcoords,
+                                                 &mesh.normal_texcoords, &mesh.occlusion_texcoords})
+            if (!uv->empty() && uv->size() != n)
+                throw Error(name + ": " + where +
+                            " has a texture coordinate count different from its positions");
         if (mesh.indices.size() % 3 != 0)
             throw Error(name + ": " + where + " has " + std::to_string(mesh.indices.size()) +
                         " indices, not a multiple of 3");
@@ -95,8 +102,11 @@ static SceneFeatures scene_features(const Scene& scene, const RenderSettings& se
                 material.emissive.x > 0.0f || material.emissive.y > 0.0f || material.emissive.z > 0.0f;
             f.unlit |= material.unlit;
             f.blend |= material.alpha_mode == AlphaMode::Blend;
+            f.textures |= material.occlusion_texture >= 0 && !mesh.occlusion_texcoords.empty();
+            f.normal_maps |= has_normal_map(mesh, material);
         }
     }
+    f.textures |= f.normal_maps;
     if (scene_lighting && !scene.lights.empty()) {
         f.light_count = uint32_t(scene.lights.size());
         for (const Light& l : scene.lights) f.directional_lights_only &= l.type == Light::Type::Directional;
@@ -192,6 +202,8 @@ void Renderer::upload_scene(const PackedScene& packed, const TextureUpload& text
         upload(p.normals, packed.normals, "vertex normals");
         upload(p.colors, packed.colors, "vertex colours");
         upload(p.texcoords, packed.texcoords, "texture coordinates");
+        upload(p.tangents, packed.tangents, "vertex tangents");
+        if (!packed.tangents.empty()) allocate_tangent_buffer(p, packed.vertex_total);
         upload(p.indices, packed.indices, "indices");
         upload(p.draws, packed.draws, "draws");
         upload(p.materials, packed.materials, "materials");
@@ -225,6 +237,7 @@ void Renderer::set_scene_params(const PackedScene& packed, const SceneFeatures& 
     filter_codes(settings, &f.filter_min, &f.filter_mag);
     f.scene_lighting = settings.light == LightMode::Scene ? 1u : 0u;
     f.vertex_colors = features.vertex_colors ? 1u : 0u;
+    f.normal_maps = features.normal_maps ? 1u : 0u;
 }
 
 void Renderer::upload_blend_list(const View& view) {

@@ -14,8 +14,8 @@ namespace clr {
 
 namespace {
 
-// The three texture slots a material record has, and the UV set each reads.
-constexpr int kSlots = 3;  // base colour, emissive, metallic-roughness
+// The texture slots a material record has, and the UV set each reads.
+constexpr int kSlots = CLR_UV_SLOTS;  // base colour, emissive, metallic-roughness, normal, occlusion
 
 struct MeshUvSets {
     const std::vector<glm::vec2>* slot[kSlots];
@@ -25,7 +25,8 @@ struct MeshUvSets {
 MeshUvSets uv_sets(const Mesh& mesh, bool scene_lighting) {
     return {{scene_lighting || mesh.untransformed_texcoords.empty() ? &mesh.texcoords
                                                                     : &mesh.untransformed_texcoords,
-             &mesh.emissive_texcoords, &mesh.roughness_texcoords}};
+             &mesh.emissive_texcoords, &mesh.roughness_texcoords, &mesh.normal_texcoords,
+             &mesh.occlusion_texcoords}};
 }
 
 void append_vertices(const Mesh& mesh, const MeshUvSets& uv, const SceneFeatures& features,
@@ -43,6 +44,11 @@ void append_vertices(const Mesh& mesh, const MeshUvSets& uv, const SceneFeatures
                 glm::vec2 t = uv.slot[slot]->empty() ? glm::vec2(0.0f) : (*uv.slot[slot])[v];
                 out.texcoords.insert(out.texcoords.end(), {t.x, t.y});
             }
+        if (features.normal_maps) {
+            // Meshes without a normal map still get a frame: shading never reads it.
+            glm::vec4 t = mesh.tangents.empty() ? glm::vec4(1.0f, 0.0f, 0.0f, 1.0f) : mesh.tangents[v];
+            out.tangents.insert(out.tangents.end(), {t.x, t.y, t.z, t.w});
+        }
     }
 }
 
@@ -63,10 +69,13 @@ MaterialRecord material_record(const Material& material, const int slot_texture[
                                                              : CLR_ALPHA_OPAQUE;
     r.flags =
         (material.double_sided ? CLR_MATERIAL_DOUBLE_SIDED : 0u) | (material.unlit ? CLR_MATERIAL_UNLIT : 0u);
-    TextureSlot* slots[kSlots] = {&r.base_color_texture, &r.emissive_texture, &r.metallic_roughness_texture};
+    r.normal_scale = material.normal_scale;
+    r.occlusion_strength = material.occlusion_strength;
+    TextureSlot* slots[kSlots] = {&r.base_color_texture, &r.emissive_texture, &r.metallic_roughness_texture,
+                                  &r.normal_texture, &r.occlusion_texture};
     for (int slot = 0; slot < kSlots; ++slot) {
-        // Metallic-roughness is linear data; the colour slots are sRGB.
-        slots[slot]->texture = (slot_mask >> slot & 1) ? texture_record(slot_texture[slot], slot != 2) : -1;
+        // Base colour and emissive are sRGB colours; the other maps are linear data.
+        slots[slot]->texture = (slot_mask >> slot & 1) ? texture_record(slot_texture[slot], slot < 2) : -1;
         slots[slot]->channel = uint32_t(slot);
     }
     return r;
@@ -101,9 +110,13 @@ std::vector<MeshLayout> pack_meshes(const Scene& scene, const RenderSettings& se
         // Its material with only the slots it has UVs for (the glTF default material for
         // primitives without one).
         const Material material = mesh.material >= 0 ? scene.materials[size_t(mesh.material)] : Material{};
-        const int slot_texture[kSlots] = {material.base_color_texture,
-                                          scene_lighting ? material.emissive_texture : -1,
-                                          scene_lighting ? material.metallic_roughness_texture : -1};
+        // The headlight ignores every map but the base colour (CONVENTIONS.md).
+        const int slot_texture[kSlots] = {
+            material.base_color_texture, scene_lighting ? material.emissive_texture : -1,
+            scene_lighting ? material.metallic_roughness_texture : -1,
+            scene_lighting && features.normal_maps && has_normal_map(mesh, material) ? material.normal_texture
+                                                                                     : -1,
+            scene_lighting ? material.occlusion_texture : -1};
         int mask = 0;
         for (int slot = 0; slot < kSlots; ++slot)
             if (slot_texture[slot] >= 0 && !uv.slot[slot]->empty() && features.textures) mask |= 1 << slot;
@@ -177,6 +190,11 @@ void pack_lights(const Scene& scene, const RenderSettings& settings, PackedScene
 }
 
 }  // namespace
+
+bool has_normal_map(const Mesh& mesh, const Material& material) {
+    return material.normal_texture >= 0 && !mesh.normal_texcoords.empty() &&
+           mesh.tangents.size() == mesh.positions.size();
+}
 
 float specular_from_roughness(float roughness) {
     return 0.04f * (1.0f - std::clamp(roughness, 0.0f, 1.0f));

@@ -26,7 +26,8 @@ struct BlendDraw {
 struct PackedScene {
     // Mesh vertex data laid end to end; draws refer to it by offsets. colors only when the
     // features have vertex colours, texcoords (3 slots per vertex) only when they have textures.
-    std::vector<float> positions, normals, colors, texcoords;
+    // tangents (4 per vertex) only when the features have normal maps.
+    std::vector<float> positions, normals, colors, texcoords, tangents;
     std::vector<uint32_t> indices;
     std::vector<MaterialRecord> materials;  // one per (material, texture slots with UVs) in use
     std::vector<DrawRecord> draws;          // drawn node instances with triangles
@@ -46,6 +47,9 @@ inline void store3(float* out, glm::vec3 v) {
     out[1] = v.y;
     out[2] = v.z;
 }
+
+// A mesh whose material's normal map applies (with scene lighting): UVs and tangents for it.
+bool has_normal_map(const Mesh& mesh, const Material& material);
 
 PackedScene pack_scene(const Scene& scene, const RenderSettings& settings, const SceneFeatures& features);
 

@@ -7,7 +7,7 @@ namespace clr {
 
 std::string program_options(const SceneFeatures& f, const RenderSettings& settings) {
     if (settings.general_kernels)
-        return "-DCLR_GENERAL -DCLR_TEXTURES -DCLR_USE_VERTEX_COLORS -DCLR_USE_EMISSIVE";
+        return "-DCLR_GENERAL -DCLR_TEXTURES -DCLR_USE_VERTEX_COLORS -DCLR_USE_EMISSIVE -DCLR_NORMAL_MAPS";
     std::string o = "-DCLR_SHADING_MODE=" + std::to_string(shading_code(settings.shading));
     o += " -DCLR_SPECULAR=" + std::string(settings.specular ? "1" : "0");
     o += " -DCLR_LIGHT_COUNT=" + std::to_string(f.light_count);
@@ -24,6 +24,7 @@ std::string program_options(const SceneFeatures& f, const RenderSettings& settin
     if (f.emissive) o += " -DCLR_USE_EMISSIVE";
     if (f.unlit) o += " -DCLR_UNLIT";
     if (f.blend) o += " -DCLR_BLEND";
+    if (f.normal_maps) o += " -DCLR_NORMAL_MAPS";
     return o;
 }
 

@@ -18,6 +18,7 @@ struct SceneFeatures {
     bool emissive = false;       // an emissive factor, with scene lighting
     bool unlit = false;          // KHR_materials_unlit, with scene lighting
     bool blend = false;          // alpha BLEND, with scene lighting
+    bool normal_maps = false;    // a normal map with UVs and tangents, with scene lighting
     uint32_t light_count = 1;
     bool directional_lights_only = true;
 };

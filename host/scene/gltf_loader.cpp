@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "common/error.h"
+#include "scene/tangents.h"
 
 namespace clr {
 
@@ -395,9 +396,11 @@ struct UvTransform {
 
 struct PrimitiveAttributes {
     std::vector<glm::vec3> positions, normals;
-    std::vector<glm::vec2> texcoords[3];             // base colour, emissive, metallicRoughness slots
+    // Base colour, emissive, metallicRoughness, normal and occlusion slots (kMaterialUvSlots).
+    std::vector<glm::vec2> texcoords[5];
     std::vector<glm::vec2> untransformed_texcoords;  // base colour slot, when it has a transform
     std::vector<glm::vec4> colors;
+    std::vector<glm::vec4> tangents;  // TANGENT, w forced to +-1
 };
 
 class SceneBuilder {
@@ -426,9 +429,10 @@ class SceneBuilder {
         int texcoord_without_transform = -1;  // textureInfo.texCoord, before KHR_texture_transform
         UvTransform transform;
     };
-    // Base colour, emissive, metallicRoughness: the slots a mesh bakes UVs for.
+    // Base colour, emissive, metallicRoughness, normal, occlusion: the slots a mesh bakes UVs for.
+    static constexpr int kMaterialUvSlots = 5;
     struct MaterialUv {
-        SlotUv slot[3];
+        SlotUv slot[kMaterialUvSlots];
     };
 
     [[noreturn]] void fail(const std::string& problem) const { throw Error(path_ + ": " + problem); }
@@ -917,10 +921,26 @@ class SceneBuilder {
         material.metallic_roughness_texture =
             convert_slot(pbr.metallicRoughnessTexture.index, pbr.metallicRoughnessTexture.texCoord,
                          pbr.metallicRoughnessTexture.extensions, what, uv.slot[2]);
+        convert_normal_and_occlusion(source, what, material, uv);
         material_uv_[m] = uv;
         material_ids_[m] = int(scene_.materials.size());
         scene_.materials.push_back(material);
         return material_ids_[m];
+    }
+
+    // normalTexture (with its scale) and occlusionTexture (with its strength).
+    void convert_normal_and_occlusion(const tinygltf::Material& source, const std::string& what,
+                                      Material& material, MaterialUv& uv) {
+        const tinygltf::NormalTextureInfo& normal = source.normalTexture;
+        material.normal_texture =
+            convert_slot(normal.index, normal.texCoord, normal.extensions, what, uv.slot[3]);
+        material.normal_scale = static_cast<float>(normal.scale);
+        if (!std::isfinite(material.normal_scale))
+            fail(what + ": normalTexture.scale is not a finite number");
+        const tinygltf::OcclusionTextureInfo& occlusion = source.occlusionTexture;
+        material.occlusion_texture =
+            convert_slot(occlusion.index, occlusion.texCoord, occlusion.extensions, what, uv.slot[4]);
+        material.occlusion_strength = static_cast<float>(std::clamp(occlusion.strength, 0.0, 1.0));
     }
 
     // One textureInfo: the converted texture (or -1) and how it reads its UVs.
@@ -1067,6 +1087,19 @@ class SceneBuilder {
         mesh_converted_[mesh_index] = 1;
     }
 
+    // TANGENT (VEC4): kept only where the material has a normal map to use it with; the
+    // handedness is forced to +-1, as glTF requires of it.
+    void read_tangents(const tinygltf::Primitive& primitive, const std::string& what,
+                       PrimitiveAttributes& in) {
+        const int tangent_accessor = attribute(primitive, "TANGENT");
+        if (tangent_accessor < 0 || in.texcoords[3].empty()) return;
+        in.tangents = read_vectors<glm::vec4>(tangent_accessor, what + " TANGENT");
+        if (in.tangents.size() != in.positions.size())
+            fail(what + ": TANGENT has " + std::to_string(in.tangents.size()) +
+                 " elements but POSITION has " + std::to_string(in.positions.size()));
+        for (glm::vec4& t : in.tangents) t.w = t.w < 0.0f ? -1.0f : 1.0f;
+    }
+
     int attribute(const tinygltf::Primitive& primitive, const std::string& name) const {
         const auto found = primitive.attributes.find(name);
         return found == primitive.attributes.end() ? -1 : found->second;
@@ -1102,8 +1135,9 @@ class SceneBuilder {
         }
         const int material = convert_material(primitive.material, what);
         const MaterialUv uv = material >= 0 ? material_uv_[size_t(primitive.material)] : MaterialUv{};
-        const char* const slot_names[3] = {"base colour", "emissive", "metallicRoughness"};
-        for (int slot = 0; slot < 3; ++slot) {
+        const char* const slot_names[kMaterialUvSlots] = {"base colour", "emissive", "metallicRoughness",
+                                                          "normal", "occlusion"};
+        for (int slot = 0; slot < kMaterialUvSlots; ++slot) {
             const SlotUv& slot_uv = uv.slot[slot];
             if (slot_uv.texcoord < 0) continue;
             const std::string name = "TEXCOORD_" + std::to_string(slot_uv.texcoord);
@@ -1129,6 +1163,8 @@ class SceneBuilder {
                 }
             }
         }
+
+        read_tangents(primitive, what, in);
 
         // Corner list: the index accessor, or the vertices in order.
         std::vector<uint32_t> corners;
@@ -1193,8 +1229,11 @@ class SceneBuilder {
             out.texcoords = std::move(in.texcoords[0]);
             out.emissive_texcoords = std::move(in.texcoords[1]);
             out.roughness_texcoords = std::move(in.texcoords[2]);
+            out.normal_texcoords = std::move(in.texcoords[3]);
+            out.occlusion_texcoords = std::move(in.texcoords[4]);
             out.untransformed_texcoords = std::move(in.untransformed_texcoords);
             out.colors = std::move(in.colors);
+            out.tangents = std::move(in.tangents);
             out.indices = std::move(triangles);
         } else {
             flat_shade(in, triangles, out);
@@ -1209,13 +1248,16 @@ class SceneBuilder {
         const size_t corner_total = triangles.size();
         out.positions.resize(corner_total);
         out.normals.resize(corner_total);
-        std::vector<glm::vec2>* uv_out[4] = {&out.texcoords, &out.emissive_texcoords,
-                                             &out.roughness_texcoords, &out.untransformed_texcoords};
-        const std::vector<glm::vec2>* uv_in[4] = {&in.texcoords[0], &in.texcoords[1], &in.texcoords[2],
-                                                  &in.untransformed_texcoords};
-        for (int slot = 0; slot < 4; ++slot)
+        std::vector<glm::vec2>* uv_out[6] = {&out.texcoords,           &out.emissive_texcoords,
+                                             &out.roughness_texcoords, &out.normal_texcoords,
+                                             &out.occlusion_texcoords, &out.untransformed_texcoords};
+        const std::vector<glm::vec2>* uv_in[6] = {&in.texcoords[0], &in.texcoords[1],
+                                                  &in.texcoords[2], &in.texcoords[3],
+                                                  &in.texcoords[4], &in.untransformed_texcoords};
+        for (int slot = 0; slot < 6; ++slot)
             if (!uv_in[slot]->empty()) uv_out[slot]->resize(corner_total);
         if (!in.colors.empty()) out.colors.resize(corner_total);
+        if (!in.tangents.empty()) out.tangents.resize(corner_total);
         out.indices.resize(corner_total);
         for (size_t t = 0; t < corner_total; t += 3) {
             const glm::vec3 p0 = in.positions[triangles[t]], p1 = in.positions[triangles[t + 1]],
@@ -1230,9 +1272,10 @@ class SceneBuilder {
                 const uint32_t source = triangles[t + k];
                 out.positions[t + k] = in.positions[source];
                 out.normals[t + k] = normal;
-                for (int slot = 0; slot < 4; ++slot)
+                for (int slot = 0; slot < 6; ++slot)
                     if (!uv_in[slot]->empty()) (*uv_out[slot])[t + k] = (*uv_in[slot])[source];
                 if (!in.colors.empty()) out.colors[t + k] = in.colors[source];
+                if (!in.tangents.empty()) out.tangents[t + k] = in.tangents[source];
                 out.indices[t + k] = uint32_t(t + k);
             }
         }
@@ -1258,6 +1301,7 @@ Scene load_gltf_from_memory(const std::vector<unsigned char>& bytes, const std::
     try {
         const tinygltf::Model model = parse_gltf(name, bytes, base_dir, scene.warnings);
         SceneBuilder(name, model, scene).build();
+        generate_missing_tangents(scene);
     } catch (const std::bad_alloc&) {
         throw Error(name + ": out of memory while loading");
     }

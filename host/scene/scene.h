@@ -53,6 +53,11 @@ struct Material {
     int emissive_texture = -1;            // sRGB; Mesh::emissive_texcoords
     int metallic_roughness_texture = -1;  // linear, roughness in G; Mesh::roughness_texcoords
     bool unlit = false;                   // KHR_materials_unlit: colour = base, no lighting
+    // Normal and occlusion maps (linear; applied with --light scene only, CONVENTIONS.md).
+    int normal_texture = -1;          // tangent-space normals in RGB; Mesh::normal_texcoords
+    float normal_scale = 1.0f;        // normalTexture.scale: scales the map's X and Y
+    int occlusion_texture = -1;       // ambient occlusion in R; Mesh::occlusion_texcoords
+    float occlusion_strength = 1.0f;  // occlusionTexture.strength
 };
 
 // Displacements of one glTF morph target, one per position of the mesh (empty where the target
@@ -78,6 +83,8 @@ struct Mesh {
     std::vector<glm::vec2> texcoords;
     std::vector<glm::vec2> emissive_texcoords;
     std::vector<glm::vec2> roughness_texcoords;
+    std::vector<glm::vec2> normal_texcoords;
+    std::vector<glm::vec2> occlusion_texcoords;
     // The base colour slot's UVs without KHR_texture_transform, for --light headlight
     // (CONVENTIONS.md's reference ignores the extension); empty when there is no transform.
     std::vector<glm::vec2> untransformed_texcoords;
