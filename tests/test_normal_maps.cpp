@@ -169,8 +169,12 @@ void check_against_oracle(const clr::Scene& scene, const clr::View& view, const 
     }
 }
 
+// The shared scenes are absent on some machines: those cases are skipped with a warning, as the
+// other scene tests do.
 bool have_scene(const std::string& relative) {
-    return std::filesystem::exists(shared_scene_path(relative));
+    if (std::filesystem::exists(shared_scene_path(relative))) return true;
+    WARN("shared scene " << shared_scene_path(relative) << " not found; skipped");
+    return false;
 }
 
 }  // namespace
@@ -251,25 +255,29 @@ TEST_CASE("MikkTSpace: triangles without a UV mapping borrow a neighbour's tange
 TEST_CASE("Generated tangents agree with the TANGENT the sample files supply", "[normal-maps][scenes]") {
     for (const char* file :
          {"NormalTangentMirrorTest/NormalTangentMirrorTest.gltf", "WaterBottle/WaterBottle.gltf"}) {
-        if (!have_scene(file)) SKIP("shared scene " << file << " not found");
+        if (!have_scene(file)) continue;
         const clr::Scene scene = clr::load_gltf(shared_scene_path(file));
-        size_t corners = 0, agree = 0, mirrored = 0;
+        size_t corners = 0, agree = 0, mirrored = 0, mirrored_agree = 0;
         for (const clr::Mesh& mesh : scene.meshes) {
             if (mesh.tangents.empty()) continue;
             std::vector<glm::vec4> generated = clr::mikktspace_corner_tangents(
                 mesh.positions, mesh.normals, mesh.normal_texcoords, mesh.indices);
             for (size_t c = 0; c < mesh.indices.size(); ++c) {
                 const glm::vec4 given = mesh.tangents[mesh.indices[c]];
+                const bool same = given.w == generated[c].w &&
+                                  glm::dot(glm::normalize(glm::vec3(given)), glm::vec3(generated[c])) > 0.9f;
                 ++corners;
+                agree += same;
                 mirrored += given.w < 0.0f;
-                agree += given.w == generated[c].w &&
-                         glm::dot(glm::normalize(glm::vec3(given)), glm::vec3(generated[c])) > 0.9f;
+                mirrored_agree += given.w < 0.0f && same;
             }
         }
-        INFO(file << ": " << agree << " of " << corners << " corners agree, " << mirrored << " left-handed");
+        INFO(file << ": " << agree << " of " << corners << " corners agree; " << mirrored_agree << " of "
+                  << mirrored << " left-handed ones");
         REQUIRE(corners > 0);
         CHECK(double(agree) >= 0.95 * double(corners));
-        if (std::string(file).find("Mirror") != std::string::npos) CHECK(mirrored > corners / 10);
+        CHECK(double(mirrored_agree) >= 0.95 * double(mirrored));
+        if (std::string(file).find("Mirror") != std::string::npos) CHECK(mirrored > 0);
     }
 }
 
@@ -278,7 +286,7 @@ TEST_CASE("Loader: normal and occlusion textures, their scale and strength, TANG
     for (const char* file :
          {"NormalTangentMirrorTest/NormalTangentMirrorTest.gltf", "DamagedHelmet/DamagedHelmet.gltf",
           "NormalTangentTest/NormalTangentTest.gltf"}) {
-        if (!have_scene(file)) SKIP("shared scene " << file << " not found");
+        if (!have_scene(file)) continue;
         const nlohmann::json json = nlohmann::json::parse(read_file(shared_scene_path(file)));
         const clr::Scene scene = clr::load_gltf(shared_scene_path(file));
         const nlohmann::json& m = json["materials"][0];
@@ -405,7 +413,7 @@ TEST_CASE("Normal-mapped scenes against the oracle at every shading width", "[no
     for (const char* file :
          {"NormalTangentTest/NormalTangentTest.gltf", "NormalTangentMirrorTest/NormalTangentMirrorTest.gltf",
           "DamagedHelmet/DamagedHelmet.gltf", "WaterBottle/WaterBottle.gltf"}) {
-        if (!have_scene(file)) SKIP("shared scene " << file << " not found");
+        if (!have_scene(file)) continue;
         const clr::Scene scene = clr::load_gltf(shared_scene_path(file));
         clr::RenderSettings settings;
         settings.width = w;
