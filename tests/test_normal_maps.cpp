@@ -435,5 +435,10 @@ TEST_CASE("Normal-mapped scenes against the oracle at every shading width", "[no
         }
         INFO(file << ": " << changed << " of " << covered << " covered pixels changed by the normal map");
         CHECK(changed > covered / 4);
+        // The headlight ignores normal and occlusion maps (CONVENTIONS.md): the same bytes without them.
+        clr::RenderSettings headlight = settings;
+        headlight.light = clr::LightMode::Headlight;
+        for (clr::Material& m : flat.materials) m.occlusion_texture = -1;
+        CHECK(render(scene, view, w, h, headlight).rgba8 == render(flat, view, w, h, headlight).rgba8);
     }
 }

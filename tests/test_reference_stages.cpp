@@ -61,6 +61,8 @@ MaterialRecord material_record(bool double_sided, float roughness = 1.0f) {
     m.alpha_cutoff = 0.5f;
     m.flags = double_sided ? CLR_MATERIAL_DOUBLE_SIDED : 0u;
     m.base_color_texture.texture = m.emissive_texture.texture = m.metallic_roughness_texture.texture = -1;
+    m.normal_texture.texture = m.occlusion_texture.texture = -1;
+    m.normal_scale = m.occlusion_strength = 1.0f;
     return m;
 }
 
