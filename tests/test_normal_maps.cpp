@@ -316,7 +316,7 @@ TEST_CASE("Loader: normal and occlusion textures, their scale and strength, TANG
 }
 
 TEST_CASE("A normal map shows the relief its texels encode, pixel by pixel; flat normals do not",
-          "[normal-maps][oracle]") {
+          "[normal-maps]") {
     const clr::Texture tex = relief_texture();
     const int size = running_on_simulator() ? 16 : 48;
     int x0 = 0, y0 = 0;
@@ -362,7 +362,7 @@ TEST_CASE("A normal map shows the relief its texels encode, pixel by pixel; flat
                              settings, mirror ? "mirrored relief quad" : "relief quad");
 }
 
-TEST_CASE("The occlusion map scales the ambient term by 1 + strength (R - 1)", "[normal-maps][oracle]") {
+TEST_CASE("The occlusion map scales the ambient term by 1 + strength (R - 1)", "[normal-maps]") {
     const int size = 16;
     clr::Scene scene = triangles_scene({{-1, -1, 0}, {1, -1, 0}, {1, 1, 0}, {-1, 1, 0}}, {0, 1, 2, 0, 2, 3});
     clr::Mesh& mesh = scene.meshes[0];
@@ -406,6 +406,21 @@ TEST_CASE("The occlusion map scales the ambient term by 1 + strength (R - 1)", "
     }
     settings.shading = clr::ShadingMode::Phong;
     check_against_oracle(scene, identity_view(), settings, "occlusion quad");
+}
+
+// The per-device entries (Oclgrind among them) run [oracle]: one small normal-mapped, occluded,
+// mirrored quad through every kernel of the path, against the oracle at every width.
+TEST_CASE("Normal map and occlusion on the device: a small mirrored quad against the oracle",
+          "[normal-maps][oracle]") {
+    const int size = 8;
+    clr::Scene scene = relief_scene(synthetic_normal_texture(size), 0, 0, size, true, glm::vec3(1, 1, 1));
+    scene.meshes[0].occlusion_texcoords = scene.meshes[0].normal_texcoords;
+    scene.materials[0].occlusion_texture = 0;
+    scene.materials[0].occlusion_strength = 0.5f;
+    clr::RenderSettings settings;
+    settings.width = settings.height = size;
+    settings.light = clr::LightMode::Scene;
+    check_against_oracle(scene, identity_view(), settings, "small mirrored quad");
 }
 
 TEST_CASE("Normal-mapped scenes against the oracle at every shading width", "[normal-maps][scenes]") {
