@@ -29,11 +29,11 @@
  *   world_nrm   float[3 * V]      W vertex_transform   R shade_pixels
  *   vtx_light   float[12 * V]     W vertex_transform   R shade_pixels   (flat and Gouraud only)
  *                                 diffuse+ambient RGB and specular RGB, front then back face
- *   window_pos  WindowVertex[V]   W project_vertices   R setup_triangles
- *   tri_setup   TriSetup[T]       W setup_triangles    R rasterize_*, shade_pixels
+ *   window_pos  WindowVertex[V]   W project_vertices (or project_vertex_groups)   R setup_triangles
+ *   tri_setup   TriSetup[T]       W setup_triangles (or setup_triangle_groups)   R rasterize_*, shade_pixels
  *   tri_attrib  TriAttributes[T]  W setup_attributes   R shade_pixels, blend_pixels, rasterize_* (alpha
  *                                 test)   barycentric planes; not written for culled triangles
- *   tri_bounds  int4[T]           W setup_triangles    R count_bins, scatter_bins   pixel box
+ *   tri_bounds  int4[T]           W setup_triangles*   R count_bins, scatter_bins   pixel box
  *                                 (min_x, min_y, max_x, max_y) of what the opaque pass draws,
  *                                 empty (1, 1, 0, 0) for culled and blended triangles
  *   visibility  ulong[P]          W rasterize_* (atomic min)  R shade_pixels   cleared to CLR_EMPTY_KEY
@@ -48,7 +48,8 @@
  *   color       float[4 * P]      W shade_pixels       R encode_srgb8, host readback (linear light)
  *                                 allocated on first use: frames shaded straight to rgba8 skip it
  *                                 R resolve_samples*   (samples > 1)
- *   rgba8       uchar[4 * O]      W encode_srgb8, resolve_samples_srgb8   R host readback
+ *   rgba8       uchar[4 * O]      W encode_srgb8, resolve_samples_srgb8, shade_*_srgb8,
+ *                                 fill_background_srgb8 (outside the shaded rectangle)   R host readback
  *   resolved    float[4 * O]      W resolve_samples    R host readback   (samples > 1 only)
  *   srgb8_thresholds float[257]   host, once       R encode_srgb8   exact linear -> sRGB8 code
  *   srgb8_first_code uchar[3328]  host, once       R encode_srgb8   (see srgb8_from_linear)
@@ -97,6 +98,7 @@ typedef float clr_f32;
  * devices with 64-bit atomics: up to 16 atomics cost less than a bin entry (measured on PoCL:
  * sphere:1000000 coverage 17.5 ms with 2, 11.6 with 3, 9.4 with 4). */
 #define CLR_SMALL_TRIANGLE 4
+#define CLR_FILL_RUN 16 /* pixels of a row per work-item of fill_background_srgb8 */
 #define CLR_TILE_SHIFT 3
 #define CLR_TILE_SIZE (1 << CLR_TILE_SHIFT)
 

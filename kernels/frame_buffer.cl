@@ -12,6 +12,24 @@ __kernel void encode_srgb8(__global const float4* color, __constant FrameParams*
         rgba8_from_linear(color[(size_t)py * width + px].xyz, srgb8_thresholds, srgb8_first_code);
 }
 
+/* The background's code where a frame shaded only the window pixels `shaded` (x0, y0, x1, y1,
+ * inclusive) that its geometry can reach (every other pixel's key is empty): shade_*_srgb8 would
+ * encode frame->background there, so the same encode, once per work-item. A 2D launch: x = run of
+ * CLR_FILL_RUN columns, y = window row; runs wholly inside the rectangle return at once. */
+__kernel void fill_background_srgb8(__constant FrameParams* frame, int4 shaded,
+                                    __constant const float* srgb8_thresholds,
+                                    __constant const uchar* srgb8_first_code, __global uchar4* rgba8) {
+    int x0 = get_global_id(0) * CLR_FILL_RUN, py = get_global_id(1), width = frame->width,
+        height = frame->height;
+    if (x0 >= width || py >= height) return;
+    bool row_shaded = py >= shaded.y && py <= shaded.w;
+    if (row_shaded && x0 >= shaded.x && x0 + CLR_FILL_RUN - 1 <= shaded.z) return;
+    uchar4 background = rgba8_from_linear(vload3(0, frame->background), srgb8_thresholds, srgb8_first_code);
+    __global uchar4* row = rgba8 + (size_t)(height - 1 - py) * width;
+    for (int x = x0, end = min(x0 + CLR_FILL_RUN, width); x < end; ++x)
+        if (!row_shaded || x < shaded.x || x > shaded.z) row[x] = background;
+}
+
 /* Supersampling resolve: output pixel (px, py) (window rows) is the box filter of the k x k
  * samples (k px + i, k py + j) of the sample-resolution linear colour, in linear light. Each
  * sample is scaled by 1 / k^2 (a power of two: exact, and the sum of samples clamped to 3e38 cannot

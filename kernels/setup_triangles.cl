@@ -88,10 +88,7 @@ bool snap_to_window(float4 c, float hw, float hh, long* x, long* y, float* z) {
 /* Stage 2a, one work-item per transformed vertex: the per-vertex half of setup. A vertex of a
  * closed mesh belongs to about six triangles; its outcodes and, when it needs no clipping, its
  * snapped window position are computed once here instead of once per triangle. */
-__kernel void project_vertices(__global const float* clip_pos, __constant FrameParams* frame,
-                               __global WindowVertex* window_pos) {
-    uint v = get_global_id(0);
-    if (v >= frame->vertex_count) return;
+WindowVertex project_vertex(uint v, __global const float* clip_pos, __constant FrameParams* frame) {
     float4 c = vload4(v, clip_pos);
     WindowVertex out = {0, 0, 0.0f, 0u};
     if (!all(isfinite(c))) {
@@ -110,7 +107,38 @@ __kernel void project_vertices(__global const float* clip_pos, __constant FrameP
         out.z = z;
         out.outside = codes;
     }
-    window_pos[v] = out;
+    return out;
+}
+
+__kernel void project_vertices(__global const float* clip_pos, __constant FrameParams* frame,
+                               __global WindowVertex* window_pos) {
+    uint v = get_global_id(0);
+    if (v >= frame->vertex_count) return;
+    window_pos[v] = project_vertex(v, clip_pos, frame);
+}
+
+/* Alpha MASK varies per fragment only with a base colour texture or vertex colours (tested in
+ * coverage); otherwise it keeps or discards (*discarded) every triangle of the material here.
+ * BLEND triangles are left to blend_pixels when the scene's blending is on. */
+uint material_alpha_flags(__global const MaterialRecord* material, __constant FrameParams* frame,
+                          bool* discarded) {
+    uint alpha_flags = 0;
+    *discarded = false;
+    if (material->alpha_mode == CLR_ALPHA_MASK) {
+        bool varies = false;
+#ifdef CLR_TEXTURES
+        varies |= material->base_color_texture.texture >= 0;
+#endif
+#ifdef CLR_USE_VERTEX_COLORS
+        varies |= VERTEX_COLORS(frame);
+#endif
+        if (varies) alpha_flags = CLR_TRI_ALPHA_TEST;
+        else *discarded = material->base_color[3] < material->alpha_cutoff;
+    }
+#if defined(CLR_BLEND) || defined(CLR_GENERAL)
+    if (material->alpha_mode == CLR_ALPHA_BLEND && SCENE_LIGHTING(frame)) alpha_flags = CLR_TRI_BLEND;
+#endif
+    return alpha_flags;
 }
 
 /* The setup of triangle t (flags CLR_TRI_CULLED and an empty box when nothing of it is drawn). */
@@ -205,24 +233,9 @@ TriSetup setup_triangle(uint t, __global const uint* indices, __global const Dra
     __global const MaterialRecord* material = &materials[draw->material];
     bool front = (area > 0) != ((draw->flags & CLR_DRAW_MIRRORED) != 0);
     if (!front && !(material->flags & CLR_MATERIAL_DOUBLE_SIDED)) return s;
-    /* Alpha MASK varies per fragment only with a base colour texture or vertex colours (tested in
-     * coverage); otherwise it keeps or discards the whole primitive here. BLEND triangles are
-     * left to blend_pixels when the scene's blending is on. */
-    uint alpha_flags = 0;
-    if (material->alpha_mode == CLR_ALPHA_MASK) {
-        bool varies = false;
-#ifdef CLR_TEXTURES
-        varies |= material->base_color_texture.texture >= 0;
-#endif
-#ifdef CLR_USE_VERTEX_COLORS
-        varies |= VERTEX_COLORS(frame);
-#endif
-        if (varies) alpha_flags = CLR_TRI_ALPHA_TEST;
-        else if (material->base_color[3] < material->alpha_cutoff) return s;
-    }
-#if defined(CLR_BLEND) || defined(CLR_GENERAL)
-    if (material->alpha_mode == CLR_ALPHA_BLEND && SCENE_LIGHTING(frame)) alpha_flags = CLR_TRI_BLEND;
-#endif
+    bool discarded;
+    uint alpha_flags = material_alpha_flags(material, frame, &discarded);
+    if (discarded) return s;
 
     /* Edge functions (evaluated by EDGE_FUNCTION, raster_common.cl), counter-clockwise; guard-band
      * edges lie outside every viewport. */
@@ -275,15 +288,268 @@ TriSetup setup_triangle(uint t, __global const uint* indices, __global const Dra
     return s;
 }
 
+void store_triangle_setup(uint t, TriSetup s, __global TriSetup* tri_setup, __global int4* tri_bounds) {
+    tri_setup[t] = s;
+    /* The binned path's compact view (16 bytes, not 112): the box of what the opaque pass draws. */
+    tri_bounds[t] = (s.flags & (CLR_TRI_CULLED | CLR_TRI_BLEND)) ? (int4)(1, 1, 0, 0)
+                                                                 : (int4)(s.min_x, s.min_y, s.max_x, s.max_y);
+}
+
 __kernel void setup_triangles(__global const uint* indices, __global const DrawRecord* draws,
                               __global const MaterialRecord* materials, __global const float* clip_pos,
                               __global const WindowVertex* window_pos, __constant FrameParams* frame,
                               __global TriSetup* tri_setup, __global int4* tri_bounds) {
     uint t = get_global_id(0);
     if (t >= frame->triangle_count) return;
-    TriSetup s = setup_triangle(t, indices, draws, materials, clip_pos, window_pos, frame);
-    tri_setup[t] = s;
-    /* The binned path's compact view (16 bytes, not 112): the box of what the opaque pass draws. */
-    tri_bounds[t] = (s.flags & (CLR_TRI_CULLED | CLR_TRI_BLEND)) ? (int4)(1, 1, 0, 0)
-                                                                 : (int4)(s.min_x, s.min_y, s.max_x, s.max_y);
+    store_triangle_setup(t, setup_triangle(t, indices, draws, materials, clip_pos, window_pos, frame),
+                         tri_setup, tri_bounds);
+}
+
+/* ---- Setup at SIMD width (CPU devices) ----
+ * project_vertex_groups and setup_triangle_groups give each work-item CLR_SETUP_LANES consecutive
+ * vertices or triangles in explicit vector types, a lane each: PoCL's work-item loop vectoriser
+ * runs the kernels above one item at a time in scalar code, while explicit vectors reach LLVM as
+ * vectors. Every lane evaluates project_vertex's and setup_triangle's operations on the same
+ * values (exact integers after snapping; the same uncontracted, correctly rounded float
+ * operations), so window_pos, tri_setup and tri_bounds are bit-identical to the scalar kernels'.
+ * Lanes that need clipping, groups that span two draws and the last, partial group take the
+ * scalar functions. */
+#ifndef CLR_SETUP_LANES
+#define CLR_SETUP_LANES 8
+#endif
+#if CLR_SETUP_LANES == 16
+typedef float16 floatS;
+typedef int16 intS;
+typedef uint16 uintS;
+typedef long16 longS;
+#define convert_floatS convert_float16
+#define convert_intS convert_int16
+#define convert_longS convert_long16
+#define as_intS as_int16
+#define as_uintS as_uint16
+#define vloadS vload16
+#define vstoreS vstore16
+#elif CLR_SETUP_LANES == 8
+typedef float8 floatS;
+typedef int8 intS;
+typedef uint8 uintS;
+typedef long8 longS;
+#define convert_floatS convert_float8
+#define convert_intS convert_int8
+#define convert_longS convert_long8
+#define as_intS as_int8
+#define as_uintS as_uint8
+#define vloadS vload8
+#define vstoreS vstore8
+#else
+#error "CLR_SETUP_LANES must be 8 or 16"
+#endif
+#define SETUP_LANES CLR_SETUP_LANES
+
+/* A lane mask (-1 true, 0 false) as a bit of a code word. */
+uintS mask_bit(intS mask, uint bit) {
+    return as_uintS(mask) & bit;
+}
+
+/* The x, y, z, w components of SETUP_LANES consecutive clip-space vertices from `base`. */
+void load_clip_group(__global const float* base, floatS* x, floatS* y, floatS* z, floatS* w) {
+    float16 a = vload16(0, base), b = vload16(1, base);
+#if SETUP_LANES == 16
+    float16 c = vload16(2, base), d = vload16(3, base);
+    *x = (float16)(a.s048c, b.s048c, c.s048c, d.s048c);
+    *y = (float16)(a.s159d, b.s159d, c.s159d, d.s159d);
+    *z = (float16)(a.s26ae, b.s26ae, c.s26ae, d.s26ae);
+    *w = (float16)(a.s37bf, b.s37bf, c.s37bf, d.s37bf);
+#else
+    *x = (float8)(a.s048c, b.s048c);
+    *y = (float8)(a.s159d, b.s159d);
+    *z = (float8)(a.s26ae, b.s26ae);
+    *w = (float8)(a.s37bf, b.s37bf);
+#endif
+}
+
+/* project_vertex for SETUP_LANES vertices per work-item. */
+__kernel void project_vertex_groups(__global const float* clip_pos, __constant FrameParams* frame,
+                                    __global WindowVertex* window_pos) {
+    uint first = get_global_id(0) * SETUP_LANES, count = frame->vertex_count;
+    if (first >= count) return;
+    if (count - first < SETUP_LANES) {
+        for (uint v = first; v < count; ++v) window_pos[v] = project_vertex(v, clip_pos, frame);
+        return;
+    }
+    floatS x, y, z, w;
+    load_clip_group(clip_pos + (size_t)first * 4, &x, &y, &z, &w);
+    const float hw = 0.5f * (float)frame->width, hh = 0.5f * (float)frame->height;
+    const float g = CLR_GUARD_BAND_CLIP;
+    intS finite = isfinite(x) & isfinite(y) & isfinite(z) & isfinite(w);
+    uintS codes = mask_bit(x < -w, 1u) | mask_bit(x > w, 2u) | mask_bit(y < -w, 4u) | mask_bit(y > w, 8u) |
+                  mask_bit(z < -w, 16u) | mask_bit(z > w, 32u);
+    /* clip_plane_distance's five planes, lane-wise. */
+    codes |= mask_bit(z + w < 0.0f, CLR_VERTEX_CLIP_NEAR);
+    codes |= mask_bit(x * hw + w * (hw + g) < 0.0f, CLR_VERTEX_CLIP_NEAR << 1);
+    codes |= mask_bit(w * (g - hw) - x * hw < 0.0f, CLR_VERTEX_CLIP_NEAR << 2);
+    codes |= mask_bit(y * hh + w * (hh + g) < 0.0f, CLR_VERTEX_CLIP_NEAR << 3);
+    codes |= mask_bit(w * (g - hh) - y * hh < 0.0f, CLR_VERTEX_CLIP_NEAR << 4);
+    /* snap_to_window, lane-wise. */
+    floatS xw = (x / w + 1.0f) * hw, yw = (y / w + 1.0f) * hh, zw = (z / w) * 0.5f + 0.5f;
+    intS window = finite & (w > 0.0f) & isfinite(xw) & isfinite(yw) & isfinite(zw);
+    codes |= mask_bit(~window, CLR_VERTEX_NO_WINDOW);
+    xw = select((floatS)(0.0f), clamp(xw, -CLR_GUARD_BAND_PIXELS, CLR_GUARD_BAND_PIXELS), window);
+    yw = select((floatS)(0.0f), clamp(yw, -CLR_GUARD_BAND_PIXELS, CLR_GUARD_BAND_PIXELS), window);
+    int sx[SETUP_LANES], sy[SETUP_LANES], sz[SETUP_LANES];
+    uint outside[SETUP_LANES];
+    vstoreS(convert_intS(rint(xw * 256.0f)), 0, sx); /* |x| <= 2^29 */
+    vstoreS(convert_intS(rint(yw * 256.0f)), 0, sy);
+    vstoreS(as_intS(select((floatS)(0.0f), zw, window)), 0, sz);
+    vstoreS(select((uintS)(CLR_VERTEX_NONFINITE), codes, finite), 0, outside);
+    __global int* out = (__global int*)(window_pos + first);
+    for (int i = 0; i < SETUP_LANES; ++i) vstore4((int4)(sx[i], sy[i], sz[i], (int)outside[i]), i, out);
+}
+
+/* setup_triangle for SETUP_LANES triangles of one draw per work-item. Without clipping a triangle
+ * is its three snapped vertices: setup_triangle's zero-length-edge step then culls exactly the
+ * triangles of zero area, edges are slots 0..2 in vertex order, and the fan of the depth plane
+ * is the triangle itself, which is what the lanes compute. */
+__kernel void setup_triangle_groups(__global const uint* indices, __global const DrawRecord* draws,
+                                    __global const MaterialRecord* materials, __global const float* clip_pos,
+                                    __global const WindowVertex* window_pos, __constant FrameParams* frame,
+                                    __global TriSetup* tri_setup, __global int4* tri_bounds) {
+    uint first = get_global_id(0) * SETUP_LANES, count = frame->triangle_count;
+    if (first >= count) return;
+    uint d = find_draw_by_triangle(draws, frame->draw_count, first);
+    __global const DrawRecord* draw = &draws[d];
+    if (count - first < SETUP_LANES ||
+        first + SETUP_LANES > draw->dst_triangle_offset + draw->triangle_count) {
+        for (uint t = first; t < min(first + SETUP_LANES, count); ++t)
+            store_triangle_setup(t, setup_triangle(t, indices, draws, materials, clip_pos, window_pos, frame),
+                                 tri_setup, tri_bounds);
+        return;
+    }
+
+    /* Indices and window vertices, lane by lane (gathers). */
+    __global const uint* tri_indices =
+        indices + draw->src_index_offset + 3 * (first - draw->dst_triangle_offset);
+    const uint vertex_count = draw->vertex_count, vertex_offset = draw->dst_vertex_offset;
+    uint vertex[3][SETUP_LANES], bad_index[SETUP_LANES], outside[3][SETUP_LANES];
+    int wx[3][SETUP_LANES], wy[3][SETUP_LANES];
+    float wz[3][SETUP_LANES];
+    for (int i = 0; i < SETUP_LANES; ++i) {
+        uint bad = 0;
+        for (int k = 0; k < 3; ++k) {
+            uint local_index = tri_indices[3 * i + k];
+            bad |= local_index >= vertex_count;
+            uint v = vertex_offset + min(local_index, vertex_count - 1);
+            vertex[k][i] = v;
+            int4 wv = vload4(v, (__global const int*)window_pos);
+            wx[k][i] = wv.x;
+            wy[k][i] = wv.y;
+            wz[k][i] = as_float(wv.z);
+            outside[k][i] = (uint)wv.w;
+        }
+        bad_index[i] = bad;
+    }
+    intS X0 = vloadS(0, wx[0]), X1 = vloadS(0, wx[1]), X2 = vloadS(0, wx[2]);
+    intS Y0 = vloadS(0, wy[0]), Y1 = vloadS(0, wy[1]), Y2 = vloadS(0, wy[2]);
+    floatS Z0 = vloadS(0, wz[0]), Z1 = vloadS(0, wz[1]), Z2 = vloadS(0, wz[2]);
+    uintS o0 = vloadS(0, outside[0]), o1 = vloadS(0, outside[1]), o2 = vloadS(0, outside[2]);
+    uintS any_outside = o0 | o1 | o2, all_outside = o0 & o1 & o2;
+
+    /* setup_triangle's early returns, in its order. */
+    intS invalid = vloadS(0, bad_index) != 0;
+    intS nonfinite = ~invalid & ((any_outside & CLR_VERTEX_NONFINITE) != 0);
+    intS rejected = invalid | nonfinite | ((all_outside & CLR_VERTEX_FRUSTUM) != 0);
+    intS clipped = ~rejected & ((any_outside & CLR_VERTEX_CLIP) != 0);
+    intS culled = rejected | clipped | ((any_outside & CLR_VERTEX_NO_WINDOW) != 0);
+
+    longS lx0 = convert_longS(X0), lx1 = convert_longS(X1), lx2 = convert_longS(X2);
+    longS ly0 = convert_longS(Y0), ly1 = convert_longS(Y1), ly2 = convert_longS(Y2);
+    longS area = (lx0 * ly1 - lx1 * ly0) + (lx1 * ly2 - lx2 * ly1) + (lx2 * ly0 - lx0 * ly2);
+    intS ccw = convert_intS(area > 0);
+    culled |= convert_intS(area == 0);
+    __global const MaterialRecord* material = &materials[draw->material];
+    intS front = (draw->flags & CLR_DRAW_MIRRORED) ? ~ccw : ccw;
+    if (!(material->flags & CLR_MATERIAL_DOUBLE_SIDED)) culled |= ~front;
+    bool discarded;
+    uint alpha_flags = material_alpha_flags(material, frame, &discarded);
+    if (discarded) culled = (intS)(-1);
+
+    /* Edges (i, i + 1) of the counter-clockwise order, the top-left rule folded into c. */
+    long edge_c[3][SETUP_LANES];
+    int edge_a[3][SETUP_LANES], edge_b[3][SETUP_LANES];
+    for (int e = 0; e < 3; ++e) {
+        intS Xi = e == 0 ? X0 : e == 1 ? X1 : X2, Yi = e == 0 ? Y0 : e == 1 ? Y1 : Y2;
+        intS Xj = e == 0 ? X1 : e == 1 ? X2 : X0, Yj = e == 0 ? Y1 : e == 1 ? Y2 : Y0;
+        intS Xp = select(Xj, Xi, ccw), Yp = select(Yj, Yi, ccw);
+        intS dx = select(Xi, Xj, ccw) - Xp, dy = select(Yi, Yj, ccw) - Yp;
+        intS top_left = (dy < 0) | ((dy == 0) & (dx < 0));
+        longS c = convert_longS(dx) * convert_longS(128 - Yp) - convert_longS(dy) * convert_longS(128 - Xp) -
+                  convert_longS(select((intS)(1), (intS)(0), top_left));
+        vstoreS(-dy, 0, edge_a[e]);
+        vstoreS(dx, 0, edge_b[e]);
+        vstoreS(c, 0, edge_c[e]);
+    }
+
+    /* Pixels whose centres lie inside the snapped bounding box (|X|, |Y| <= 2^29: ints suffice). */
+    intS px0 = max(-((128 - min(min(X0, X1), X2)) >> 8), 0),
+         px1 = min((max(max(X0, X1), X2) - 128) >> 8, frame->width - 1);
+    intS py0 = max(-((128 - min(min(Y0, Y1), Y2)) >> 8), 0),
+         py1 = min((max(max(Y0, Y1), Y2) - 128) >> 8, frame->height - 1);
+    /* setup_triangle has written the edges when it finds the box empty. */
+    intS with_edges = ~culled;
+    culled |= (px0 > px1) | (py0 > py1);
+
+    /* Depth plane through the triangle. */
+    longS ax = lx1 - lx0, ay = ly1 - ly0, bx = lx2 - lx0, by = ly2 - ly0;
+    floatS det = convert_floatS(ax * by - bx * ay);
+    floatS dz1 = Z1 - Z0, dz2 = Z2 - Z0;
+    floatS gx = (dz1 * convert_floatS(by) - dz2 * convert_floatS(ay)) / det;
+    floatS gy = (dz2 * convert_floatS(ax) - dz1 * convert_floatS(bx)) / det;
+    floatS ox = convert_floatS(px0 * 256 + 128 - X0), oy = convert_floatS(py0 * 256 + 128 - Y0);
+    float z_ref[SETUP_LANES], z_dx[SETUP_LANES], z_dy[SETUP_LANES];
+    vstoreS(Z0 + (gx * ox + gy * oy), 0, z_ref);
+    vstoreS(gx * 256.0f, 0, z_dx);
+    vstoreS(gy * 256.0f, 0, z_dy);
+    int box[4][SETUP_LANES], lane_culled[SETUP_LANES], lane_edges[SETUP_LANES], lane_clipped[SETUP_LANES];
+    uint flags[SETUP_LANES];
+    vstoreS(px0, 0, box[0]);
+    vstoreS(py0, 0, box[1]);
+    vstoreS(px1, 0, box[2]);
+    vstoreS(py1, 0, box[3]);
+    vstoreS(culled, 0, lane_culled);
+    vstoreS(with_edges, 0, lane_edges);
+    vstoreS(clipped, 0, lane_clipped);
+    vstoreS(select((uintS)(CLR_TRI_CULLED),
+                   select((uintS)(CLR_TRI_BACKFACE), (uintS)(0), front) | alpha_flags, ~culled) |
+                select((uintS)(0), (uintS)(CLR_TRI_NONFINITE), nonfinite),
+            0, flags);
+
+    for (int i = 0; i < SETUP_LANES; ++i) {
+        uint t = first + i;
+        if (lane_clipped[i]) {
+            store_triangle_setup(t, setup_triangle(t, indices, draws, materials, clip_pos, window_pos, frame),
+                                 tri_setup, tri_bounds);
+            continue;
+        }
+        TriSetup s;
+        bool drawn = !lane_culled[i], edges = lane_edges[i];
+        for (int e = 0; e < 3; ++e) {
+            s.edge_c[e] = edges ? edge_c[e][i] : 0;
+            s.edge_a[e] = edges ? edge_a[e][i] : 0;
+            s.edge_b[e] = edges ? edge_b[e][i] : 0;
+        }
+        s.edge_c[3] = 0;
+        s.edge_a[3] = 0;
+        s.edge_b[3] = 0;
+        s.min_x = drawn ? box[0][i] : 1;
+        s.min_y = drawn ? box[1][i] : 1;
+        s.max_x = drawn ? box[2][i] : 0;
+        s.max_y = drawn ? box[3][i] : 0;
+        s.z_ref = drawn ? z_ref[i] : 1.0f;
+        s.z_dx = drawn ? z_dx[i] : 0.0f;
+        s.z_dy = drawn ? z_dy[i] : 0.0f;
+        for (int k = 0; k < 3; ++k) s.vertex[k] = vertex[k][i];
+        s.draw = d;
+        s.flags = flags[i];
+        store_triangle_setup(t, s, tri_setup, tri_bounds);
+    }
 }

@@ -28,7 +28,11 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 # The scene list: CONVENTIONS.md's synthetic scenes and real ones from ../shared/scenes/.
 SYNTHETIC_SCENES = ["sphere:10000", "sphere:1000000", "sphere:4000000", "quads:16", "quads:16:tex"]
-SHARED_SCENES = ["MetalRoughSpheresNoTextures", "Duck", "WaterBottle", "NormalTangentTest"]
+SHARED_SCENES = ["MetalRoughSpheresNoTextures", "Duck", "WaterBottle", "NormalTangentTest", "DamagedHelmet"]
+# Scenes whose own lighting (--light scene: KHR_lights_punctual, emissive, vertex colours,
+# metallicRoughness textures, unlit, blending) gives another image than the headlight also run in
+# that mode, as "NAME light=scene"; which ones is found by rendering both at a small size.
+LIGHT_PROBE_SIZE = (96, 72)
 RESOLUTIONS = [(1920, 1080), (3840, 2160)]
 # --scaling: cost against triangles (sphere sizes at 1920x1080), against pixels (sphere:1000000 at
 # four sizes) and the large case, 10 million triangles at 3840x2160.
@@ -64,6 +68,12 @@ def parse_args():
     p.add_argument("--images", default=os.path.join("out", "bench"),
                    help="folder for both renderers' images (default out/bench)")
     p.add_argument("--timeout", type=int, default=1800, help="seconds allowed for one render")
+    p.add_argument("--no-scene-lights", action="store_true",
+                   help="skip the --light scene variants of the scenes whose own lighting differs")
+    p.add_argument("--limits", action="store_true",
+                   help="also measure the device's memory bandwidth and vector arithmetic rate "
+                        "(clraster-device-limits) and print each stage's bytes and operations per "
+                        "triangle or pixel as a fraction of them")
     p.add_argument("--scaling", action="store_true",
                    help="instead of the scene list: sphere:10^4..4*10^6 at 1920x1080, sphere:1000000 at "
                         "960x540..3840x2160 and sphere:10000000 at 3840x2160, with a linear fit of time "
@@ -227,21 +237,43 @@ def throughput(stats):
     return stats["triangles"] / seconds, stats["width"] * stats["height"] / seconds
 
 
-def run_case(args, name, source, width, height, clraster, gl_reference):
+def scene_args_of(source):
+    kind, target = source
+    return ["--synthetic", target] if kind == "synthetic" else [target]
+
+
+def scene_lighting_differs(args, source, clraster):
+    """True when `--light scene` renders another image than `--light headlight` (a small probe)."""
+    if source[0] == "synthetic":
+        return False
+    w, h = LIGHT_PROBE_SIZE
+    images = []
+    for light in ("headlight", "scene"):
+        png = os.path.join(args.images, f"light-probe-{light}.png")
+        p = subprocess.run([clraster, "render"] + scene_args_of(source) +
+                           ["--camera", "auto", "--light", light, "--width", str(w), "--height", str(h), "-o", png],
+                           capture_output=True, text=True)
+        if p.returncode != 0:
+            return False
+        images.append(load_rgb8(png))
+        os.remove(png)
+    return not np.array_equal(images[0], images[1])
+
+
+def run_case(args, name, source, width, height, clraster, gl_reference, light="headlight"):
     slug = re.sub(r"[^A-Za-z0-9_.-]+", "_", name)
     stem = os.path.join(args.images, f"{slug}-{width}x{height}")
-    kind, target = source
-    scene_args = ["--synthetic", target] if kind == "synthetic" else [target]
+    scene_args = scene_args_of(source)
     common = ["--width", str(width), "--height", str(height), "--frames", str(args.frames), "--stats", "json"]
     time_file = stem + ".time.txt"
-    result = {"scene": name, "width": width, "height": height}
+    result = {"scene": name, "width": width, "height": height, "light": light}
     clr_png, gl_png = stem + ".clraster.png", stem + ".llvmpipe.png"
     for stale in (clr_png, gl_png):  # a failed render must not be compared with an older image
         if os.path.exists(stale):
             os.remove(stale)
     runs = [
         ("clraster", [clraster, "render"] + scene_args +
-         ["--camera", "auto", "--light", "headlight", "-o", clr_png] + common,
+         ["--camera", "auto", "--light", light, "-o", clr_png] + common,
          {"POCL_MAX_PTHREAD_COUNT": str(args.threads)}, clr_png),
         # LIBGL_ALWAYS_SOFTWARE: Mesa's software rasteriser even where the machine has a GPU.
         ("llvmpipe", [gl_reference] + scene_args + ["-o", gl_png] + common,
@@ -268,10 +300,15 @@ def run_case(args, name, source, width, height, clraster, gl_reference):
         result["ratio_clraster_over_llvmpipe"] = (result["clraster"]["frame_ms_median"] /
                                                   result["llvmpipe"]["frame_ms_median"]
                                                   if result["llvmpipe"]["frame_ms_median"] > 0 else None)
-        try:
-            result["difference"] = compare_images(clr_png, gl_png)
-        except RunFailed as e:
-            result["difference"] = {"error": str(e)}
+        if light == "headlight":
+            try:
+                result["difference"] = compare_images(clr_png, gl_png)
+            except RunFailed as e:
+                result["difference"] = {"error": str(e)}
+        else:
+            # clraster-gl-reference draws CONVENTIONS.md's headlight image only: the time is
+            # compared with its frame of the same scene and size, the images are not.
+            result["difference"] = None
     return result
 
 
@@ -299,7 +336,7 @@ def error_of(result):
     for label in ("clraster", "llvmpipe"):
         if "error" in result.get(label, {}):
             return f"{label} failed: {result[label]['error']}"
-    if "error" in result.get("difference", {}):
+    if "error" in (result.get("difference") or {}):
         return result["difference"]["error"]
     return None
 
@@ -357,6 +394,80 @@ def scaling_tables(report):
     return "\n".join(out)
 
 
+# --limits: what each kernel must move at least, from the buffer table of kernels/clraster_types.h,
+# and roughly how many arithmetic operations it does, counted from the kernel source (each a scalar
+# float or integer operation of one lane; 64-bit multiplies count one). Per element of `unit`:
+# "vertex" (transformed vertices), "triangle" or "pixel" (samples). V/T is vertices per triangle.
+#   name: (unit, bytes(v_per_t), operations)
+KERNEL_COSTS = {
+    "vertex_transform": ("vertex", lambda vt: 24 + 40, 60),         # position, normal -> clip, world, normal
+    "project_vertices": ("vertex", lambda vt: 16 + 16, 45),         # clip -> window vertex
+    "project_vertex_groups": ("vertex", lambda vt: 16 + 16, 45),
+    "setup_triangles": ("triangle", lambda vt: 12 + 16 * vt + 112 + 16, 75),  # indices, window -> TriSetup, box
+    "setup_triangle_groups": ("triangle", lambda vt: 12 + 16 * vt + 112 + 16, 75),
+    "setup_attributes": ("triangle", lambda vt: 64 + 16 * vt + 64, 60),        # TriSetup, clip -> planes
+    "count_bins": ("triangle", lambda vt: 16, 10),
+    "scatter_bins": ("triangle", lambda vt: 16 + 4, 10),
+    "rasterize_tiles": ("pixel", lambda vt: 8, 12),                  # each pixel's key written once
+    "rasterize_small_triangles": ("triangle", lambda vt: 16, 20),
+    "shade_spans_srgb8": ("pixel", lambda vt: 8 + 4, 150),           # key -> colour (Phong, one light)
+    "shade_pixels_srgb8": ("pixel", lambda vt: 8 + 4, 150),
+}
+
+
+def measure_limits(args):
+    """The device's achievable bandwidth and FMA rate (clraster-device-limits, same threads)."""
+    tool = os.path.join(args.build, "bench", "clraster-device-limits")
+    if not os.access(tool, os.X_OK):
+        sys.exit(f"bench: {tool} is not built")
+    env = dict(os.environ, POCL_MAX_PTHREAD_COUNT=str(args.threads))
+    p = subprocess.run([tool], capture_output=True, text=True, env=env)
+    if p.returncode != 0:
+        sys.exit(f"bench: clraster-device-limits failed: {p.stderr.strip()}")
+    return json.loads(p.stdout)
+
+
+def limits_tables(report):
+    """Per case and kernel: its time, bytes and operations per element, and the fraction of the
+    device's stream bandwidth and FMA rate (counted as 2 operations per FMA) it reaches."""
+    limits = report["limits"]
+    bandwidth = max(limits["copy_bytes_per_s"], limits["triad_bytes_per_s"])
+    ops_rate = limits["fma_flops_per_s"]
+    out = [f"Device limits ({limits['device']}, {limits['compute_units']} compute units): stream copy "
+           f"{limits['copy_bytes_per_s'] / 1e9:.1f} GB/s, triad {limits['triad_bytes_per_s'] / 1e9:.1f} GB/s, "
+           f"FMA chains at {limits['fma_lanes']} lanes {limits['fma_flops_per_s'] / 1e9:.1f} GFLOP/s "
+           f"(best of the runs). Per kernel: bytes and operations per element, the rate they were "
+           f"moved or done at, and that rate as a fraction of the limit (1.0 = at the machine's limit):",
+           ""]
+    rows = []
+    for r in report["results"]:
+        if error_of(r):
+            continue
+        c = r["clraster"]
+        vt = c.get("vertices", 0) / max(c["triangles"], 1)
+        counts = {"vertex": c.get("vertices", 0), "triangle": c["triangles"], "pixel": c["width"] * c["height"]}
+        for stage, kernels in c.get("stage_kernels", {}).items():
+            for kernel, kernel_ms in kernels.items():
+                if kernel not in KERNEL_COSTS or kernel_ms <= 0:
+                    continue
+                unit, bytes_of, ops = KERNEL_COSTS[kernel]
+                n = counts[unit]
+                if n == 0:
+                    continue
+                per = bytes_of(vt)
+                seconds = kernel_ms / 1000.0
+                rows.append([case_name(r), f"{r['width']}x{r['height']}", kernel, ms(kernel_ms),
+                             f"{per:.0f} B, {ops} ops / {unit}", f"{1e9 * seconds / n:.2f}",
+                             f"{per * n / seconds / bandwidth:.3f}", f"{ops * n / seconds / ops_rate:.4f}"])
+    out.append(table(["scene", "size", "kernel", "median ms", "per element", "ns per element",
+                      "of bandwidth", "of FMA rate"], rows))
+    return "\n".join(out)
+
+
+def case_name(result):
+    return result["scene"] + (" light=scene" if result.get("light") == "scene" else "")
+
+
 def render_tables(report):
     m = report["machine"]
     gl_device = next((r["llvmpipe"]["device"] for r in report["results"]
@@ -382,26 +493,29 @@ def render_tables(report):
         size = f"{r['width']}x{r['height']}"
         problem = error_of(r)
         if problem:
-            failures.append(f"- {r['scene']} {size}: {problem}")
+            failures.append(f"- {case_name(r)} {size}: {problem}")
             continue
         c, g, d = r["clraster"], r["llvmpipe"], r["difference"]
         ratio = r["ratio_clraster_over_llvmpipe"]
-        share = 100.0 * d["pixels_differing"] / d["pixels"]
+        if d is None:  # scene lights: llvmpipe's time is its headlight frame's; no image comparison
+            image_columns = ["-", "-", "-", "-"]
+        else:
+            share = 100.0 * d["pixels_differing"] / d["pixels"]
+            image_columns = ["inf" if d["psnr_db"] is None else f"{d['psnr_db']:.1f}", d["max_abs_error"],
+                             f"{d['pixels_differing']:,} ({share:.3f}%)", f"{d['mean_flip']:.5f}"]
         main_rows.append([
-            r["scene"], size, f"{c['triangles']:,}",
+            case_name(r), size, f"{c['triangles']:,}",
             f"{ms(c['frame_ms_median'])} / {ms(c['frame_ms_min'])}",
             f"{ms(g['frame_ms_median'])} / {ms(g['frame_ms_min'])}",
             "-" if ratio is None else f"{ratio:.2f}",
-            "inf" if d["psnr_db"] is None else f"{d['psnr_db']:.1f}",
-            d["max_abs_error"], f"{d['pixels_differing']:,} ({share:.3f}%)", f"{d['mean_flip']:.5f}",
-        ])
+        ] + image_columns)
         speed_rows.append([
-            r["scene"], size, f"{per_second(c['triangles_per_s'])} / {per_second(g['triangles_per_s'])}",
+            case_name(r), size, f"{per_second(c['triangles_per_s'])} / {per_second(g['triangles_per_s'])}",
             f"{per_second(c['pixels_per_s'])} / {per_second(g['pixels_per_s'])}",
             f"{mib(c['peak_host_bytes'])} / {mib(g['peak_host_bytes'])}",
             f"{mib(c['device_bytes'])} / {mib(g['device_bytes'])}",
         ])
-        stage_rows.append([r["scene"], size] + [ms(c["stages"].get(s, 0.0)) for s in stage_names] + [
+        stage_rows.append([case_name(r), size] + [ms(c["stages"].get(s, 0.0)) for s in stage_names] + [
             f"{ms(c['compile_ms'])}{' (cached)' if c.get('program_from_cache') else ''}",
             ms(c["upload_ms"]), ms(c["readback_ms"]),
             ms(g["stages"]["draw_calls"]), ms(g["stages"]["finish"]), ms(g["warmup_ms"]), ms(g["upload_ms"]),
@@ -419,6 +533,8 @@ def render_tables(report):
                                                           "GL upload", "GL readback"], stage_rows)]
     if failures:
         out += ["", "Failed:"] + failures
+    if report.get("limits"):
+        out += ["", limits_tables(report)]
     if report.get("scaling"):
         out += ["", "Scaling:", "", scaling_tables(report)]
     return "\n".join(out)
@@ -449,10 +565,18 @@ def main():
                 print(f"bench: skipping {name}: not found in {args.scene_dir}", file=sys.stderr)
                 report["skipped"].append(name)
                 continue
-            cases += [(name, source, width, height) for width, height in resolutions]
-    for name, source, width, height in cases:
-        print(f"bench: {name} {width}x{height} ...", file=sys.stderr, flush=True)
-        result = run_case(args, name, source, width, height, clraster, gl_reference)
+            lights = ["headlight"]
+            if not args.no_scene_lights and scene_lighting_differs(args, source, clraster):
+                lights.append("scene")
+            cases += [(name, source, width, height, light) for light in lights for width, height in resolutions]
+    if args.scaling:
+        cases = [case + ("headlight",) for case in cases]
+    if args.limits:
+        report["limits"] = measure_limits(args)
+    for name, source, width, height, light in cases:
+        print(f"bench: {name}{' light=scene' if light == 'scene' else ''} {width}x{height} ...", file=sys.stderr,
+              flush=True)
+        result = run_case(args, name, source, width, height, clraster, gl_reference, light)
         report["results"].append(result)
         problem = error_of(result)
         if problem:

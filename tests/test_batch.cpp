@@ -560,6 +560,7 @@ TEST_CASE("batch: every render option through a job gives the image the command 
         {"kernels", {"general", "\"general\""}},
         {"samples", {"4", "4"}},
         {"shading-width", {"1", "\"1\""}},
+        {"setup-width", {"8", "\"8\""}},
     };
     // Every option of the table is exercised.
     REQUIRE(values.size() == clr::setting_options().size());

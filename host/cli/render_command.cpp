@@ -136,6 +136,7 @@ int run_render(const RenderArgs& args) {
         }
         j["stage_kernels"] = stage_kernels;
         j["triangles"] = renderer.triangle_count();
+        j["vertices"] = renderer.vertex_count();
         j["width"] = w;
         j["height"] = h;
         j["samples"] = settings.samples;

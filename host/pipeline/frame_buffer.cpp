@@ -53,6 +53,15 @@ std::vector<cl::Event> enqueue_encode_srgb8(Pipeline& p) {
     return {launch_pixels(p, k)};
 }
 
+std::vector<cl::Event> enqueue_fill_background_srgb8(Pipeline& p) {
+    cl::Kernel& k = p.fill_background_srgb8;
+    const Pipeline::PixelRect& r = p.shaded;
+    set_args(k, 0, p.frame, cl_int4{{r.x0, r.y0, r.x1, r.y1}}, p.srgb8_thresholds, p.srgb8_first_code,
+             p.rgba8);
+    const size_t runs = (size_t(p.params.width) + CLR_FILL_RUN - 1) / CLR_FILL_RUN;
+    return {launch_pixels(p, k, runs, size_t(p.params.height))};
+}
+
 // The resolve kernels run over the output pixels: the sample grid's size divided by k.
 static cl::Event launch_resolve(Pipeline& p, cl::Kernel& k) {
     const int per_axis = p.samples_per_axis;

@@ -53,6 +53,8 @@ double build_kernels(Pipeline& p, const std::string& options, bool* from_cache) 
         p.vertex_transform = cl::Kernel(p.program, "vertex_transform");
         p.project_vertices = cl::Kernel(p.program, "project_vertices");
         p.setup_triangles = cl::Kernel(p.program, "setup_triangles");
+        p.project_vertex_groups = cl::Kernel(p.program, "project_vertex_groups");
+        p.setup_triangle_groups = cl::Kernel(p.program, "setup_triangle_groups");
         p.setup_attributes = cl::Kernel(p.program, "setup_attributes");
         if (device.int64_atomics) p.rasterize_atomic = cl::Kernel(p.program, "rasterize_atomic");
         p.rasterize_depth32 = cl::Kernel(p.program, "rasterize_depth32");
@@ -68,6 +70,7 @@ double build_kernels(Pipeline& p, const std::string& options, bool* from_cache) 
         p.encode_srgb8 = cl::Kernel(p.program, "encode_srgb8");
         p.resolve_samples = cl::Kernel(p.program, "resolve_samples");
         p.resolve_samples_srgb8 = cl::Kernel(p.program, "resolve_samples_srgb8");
+        p.fill_background_srgb8 = cl::Kernel(p.program, "fill_background_srgb8");
         p.count_bins = cl::Kernel(p.program, "count_bins");
         p.scan_bin_chunks = cl::Kernel(p.program, "scan_bin_chunks");
         p.scan_tiles = cl::Kernel(p.program, "scan_tiles");
@@ -229,14 +232,16 @@ cl::Event launch_pixels(Pipeline& p, cl::Kernel& kernel) {
     return launch_pixels(p, kernel, size_t(p.params.width), size_t(p.params.height));
 }
 
-cl::Event launch_pixels(Pipeline& p, cl::Kernel& kernel, size_t w, size_t h) {
+cl::Event launch_pixels(Pipeline& p, cl::Kernel& kernel, size_t w, size_t h, size_t x0, size_t y0) {
     const auto [multiple, limit] = p.kernel_limits(kernel);
-    // Rows of pixels as work-groups of about 256 along x (the vectorised dimension), one row high.
+    // Rows of pixels as work-groups of about 256 along x (the vectorised dimension), one row high;
+    // narrower groups for a narrow launch, so few items lie beyond it.
     size_t local_x = std::max(multiple, (std::min<size_t>(256, limit) / multiple) * multiple);
+    while (local_x / 2 >= w && local_x / 2 >= multiple && (local_x / 2) % multiple == 0) local_x /= 2;
     size_t global_x = (w + local_x - 1) / local_x * local_x;
     cl::Event event;
-    p.queue.enqueueNDRangeKernel(kernel, cl::NullRange, cl::NDRange(global_x, h), cl::NDRange(local_x, 1),
-                                 nullptr, &event);
+    p.queue.enqueueNDRangeKernel(kernel, x0 || y0 ? cl::NDRange(x0, y0) : cl::NullRange,
+                                 cl::NDRange(global_x, h), cl::NDRange(local_x, 1), nullptr, &event);
     note_launch(p, kernel, event);
     return event;
 }

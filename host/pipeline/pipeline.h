@@ -29,10 +29,11 @@ struct Pipeline {
     // of different specialisations builds (or loads from the disk cache) each one only once.
     std::map<std::string, cl::Program> programs_by_options;
 
-    cl::Kernel vertex_transform, project_vertices, setup_triangles, setup_attributes, rasterize_atomic,
-        rasterize_depth32, rasterize_id32, pack_visibility, count_coverage, shade_pixels, shade_pixels_srgb8,
-        shade_spans, shade_spans_srgb8, blend_pixels, encode_srgb8, sample_texture_points, count_bins,
-        scan_bin_chunks, scan_tiles, scatter_bins, rasterize_tiles, rasterize_small_triangles;
+    cl::Kernel vertex_transform, project_vertices, setup_triangles, project_vertex_groups,
+        setup_triangle_groups, setup_attributes, rasterize_atomic, rasterize_depth32, rasterize_id32,
+        pack_visibility, count_coverage, shade_pixels, shade_pixels_srgb8, shade_spans, shade_spans_srgb8,
+        blend_pixels, encode_srgb8, sample_texture_points, count_bins, scan_bin_chunks, scan_tiles,
+        scatter_bins, rasterize_tiles, rasterize_small_triangles, fill_background_srgb8;
 
     // Scene data (uploaded once per scene); unused ones are 16-byte placeholders.
     cl::Buffer positions, normals, texcoords, colors, indices, draws, materials, textures, texels;
@@ -60,6 +61,17 @@ struct Pipeline {
     // Pixels per work-item in shading: 1 runs shade_pixels*, 8 or 16 the SIMD shade_spans* (built
     // with CLR_SHADE_LANES = 16 for 16).
     int shading_lanes = 1;
+    // Vertices and triangles per work-item in setup: 1 runs project_vertices and setup_triangles,
+    // 8 or 16 the SIMD project_vertex_groups and setup_triangle_groups (CLR_SETUP_LANES = 16 for 16).
+    int setup_lanes = 1;
+    // The window pixels (inclusive; rows bottom first) that the fused 8-bit shading visits: where
+    // the frame's geometry can reach; the rest is the background (fill_background_srgb8). Set per
+    // frame by the renderer; the whole frame unless it knows better.
+    struct PixelRect {
+        int x0 = 0, y0 = 0, x1 = -1, y1 = -1;  // x1 < x0: empty
+    };
+    bool shade_whole_frame = true;
+    PixelRect shaded;
     uint32_t vertex_capacity = 0, triangle_capacity = 0, light_capacity = 0, blend_capacity = 0;
     bool vertex_lighting_allocated = false;
     int pixel_width = 0, pixel_height = 0;  // size the frame buffers were allocated for
@@ -127,8 +139,10 @@ cl::Event launch_1d(Pipeline& p, cl::Kernel& kernel, size_t items, bool per_item
 // A 2D launch over the frame's pixels: get_global_id(0) = x, get_global_id(1) = y (window rows),
 // so pixel kernels never divide to find their coordinates.
 cl::Event launch_pixels(Pipeline& p, cl::Kernel& kernel);
-// The same over a width x height grid (the resolve kernels run at output size).
-cl::Event launch_pixels(Pipeline& p, cl::Kernel& kernel, size_t width, size_t height);
+// The same over a width x height grid (the resolve kernels run at output size), optionally
+// starting at (x0, y0): get_global_id counts from there.
+cl::Event launch_pixels(Pipeline& p, cl::Kernel& kernel, size_t width, size_t height, size_t x0 = 0,
+                        size_t y0 = 0);
 
 // Stage launchers; each returns the events of the commands it enqueued, in order.
 std::vector<cl::Event> enqueue_vertex_transform(Pipeline& p);
@@ -147,6 +161,8 @@ std::vector<cl::Event> enqueue_shade_pixels(Pipeline& p);  // shade into `color`
 // Shade and encode into `rgba8` in one pass (frames without blending).
 std::vector<cl::Event> enqueue_shade_pixels_srgb8(Pipeline& p);
 std::vector<cl::Event> enqueue_encode_srgb8(Pipeline& p);
+// The background's 8-bit code in `rgba8` outside p.shaded (frames that shade only that rectangle).
+std::vector<cl::Event> enqueue_fill_background_srgb8(Pipeline& p);
 // Supersampling: the box filter of each output pixel's k x k samples of `color`, into `resolved`
 // (linear) or, fused with the encode, into `rgba8`.
 std::vector<cl::Event> enqueue_resolve_samples(Pipeline& p);

@@ -126,6 +126,12 @@ int shading_lanes_for(int shading_width, const DeviceInfo& device) {
     return device.device.getInfo<CL_DEVICE_NATIVE_VECTOR_WIDTH_FLOAT>() >= 16 ? 16 : 8;
 }
 
+int setup_lanes_for(int setup_width, const DeviceInfo& device) {
+    if (setup_width != 0) return setup_width;
+    if (!(device.type & CL_DEVICE_TYPE_CPU)) return 1;  // GPUs: one vertex or triangle per work-item
+    return device.device.getInfo<CL_DEVICE_NATIVE_VECTOR_WIDTH_FLOAT>() >= 16 ? 16 : 8;
+}
+
 // What is wrong with rendering at these settings, as one line; before anything is uploaded.
 static void validate_settings(const RenderSettings& settings) {
     if (settings.width < 1 || settings.height < 1 || settings.width > CLR_MAX_VIEWPORT ||
@@ -139,6 +145,9 @@ static void validate_settings(const RenderSettings& settings) {
         settings.shading_width != 16)
         throw Error("shading width " + std::to_string(settings.shading_width) +
                     ": expected auto, 1, 8 or 16");
+    if (settings.setup_width != 0 && settings.setup_width != 1 && settings.setup_width != 8 &&
+        settings.setup_width != 16)
+        throw Error("setup width " + std::to_string(settings.setup_width) + ": expected auto, 1, 8 or 16");
 }
 
 void Renderer::load(const Scene& scene, const RenderSettings& settings) {
@@ -147,6 +156,7 @@ void Renderer::load(const Scene& scene, const RenderSettings& settings) {
     settings_ = settings;
     const SceneFeatures features = scene_features(scene, settings);
     pipeline_.shading_lanes = shading_lanes_for(settings.shading_width, pipeline_.device);
+    pipeline_.setup_lanes = setup_lanes_for(settings.setup_width, pipeline_.device);
     compile_ms_ = build_kernels(pipeline_, choose_program(features), &program_from_cache_);
     pipeline_.coverage_path = coverage_path_for(settings.coverage, pipeline_.device);
 
@@ -157,14 +167,89 @@ void Renderer::load(const Scene& scene, const RenderSettings& settings) {
     scene_lights_ = std::move(packed.lights);
     blend_draws_ = std::move(packed.blend_draws);
     set_scene_params(packed, features);
+    find_geometry_bounds(scene);
+}
+
+void Renderer::find_geometry_bounds(const Scene& scene) {
+    // Only where vertex_transform places every vertex by its draw's matrix (no skin, no morph
+    // target) and every primitive is a triangle (points and lines reach beyond their vertices).
+    geometry_bounds_known_ = true;
+    glm::vec3 lo(std::numeric_limits<float>::infinity()), hi(-std::numeric_limits<float>::infinity());
+    for (const Draw& draw : scene.draws) {
+        const Mesh& mesh = scene.meshes[size_t(draw.mesh)];
+        if (mesh.indices.empty()) continue;
+        if (!draw.joint_matrices.empty() || !mesh.morph_targets.empty() ||
+            mesh.topology != Topology::Triangles) {
+            geometry_bounds_known_ = false;
+            return;
+        }
+        glm::vec3 mesh_lo(std::numeric_limits<float>::infinity()),
+            mesh_hi(-std::numeric_limits<float>::infinity());
+        for (const glm::vec3& v : mesh.positions) {
+            mesh_lo = glm::min(mesh_lo, v);
+            mesh_hi = glm::max(mesh_hi, v);
+        }
+        for (int corner = 0; corner < 8; ++corner) {
+            glm::vec3 c((corner & 1) ? mesh_hi.x : mesh_lo.x, (corner & 2) ? mesh_hi.y : mesh_lo.y,
+                        (corner & 4) ? mesh_hi.z : mesh_lo.z);
+            glm::vec3 w = glm::vec3(draw.world * glm::vec4(c, 1.0f));
+            lo = glm::min(lo, w);
+            hi = glm::max(hi, w);
+        }
+    }
+    geometry_lo_ = lo;
+    geometry_hi_ = hi;
+    geometry_bounds_known_ = std::isfinite(lo.x) && std::isfinite(lo.y) && std::isfinite(lo.z) &&
+                             std::isfinite(hi.x) && std::isfinite(hi.y) && std::isfinite(hi.z);
+}
+
+// The window pixels the frame's triangles can cover: the projection of the geometry's box, when
+// all of it lies in front of the eye (w > 0: the projection of a convex box is then inside the
+// hull of its projected corners), widened by 2 pixels for the float rounding of both the box and
+// the vertex stage. Else, or with blending or supersampling (the linear colour path), the whole
+// frame.
+void Renderer::choose_shaded_rect(const View& view) {
+    Pipeline& p = pipeline_;
+    p.shade_whole_frame = true;
+    if (!geometry_bounds_known_ || p.params.blend_count > 0 || p.samples_per_axis > 1) return;
+    const glm::dmat4 m = glm::dmat4(view.proj) * glm::dmat4(view.view);
+    const double w_pixels = p.params.width, h_pixels = p.params.height;
+    double x_lo = 1e300, x_hi = -1e300, y_lo = 1e300, y_hi = -1e300;
+    for (int corner = 0; corner < 8; ++corner) {
+        glm::dvec4 c((corner & 1) ? geometry_hi_.x : geometry_lo_.x,
+                     (corner & 2) ? geometry_hi_.y : geometry_lo_.y,
+                     (corner & 4) ? geometry_hi_.z : geometry_lo_.z, 1.0);
+        glm::dvec4 clip = m * c;
+        if (!(clip.w > 1e-6 * (std::abs(clip.x) + std::abs(clip.y) + std::abs(clip.z) + 1e-30))) return;
+        const double x = (clip.x / clip.w + 1.0) * 0.5 * w_pixels,
+                     y = (clip.y / clip.w + 1.0) * 0.5 * h_pixels;
+        x_lo = std::min(x_lo, x);
+        x_hi = std::max(x_hi, x);
+        y_lo = std::min(y_lo, y);
+        y_hi = std::max(y_hi, y);
+    }
+    Pipeline::PixelRect r;
+    r.x0 = int(std::max(0.0, std::floor(x_lo) - 2.0));
+    r.y0 = int(std::max(0.0, std::floor(y_lo) - 2.0));
+    r.x1 = int(std::min(w_pixels - 1.0, std::ceil(x_hi) + 2.0));
+    r.y1 = int(std::min(h_pixels - 1.0, std::ceil(y_hi) + 2.0));
+    if (x_hi < -2.0 || y_hi < -2.0 || x_lo > w_pixels + 2.0 || y_lo > h_pixels + 2.0)
+        r = Pipeline::PixelRect{};
+    // Worth it only when a good part of the frame is background.
+    const double shaded =
+        r.x1 < r.x0 || r.y1 < r.y0 ? 0.0 : double(r.x1 - r.x0 + 1) * double(r.y1 - r.y0 + 1);
+    if (shaded > 0.9 * w_pixels * h_pixels) return;
+    p.shaded = r;
+    p.shade_whole_frame = false;
 }
 
 // The specialised program's build options, or the general program's when the policy prefers a
 // cached general program to compiling the specialisation (the image is the same either way).
 std::string Renderer::choose_program(const SceneFeatures& features) {
     general_program_ = settings_.general_kernels;
-    // The shading kernels' vector width is a build option too.
-    const std::string lanes = pipeline_.shading_lanes == 16 ? " -DCLR_SHADE_LANES=16" : "";
+    // The shading and setup kernels' vector widths are build options too.
+    const std::string lanes = std::string(pipeline_.shading_lanes == 16 ? " -DCLR_SHADE_LANES=16" : "") +
+                              (pipeline_.setup_lanes == 16 ? " -DCLR_SETUP_LANES=16" : "");
     const std::string specialised = program_options(features, settings_) + lanes;
     if (general_program_ || policy_ != ProgramPolicy::PreferCached ||
         pipeline_.programs_by_options.count(specialised) || program_is_cached(pipeline_.device, specialised))
@@ -277,6 +362,7 @@ FrameTimes Renderer::render(const View& view) {
         store3(p.params.view_dir, -view.forward);
         upload_lights(view);
         upload_blend_list(view);
+        choose_shaded_rect(view);
         write_frame_params(p);
         std::vector<std::pair<const char*, std::vector<cl::Event>>> stages;
         // Once, unless the binned path's bins outgrew their buffer: then they have grown and the
@@ -382,6 +468,14 @@ std::vector<uint32_t> Renderer::read_coverage_counts() {
 
 std::vector<TriSetup> Renderer::read_tri_setup() {
     return read_buffer<TriSetup>(pipeline_, pipeline_.tri_setup, pipeline_.params.triangle_count);
+}
+
+std::vector<int32_t> Renderer::read_tri_bounds() {
+    return read_buffer<int32_t>(pipeline_, pipeline_.tri_bounds, size_t(pipeline_.params.triangle_count) * 4);
+}
+
+std::vector<WindowVertex> Renderer::read_window_vertices() {
+    return read_buffer<WindowVertex>(pipeline_, pipeline_.window_pos, pipeline_.params.vertex_count);
 }
 
 std::vector<float> Renderer::read_clip_positions() {

@@ -22,6 +22,8 @@ struct TextureUpload;
 CoveragePath coverage_path_for(CoverageChoice choice, const DeviceInfo& device);
 // Pixels per work-item in shading for a --shading-width (0: auto) on a device: 1, 8 or 16.
 int shading_lanes_for(int shading_width, const DeviceInfo& device);
+// Vertices and triangles per work-item in triangle setup for a --setup-width (0: auto): 1, 8 or 16.
+int setup_lanes_for(int setup_width, const DeviceInfo& device);
 
 // Throws clr::Error("<scene>: <problem>") for anything the device must never see: indices out of
 // range, attribute arrays of the wrong length, bad material or mesh references, too many
@@ -55,6 +57,8 @@ class Renderer {
     std::vector<uint64_t> read_visibility();       // keys, window rows (row 0 = bottom)
     std::vector<uint32_t> read_coverage_counts();  // runs count_coverage; window rows
     std::vector<TriSetup> read_tri_setup();
+    std::vector<int32_t> read_tri_bounds();            // min_x, min_y, max_x, max_y per triangle
+    std::vector<WindowVertex> read_window_vertices();  // project_vertices' output, per vertex
 
     Pipeline& pipeline() { return pipeline_; }
     const DeviceInfo& device() const { return pipeline_.device; }
@@ -63,8 +67,9 @@ class Renderer {
     bool general_program() const { return general_program_; }  // the last load ran the general program
     double upload_ms() const { return upload_ms_; }
     uint64_t triangle_count() const { return pipeline_.params.triangle_count; }
-    uint64_t device_bytes() const { return pipeline_.device_bytes(); }  // every buffer held now
-    int output_width() const { return settings_.width; }                // the image read_rgba8 returns
+    uint64_t vertex_count() const { return pipeline_.params.vertex_count; }  // transformed vertices
+    uint64_t device_bytes() const { return pipeline_.device_bytes(); }       // every buffer held now
+    int output_width() const { return settings_.width; }                     // the image read_rgba8 returns
     int output_height() const { return settings_.height; }
     int samples() const { return settings_.samples; }
 
@@ -74,6 +79,8 @@ class Renderer {
     void set_scene_params(const PackedScene& packed, const SceneFeatures& features);
     void upload_lights(const View& view);
     void upload_blend_list(const View& view);
+    void find_geometry_bounds(const Scene& scene);
+    void choose_shaded_rect(const View& view);
 
     Pipeline pipeline_;
     RenderSettings settings_;
@@ -87,6 +94,11 @@ class Renderer {
     bool general_program_ = false;
     bool linear_color_current_ = false;  // `color` holds the last frame's linear colour
     bool resolved_current_ = false;      // `resolved` holds it filtered (samples > 1)
+    // World-space box around every triangle of the scene, when the vertex stage places vertices by
+    // draw matrices alone (no skins, no morph targets, triangles only): frames shade only the
+    // pixels it projects to.
+    bool geometry_bounds_known_ = false;
+    glm::vec3 geometry_lo_{0.0f}, geometry_hi_{0.0f};
 
   public:
     // What the last frame's vertex transform wrote, per transformed vertex (draws end to end):

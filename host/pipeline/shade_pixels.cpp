@@ -2,6 +2,8 @@
 // or, with p.shading_lanes 8 or 16, one per run of that many pixels of a row in vectors
 // (kernels/shade_spans.cl); then blending of the alpha-BLEND triangles, one pixel per work-item,
 // when there are any; or shading fused with the 8-bit encode when there are none.
+#include <algorithm>
+
 #include "pipeline/pipeline.h"
 
 namespace clr {
@@ -29,7 +31,15 @@ std::vector<cl::Event> enqueue_shade_pixels(Pipeline& p) {
 std::vector<cl::Event> enqueue_shade_pixels_srgb8(Pipeline& p) {
     cl::Kernel& k = p.shading_lanes > 1 ? p.shade_spans_srgb8 : p.shade_pixels_srgb8;
     set_args(k, set_surface_args(p, k), p.visibility, p.srgb8_thresholds, p.srgb8_first_code, p.rgba8);
-    return {launch_shading(p, k)};
+    if (p.shade_whole_frame) return {launch_shading(p, k)};
+    // Only the pixels the geometry can reach; the background elsewhere, stored without shading.
+    std::vector<cl::Event> events = enqueue_fill_background_srgb8(p);
+    const Pipeline::PixelRect& r = p.shaded;
+    if (r.x1 < r.x0 || r.y1 < r.y0) return events;
+    const size_t lanes = size_t(std::max(p.shading_lanes, 1)), first_run = size_t(r.x0) / lanes;
+    const size_t runs = size_t(r.x1) / lanes + 1 - first_run;
+    events.push_back(launch_pixels(p, k, runs, size_t(r.y1 - r.y0 + 1), first_run, size_t(r.y0)));
+    return events;
 }
 
 }  // namespace clr

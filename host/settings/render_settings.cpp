@@ -183,6 +183,10 @@ std::vector<SettingOption> make_options() {
         "shading-width",
         "pixels per work-item in shading: a SIMD run of 8 or 16 on CPUs and 1 elsewhere (auto), or "
         "one width whatever the device. Same visibility; colour within the oracle's bound."));
+    options.push_back(word_option<int, &RenderSettings::setup_width, setup_width_words>(
+        "setup-width",
+        "vertices and triangles per work-item in triangle setup: 16 or 8 in SIMD vectors on CPUs and 1 "
+        "elsewhere (auto), or one width whatever the device. Bit-identical results at every width."));
     return options;
 }
 
@@ -214,6 +218,8 @@ CLR_DEFINE_WORDS(bool, specular_words, {"on", true}, {"off", false})
 CLR_DEFINE_WORDS(bool, kernel_words, {"specialized", false}, {"general", true})
 
 CLR_DEFINE_WORDS(int, shading_width_words, {"auto", 0}, {"1", 1}, {"8", 8}, {"16", 16})
+
+CLR_DEFINE_WORDS(int, setup_width_words, {"auto", 0}, {"1", 1}, {"8", 8}, {"16", 16})
 #undef CLR_DEFINE_WORDS
 
 std::string allowed_words(const std::vector<std::string>& words) {

@@ -49,6 +49,10 @@ struct RenderSettings {
     // elsewhere; or 1, 8, 16 whatever the device. Every width gives the same visibility, and
     // colour within the oracle's bound.
     int shading_width = 0;
+    // --setup-width: vertices and triangles per work-item in triangle setup, chosen like
+    // shading_width (0, auto: 16 or 8 on CPU devices, 1 elsewhere). Every width gives bit-identical
+    // window positions and triangle records.
+    int setup_width = 0;
 };
 
 // Every field of RenderSettings with the name of its option (--NAME on the command line, "NAME"
@@ -66,7 +70,8 @@ struct RenderSettings {
     X(coverage, "coverage")           \
     X(general_kernels, "kernels")     \
     X(samples, "samples")             \
-    X(shading_width, "shading-width")
+    X(shading_width, "shading-width") \
+    X(setup_width, "setup-width")
 
 namespace settings_detail {
 // Converts to anything, so T{AnyField, ...} compiles for as many fields as the aggregate T has.
@@ -125,6 +130,7 @@ const WordTable<CoverageChoice>& coverage_words();
 const WordTable<bool>& specular_words();      // on, off
 const WordTable<bool>& kernel_words();        // specialized, general (general_kernels)
 const WordTable<int>& shading_width_words();  // auto (0), 1, 8, 16
+const WordTable<int>& setup_width_words();    // auto (0), 1, 8, 16
 
 // "'phong', 'gouraud' or 'flat'": the allowed words, for messages.
 std::string allowed_words(const std::vector<std::string>& words);
