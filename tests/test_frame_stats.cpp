@@ -13,9 +13,8 @@
 namespace {
 
 // The kernels each stage must list for a coverage path on this device.
-std::vector<std::pair<std::string, std::set<std::string>>> expected_kernels(clr::CoveragePath path,
-                                                                            bool int64_atomics,
-                                                                            int shading_lanes) {
+std::vector<std::pair<std::string, std::set<std::string>>> expected_kernels(
+    clr::CoveragePath path, bool int64_atomics, int shading_lanes, int setup_lanes, bool shade_whole_frame) {
     std::set<std::string> rasterize;
     switch (path) {
         case clr::CoveragePath::Atomic64:
@@ -29,10 +28,14 @@ std::vector<std::pair<std::string, std::set<std::string>>> expected_kernels(clr:
             if (int64_atomics) rasterize.insert("rasterize_small_triangles");
             break;
     }
+    std::set<std::string> shade = {shading_lanes == 1 ? "shade_pixels_srgb8" : "shade_spans_srgb8"};
+    if (!shade_whole_frame) shade.insert("fill_background_srgb8");
     return {{"vertex_transform", {"vertex_transform"}},
-            {"setup_triangles", {"project_vertices", "setup_triangles", "setup_attributes"}},
+            {"setup_triangles",
+             {setup_lanes == 1 ? "project_vertices" : "project_vertex_groups",
+              setup_lanes == 1 ? "setup_triangles" : "setup_triangle_groups", "setup_attributes"}},
             {"rasterize", rasterize},
-            {"shade_pixels", {shading_lanes == 1 ? "shade_pixels_srgb8" : "shade_spans_srgb8"}}};
+            {"shade_pixels", shade}};
 }
 
 }  // namespace
@@ -58,8 +61,9 @@ TEST_CASE("frame stats: each stage lists its kernels, each time >= 0, summing to
         renderer.render(view);
         const clr::FrameTimes times = renderer.render(view);
 
-        const auto expected = expected_kernels(path, device.int64_atomics,
-                                               clr::shading_lanes_for(settings.shading_width, device));
+        const auto expected = expected_kernels(
+            path, device.int64_atomics, clr::shading_lanes_for(settings.shading_width, device),
+            clr::setup_lanes_for(settings.setup_width, device), renderer.pipeline().shade_whole_frame);
         REQUIRE(times.stages.size() == expected.size());
         for (size_t i = 0; i < expected.size(); ++i) {
             const clr::StageTime& stage = times.stages[i];
@@ -82,7 +86,7 @@ TEST_CASE("frame stats: each stage lists its kernels, each time >= 0, summing to
 
 TEST_CASE("render --stats: the per-kernel breakdown in the text and the json form", "[stats][cli]") {
     const std::string render =
-        "render --synthetic sphere:2000 --width 96 --height 64 --coverage binned -o '" +
+        "render --synthetic sphere:2000 --width 96 --height 64 --coverage binned --setup-width 1 -o '" +
         (std::filesystem::temp_directory_path() / "clraster_stats.png").string() + "'";
     test_support::CliRun json_run = test_support::run_cli(render + " --frames 1 --stats json");
     INFO(json_run.err);

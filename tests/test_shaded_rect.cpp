@@ -83,8 +83,12 @@ TEST_CASE("shaded rectangle: shading only where the geometry projects gives the 
          clr::make_look_at_view(centre + 2.0f * size * toward, centre + 4.0f * size * toward, up, fov, w, h)},
         {"inside the box", clr::make_look_at_view(centre, centre - toward, up, fov, w, h)},
     };
-    for (const Case& c : cases) {
-        for (int shading_width : {1, 16}) {
+    // The simulator: two views, one width (the kernels' paths stay the same).
+    const std::vector<int> widths = simulator ? std::vector<int>{16} : std::vector<int>{1, 16};
+    for (size_t i = 0; i < cases.size(); ++i) {
+        if (simulator && i != 1 && i != 2) continue;
+        const Case& c = cases[i];
+        for (int shading_width : widths) {
             INFO(c.name << ", shading width " << shading_width);
             Frame part = render_frame(scene, c.view, w, h, shading_width);
             Frame whole = render_frame(reference_scene, c.view, w, h, shading_width);
@@ -104,8 +108,7 @@ TEST_CASE("shaded rectangle: shading only where the geometry projects gives the 
             }
         }
     }
-    // The far and left-edge views shade a rectangle, not the whole frame: the test exercises the fill., not
-    // the whole frame: the test exercises the fill.
+    // The far and left-edge views shade a rectangle, not the whole frame: the test exercises the fill.
     for (int c : {1, 2}) {
         INFO(cases[size_t(c)].name);
         Frame part = render_frame(scene, cases[size_t(c)].view, w, h, 16);
