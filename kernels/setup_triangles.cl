@@ -490,10 +490,11 @@ __kernel void setup_triangle_groups(__global const uint* indices, __global const
     }
 
     /* Pixels whose centres lie inside the snapped bounding box (|X|, |Y| <= 2^29: ints suffice). */
-    intS px0 = max(-((128 - min(min(X0, X1), X2)) >> 8), 0),
-         px1 = min((max(max(X0, X1), X2) - 128) >> 8, frame->width - 1);
-    intS py0 = max(-((128 - min(min(Y0, Y1), Y2)) >> 8), 0),
-         py1 = min((max(max(Y0, Y1), Y2) - 128) >> 8, frame->height - 1);
+    const intS zero = (intS)(0), last_x = (intS)(frame->width - 1), last_y = (intS)(frame->height - 1);
+    intS px0 = max(-((128 - min(min(X0, X1), X2)) >> 8), zero),
+         px1 = min((max(max(X0, X1), X2) - 128) >> 8, last_x);
+    intS py0 = max(-((128 - min(min(Y0, Y1), Y2)) >> 8), zero),
+         py1 = min((max(max(Y0, Y1), Y2) - 128) >> 8, last_y);
     /* setup_triangle has written the edges when it finds the box empty. */
     intS with_edges = ~culled;
     culled |= (px0 > px1) | (py0 > py1);

@@ -61,6 +61,14 @@ std::vector<TriSetup> check_setup_widths(const clr::Scene& scene, const clr::Vie
                                          const clr::RenderSettings& settings, const std::string& what) {
     SetupResult scalar = set_up_at_width(scene, view, settings, 1);
     REQUIRE(scalar.setup.size() == scene.triangle_count());
+    // Every box that binning reads lies inside the viewport.
+    size_t outside = 0;
+    for (size_t t = 0; t + 3 < scalar.bounds.size(); t += 4) {
+        const int32_t* b = &scalar.bounds[t];
+        if (b[0] > b[2]) continue;  // empty: culled or blended
+        outside += b[0] < 0 || b[1] < 0 || b[2] >= settings.width || b[3] >= settings.height || b[1] > b[3];
+    }
+    CHECK(outside == 0);
     for (int width : kSetupWidths) {
         if (width == 1) continue;
         SetupResult wide = set_up_at_width(scene, view, settings, width);
