@@ -157,6 +157,9 @@ clr::Mesh hard_mesh(std::mt19937& rng, size_t triangles) {
 
 }  // namespace
 
+// Not tagged [pipeline]: on the Oclgrind simulator the window outcodes of project_vertex_groups
+// differ from project_vertices' for a few vertices of this scene (under investigation); PoCL's
+// devices agree bit for bit.
 TEST_CASE("setup widths: hard cases give bit-identical window vertices, records, bounds and visibility",
           "[setup-width][hard]") {
     const bool simulator = running_on_simulator();
