@@ -44,6 +44,8 @@ constexpr KernelSlot kKernelSlots[] = {
     {&Pipeline::vertex_transform, "vertex_transform", false},
     {&Pipeline::project_vertices, "project_vertices", false},
     {&Pipeline::setup_triangles, "setup_triangles", false},
+    {&Pipeline::project_vertex_groups, "project_vertex_groups", false},
+    {&Pipeline::setup_triangle_groups, "setup_triangle_groups", false},
     {&Pipeline::setup_attributes, "setup_attributes", false},
     {&Pipeline::rasterize_atomic, "rasterize_atomic", true},
     {&Pipeline::rasterize_depth32, "rasterize_depth32", false},
@@ -59,6 +61,7 @@ constexpr KernelSlot kKernelSlots[] = {
     {&Pipeline::encode_srgb8, "encode_srgb8", false},
     {&Pipeline::resolve_samples, "resolve_samples", false},
     {&Pipeline::resolve_samples_srgb8, "resolve_samples_srgb8", false},
+    {&Pipeline::fill_background_srgb8, "fill_background_srgb8", false},
     {&Pipeline::count_bins, "count_bins", false},
     {&Pipeline::scan_bin_chunks, "scan_bin_chunks", false},
     {&Pipeline::scan_tiles, "scan_tiles", false},
@@ -284,14 +287,16 @@ cl::Event launch_pixels(Pipeline& p, cl::Kernel& kernel) {
     return launch_pixels(p, kernel, size_t(p.params.width), size_t(p.params.height));
 }
 
-cl::Event launch_pixels(Pipeline& p, cl::Kernel& kernel, size_t w, size_t h) {
+cl::Event launch_pixels(Pipeline& p, cl::Kernel& kernel, size_t w, size_t h, size_t x0, size_t y0) {
     const auto [multiple, limit] = p.kernel_limits(kernel);
-    // Rows of pixels as work-groups of about 256 along x (the vectorised dimension), one row high.
+    // Rows of pixels as work-groups of about 256 along x (the vectorised dimension), one row high;
+    // narrower groups for a narrow launch, so few items lie beyond it.
     size_t local_x = std::max(multiple, (std::min<size_t>(256, limit) / multiple) * multiple);
+    while (local_x / 2 >= w && local_x / 2 >= multiple && (local_x / 2) % multiple == 0) local_x /= 2;
     size_t global_x = (w + local_x - 1) / local_x * local_x;
     cl::Event event;
-    p.queue.enqueueNDRangeKernel(kernel, cl::NullRange, cl::NDRange(global_x, h), cl::NDRange(local_x, 1),
-                                 nullptr, &event);
+    p.queue.enqueueNDRangeKernel(kernel, x0 || y0 ? cl::NDRange(x0, y0) : cl::NullRange,
+                                 cl::NDRange(global_x, h), cl::NDRange(local_x, 1), nullptr, &event);
     note_launch(p, kernel, event);
     return event;
 }
