@@ -31,6 +31,7 @@
 #include "pipeline/renderer.h"
 #include "scene/camera.h"
 #include "scene/gltf_loader.h"
+#include "scene/posed_geometry.h"
 #include "scene/scene.h"
 #include "scene/synthetic_scenes.h"
 #include "scene/textures.h"
@@ -564,6 +565,34 @@ FrameTimes timed_frame(const Program& program, const std::vector<DrawCall>& draw
     return {ms(done - start), ms(issued - start), ms(done - issued)};
 }
 
+// Skins and morph targets baked into static world-space meshes, as CONVENTIONS.md's reference
+// renders posed geometry: each posed draw gets its own copy with posed positions and normals
+// (clraster's CPU pose, host/scene/posed_geometry.h) and an identity world matrix.
+void bake_pose(clr::Scene& scene) {
+    const size_t original_meshes = scene.meshes.size();
+    for (clr::Draw& draw : scene.draws) {
+        if (size_t(draw.mesh) >= original_meshes) continue;
+        const clr::Mesh& source = scene.meshes[size_t(draw.mesh)];
+        if (!clr::draw_is_skinned(source, draw) && source.morph_targets.empty()) continue;
+        clr::Mesh baked = source;
+        for (uint32_t v = 0; v < baked.positions.size(); ++v) {
+            baked.positions[v] = clr::posed_position(source, draw, v);
+            baked.normals[v] = clr::posed_normal(source, draw, v);
+        }
+        baked.joints[0].clear();
+        baked.joints[1].clear();
+        baked.weights[0].clear();
+        baked.weights[1].clear();
+        baked.morph_targets.clear();
+        baked.default_weights.clear();
+        draw.mesh = int(scene.meshes.size());
+        draw.world = glm::mat4(1.0f);
+        draw.joint_matrices.clear();
+        draw.morph_weights.clear();
+        scene.meshes.push_back(std::move(baked));
+    }
+}
+
 int run(const Options& options) {
     const int w = options.width, h = options.height;
     clr::Scene scene = options.synthetic.empty() ? clr::load_gltf(options.scene_path)
@@ -571,6 +600,7 @@ int run(const Options& options) {
     for (const std::string& warning : scene.warnings)
         std::cerr << "warning: " << scene.source << ": " << warning << "\n";
     clr::validate_scene(scene);  // the same checks clraster makes before it uploads
+    bake_pose(scene);
     const clr::View view = clr::make_view(scene, clr::kAutoCamera, w, h);
 
     EglContext context;

@@ -11,6 +11,17 @@
  *
  *   positions   float[3 * Vsrc]   host upload      R vertex_transform           object space
  *   normals     float[3 * Vsrc]   host upload      R vertex_transform
+ *   skin_joints uint[S]           host upload      R vertex_transform   skinned meshes only: per
+ *   skin_weights float[S]         host upload      R vertex_transform   vertex DrawRecord.
+ *                                 skin_influences (4 or 8) joint numbers and weights, JOINTS_0/1
+ *                                 and WEIGHTS_0/1 in order, from DrawRecord.skin_offset
+ *   morph_deltas float[6 * Dm]    host upload      R vertex_transform   morphed meshes only: per
+ *                                 target, per vertex, POSITION then NORMAL displacement (0 where
+ *                                 the target has none), target-major from DrawRecord.morph_offset
+ *   joint_matrices float[16 * J]  host per frame   R vertex_transform   joint world x inverse
+ *                                 bind, column-major, DrawRecord.joint_offset onwards per draw
+ *   morph_weights float[W]        host per frame   R vertex_transform   one per morph target of
+ *                                 each morphed draw, from DrawRecord.morph_weight_offset
  *   texcoords   float[6 * Vsrc]   host upload      R shade_pixels, rasterize_* (alpha mask)
  *                                                   UVs of the base colour, emissive and
  *                                                   metallicRoughness slots; only when the
@@ -111,6 +122,10 @@ typedef struct {
 
 /* DrawRecord.flags */
 #define CLR_DRAW_MIRRORED 1u /* det(mat3(world)) < 0: front faces are clockwise */
+/* The mesh's normals were generated flat (no NORMAL): its vertices are de-indexed, three per
+ * triangle in order, so a posed (skinned or morphed) draw recomputes the face normal from the
+ * posed corners instead of moving the rest pose's. */
+#define CLR_DRAW_FLAT_NORMALS 2u
 
 /* One node instance of one mesh primitive. Transformed vertices and triangles of all draws are
  * laid end to end in draw order; a draw's mesh data may be shared with other draws (instancing). */
@@ -125,6 +140,14 @@ typedef struct {
     clr_u32 triangle_count;
     clr_u32 material;
     clr_u32 flags;
+    /* Skinning (skin_influences 0: not skinned; `world` and `normal_matrix` are then ignored). */
+    clr_u32 skin_influences;     /* 4 or 8 joints per vertex */
+    clr_u32 skin_offset;         /* first entry of the mesh in skin_joints / skin_weights */
+    clr_u32 joint_offset;        /* first matrix of this draw in joint_matrices */
+    /* Morph targets (morph_targets 0: none). */
+    clr_u32 morph_targets;
+    clr_u32 morph_offset;        /* first (target 0, vertex 0) delta of the mesh in morph_deltas */
+    clr_u32 morph_weight_offset; /* first weight of this draw in morph_weights */
 } DrawRecord;
 
 /* MaterialRecord.alpha_mode */

@@ -27,7 +27,10 @@ from PIL import Image
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 # The scene list: CONVENTIONS.md's synthetic scenes and real ones from ../shared/scenes/.
-SYNTHETIC_SCENES = ["sphere:10000", "sphere:1000000", "sphere:4000000", "quads:16", "quads:16:tex"]
+# skinned:100000 is clraster's skinning benchmark (README, "Synthetic scenes"): its vertex stage
+# skins and morphs every vertex, and its share of the frame is reported.
+SYNTHETIC_SCENES = ["sphere:10000", "sphere:1000000", "sphere:4000000", "quads:16", "quads:16:tex",
+                    "skinned:100000"]
 SHARED_SCENES = ["MetalRoughSpheresNoTextures", "Duck", "WaterBottle", "NormalTangentTest"]
 RESOLUTIONS = [(1920, 1080), (3840, 2160)]
 # --scaling: cost against triangles (sphere sizes at 1920x1080), against pixels (sphere:1000000 at
@@ -90,7 +93,7 @@ def parse_resolutions(text, quick):
 
 def scene_source(name, scene_dir):
     """(kind, argument) for a scene name: ('synthetic', spec) or ('file', path); None if missing."""
-    if re.fullmatch(r"(sphere|quads):\d+(:tex)?", name):
+    if re.fullmatch(r"(sphere|quads):\d+(:tex)?|skinned:\d+", name):
         return ("synthetic", name)
     if name.endswith((".gltf", ".glb")):
         return ("file", name) if os.path.isfile(name) else None
@@ -401,7 +404,9 @@ def render_tables(report):
             f"{mib(c['peak_host_bytes'])} / {mib(g['peak_host_bytes'])}",
             f"{mib(c['device_bytes'])} / {mib(g['device_bytes'])}",
         ])
+        vertex_share = 100.0 * c["stages"].get("vertex_transform", 0.0) / c["frame_ms_median"]
         stage_rows.append([r["scene"], size] + [ms(c["stages"].get(s, 0.0)) for s in stage_names] + [
+            f"{vertex_share:.1f}%",
             f"{ms(c['compile_ms'])}{' (cached)' if c.get('program_from_cache') else ''}",
             ms(c["upload_ms"]), ms(c["readback_ms"]),
             ms(g["stages"]["draw_calls"]), ms(g["stages"]["finish"]), ms(g["warmup_ms"]), ms(g["upload_ms"]),
@@ -414,7 +419,7 @@ def render_tables(report):
                        "peak host MiB clraster / llvmpipe", "device MiB clraster / llvmpipe"], speed_rows)]
     out += ["", "Per-stage medians and one-off costs, ms (llvmpipe: draw calls = vertex shading, setup and "
                 "binning on the calling thread; finish = rasterisation and fragment shading in its threads):",
-            "", table(["scene", "size"] + stage_names + ["compile", "upload", "readback",
+            "", table(["scene", "size"] + stage_names + ["vertex share", "compile", "upload", "readback",
                                                           "GL draw calls", "GL finish", "GL warm-up",
                                                           "GL upload", "GL readback"], stage_rows)]
     if failures:

@@ -8,6 +8,8 @@
 #include <cstring>
 #include <limits>
 
+#include "scene/posed_geometry.h"
+
 namespace clr {
 
 ReferenceFrame reference_render(const Scene& scene, const View& view, const RenderSettings& settings) {
@@ -47,9 +49,25 @@ ReferenceFrame reference_render(const Scene& scene, const View& view, const Rend
         return int(texture_uses.size() - 1);
     };
     std::vector<ReferenceSetupMaterial> setup_materials;
+    // Skin and morph streams in the device's layout (clraster_types.h).
+    ReferenceDeformation deformation;
+    std::vector<uint32_t> mesh_skin_offset, mesh_morph_offset;
     for (const Mesh& mesh : scene.meshes) {
         mesh_vertex_offset.push_back(uint32_t(positions.size() / 3));
         mesh_index_offset.push_back(uint32_t(indices.size()));
+        mesh_skin_offset.push_back(uint32_t(deformation.skin_joints.size()));
+        const uint32_t influences = skin_influences(mesh);
+        for (size_t v = 0; v < mesh.positions.size() && influences > 0; ++v)
+            for (uint32_t k = 0; k < influences; ++k) {
+                deformation.skin_joints.push_back(mesh.joints[k / 4][v][int(k % 4)]);
+                deformation.skin_weights.push_back(mesh.weights[k / 4][v][int(k % 4)]);
+            }
+        mesh_morph_offset.push_back(uint32_t(deformation.morph_deltas.size() / 6));
+        for (const MorphTarget& target : mesh.morph_targets)
+            for (size_t v = 0; v < mesh.positions.size(); ++v)
+                for (const std::vector<glm::vec3>* deltas : {&target.positions, &target.normals})
+                    for (int c = 0; c < 3; ++c)
+                        deformation.morph_deltas.push_back(deltas->empty() ? 0.0f : (*deltas)[v][c]);
         // The headlight reproduces CONVENTIONS.md, which ignores KHR_texture_transform.
         const bool untransformed =
             settings.light == LightMode::Headlight && !mesh.untransformed_texcoords.empty();
@@ -120,6 +138,22 @@ ReferenceFrame reference_render(const Scene& scene, const View& view, const Rend
         r.triangle_count = uint32_t(mesh.indices.size() / 3);
         r.material = uint32_t(d.mesh);
         r.flags = glm::determinant(linear) < 0.0 ? CLR_DRAW_MIRRORED : 0u;
+        if (mesh.flat_normals) r.flags |= CLR_DRAW_FLAT_NORMALS;
+        if (draw_is_skinned(mesh, d)) {
+            r.skin_influences = skin_influences(mesh);
+            r.skin_offset = mesh_skin_offset[size_t(d.mesh)];
+            r.joint_offset = uint32_t(deformation.joint_matrices.size() / 16);
+            for (const glm::mat4& joint : d.joint_matrices)
+                deformation.joint_matrices.insert(deformation.joint_matrices.end(), &joint[0][0],
+                                                  &joint[0][0] + 16);
+        }
+        if (!mesh.morph_targets.empty()) {
+            r.morph_targets = uint32_t(mesh.morph_targets.size());
+            r.morph_offset = mesh_morph_offset[size_t(d.mesh)];
+            r.morph_weight_offset = uint32_t(deformation.morph_weights.size());
+            for (size_t t = 0; t < mesh.morph_targets.size(); ++t)
+                deformation.morph_weights.push_back(morph_weight(mesh, d, t));
+        }
         if (setup_materials[size_t(d.mesh)].alpha_flags & CLR_TRI_BLEND) {
             // Back to front by the distance of the draw's bounding-box centre from the eye.
             glm::dvec3 lo(std::numeric_limits<double>::max()), hi(-std::numeric_limits<double>::max());
@@ -128,6 +162,14 @@ ReferenceFrame reference_render(const Scene& scene, const View& view, const Rend
                 hi = glm::max(hi, glm::dvec3(v));
             }
             glm::dvec3 centre(glm::dmat4(d.world) * glm::dvec4((lo + hi) * 0.5, 1.0));
+            if (r.skin_influences > 0) {  // the posed box's centre, as the renderer sorts skinned draws
+                glm::vec3 posed_lo(std::numeric_limits<float>::max()), posed_hi(-posed_lo);
+                for (uint32_t v = 0; v < r.vertex_count; ++v) {
+                    posed_lo = glm::min(posed_lo, posed_position(mesh, d, v));
+                    posed_hi = glm::max(posed_hi, posed_position(mesh, d, v));
+                }
+                centre = glm::dvec3((posed_lo + posed_hi) * 0.5f);
+            }
             blend_draws.push_back(
                 {triangle_total, r.triangle_count, glm::distance(centre, glm::dvec3(view.eye))});
         }
@@ -142,7 +184,8 @@ ReferenceFrame reference_render(const Scene& scene, const View& view, const Rend
 
     // The frame's world -> clip matrix is, by definition, glm's float product proj * view.
     glm::mat4 view_proj = view.proj * view.view;
-    shading.vertices = reference_vertex_transform(positions, normals, shading.draws, &view_proj[0][0]);
+    shading.vertices =
+        reference_vertex_transform(positions, normals, shading.draws, &view_proj[0][0], deformation);
     frame.triangles = reference_setup_triangles(indices, shading.draws, setup_materials,
                                                 shading.vertices.clip, width, height);
 

@@ -1,8 +1,9 @@
 // reference_vertex_transform.h: the oracle's stage 1, kernels/vertex_transform.cl's rules
-// (float32 by definition; bit-exact).
+// (float32 by definition; bit-exact), morph targets and skins included.
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <vector>
 
 #include "clraster_types.h"
@@ -15,9 +16,17 @@ struct ReferenceVertices {
     std::vector<float> normal;  // 3 per transformed vertex (not normalised)
 };
 
+// The skin and morph streams and the pose, laid out as the device buffers of the same names
+// (clraster_types.h); empty for scenes without skins or morph targets.
+struct ReferenceDeformation {
+    std::vector<uint32_t> skin_joints;
+    std::vector<float> skin_weights, morph_deltas, joint_matrices, morph_weights;
+};
+
 // positions, normals: 3 floats per source vertex; draws as uploaded; view_proj column-major.
 ReferenceVertices reference_vertex_transform(const std::vector<float>& positions,
                                              const std::vector<float>& normals,
-                                             const std::vector<DrawRecord>& draws, const float view_proj[16]);
+                                             const std::vector<DrawRecord>& draws, const float view_proj[16],
+                                             const ReferenceDeformation& deformation = {});
 
 }  // namespace clr

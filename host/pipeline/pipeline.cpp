@@ -27,7 +27,8 @@ void create_pipeline(Pipeline& p, const DeviceInfo& device) {
     p.srgb8_first_code =
         make_buffer(p, CL_MEM_READ_ONLY, first_codes.size(), "sRGB table", first_codes.data());
     for (cl::Buffer* placeholder :
-         {&p.texcoords, &p.colors, &p.textures, &p.texels, &p.blend_list, &p.vtx_light})
+         {&p.texcoords, &p.colors, &p.textures, &p.texels, &p.blend_list, &p.vtx_light, &p.skin_joints,
+          &p.skin_weights, &p.morph_deltas, &p.joint_matrices, &p.morph_weights})
         *placeholder = make_buffer(p, CL_MEM_READ_ONLY, 16, "placeholder");
 }
 
@@ -295,7 +296,7 @@ double events_span_ms(const std::vector<cl::Event>& events) {
 
 // The layouts in clraster_types.h are shared with the kernels: these sizes are what OpenCL C
 // gives the same structs (no padding anywhere).
-static_assert(sizeof(DrawRecord) == 144, "DrawRecord layout");
+static_assert(sizeof(DrawRecord) == 168, "DrawRecord layout");
 static_assert(sizeof(MaterialRecord) == 88, "MaterialRecord layout");
 static_assert(sizeof(TextureSlot) == 8, "TextureSlot layout");
 static_assert(sizeof(TextureRecord) == 96, "TextureRecord layout");

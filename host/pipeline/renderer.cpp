@@ -13,6 +13,7 @@
 #include "pipeline/program_cache.h"
 #include "pipeline/scene_packing.h"
 #include "pipeline/specialization.h"
+#include "scene/posed_geometry.h"
 #include "scene/textures.h"
 
 namespace clr {
@@ -61,18 +62,57 @@ void validate_scene(const Scene& scene) {
             if (index >= n)
                 throw Error(name + ": " + where + ": index " + std::to_string(index) + " out of range for " +
                             std::to_string(n) + " vertices");
+        for (int set = 0; set < 2; ++set) {
+            const std::string joints = "JOINTS_" + std::to_string(set),
+                              weights = "WEIGHTS_" + std::to_string(set);
+            if (!mesh.joints[set].empty() && mesh.joints[set].size() != n)
+                throw Error(name + ": " + where + " has a " + joints + " count different from its positions");
+            if (mesh.weights[set].size() != mesh.joints[set].size())
+                throw Error(name + ": " + where + " has " + joints + " and " + weights +
+                            " of different counts");
+        }
+        if (!mesh.joints[1].empty() && mesh.joints[0].empty())
+            throw Error(name + ": " + where + " has JOINTS_1 without JOINTS_0");
+        for (size_t t = 0; t < mesh.morph_targets.size(); ++t) {
+            const MorphTarget& target = mesh.morph_targets[t];
+            if ((!target.positions.empty() && target.positions.size() != n) ||
+                (!target.normals.empty() && target.normals.size() != n) ||
+                (!target.tangents.empty() && target.tangents.size() != n))
+                throw Error(name + ": " + where + ": morph target " + std::to_string(t) +
+                            " has a displacement count different from its positions");
+        }
+        if (!mesh.default_weights.empty() && mesh.default_weights.size() != mesh.morph_targets.size())
+            throw Error(name + ": " + where + " has " + std::to_string(mesh.default_weights.size()) +
+                        " default morph weights for " + std::to_string(mesh.morph_targets.size()) +
+                        " targets");
         if (mesh.material < -1 || mesh.material >= int(scene.materials.size()))
             throw Error(name + ": " + where + " refers to material " + std::to_string(mesh.material) +
                         " of " + std::to_string(scene.materials.size()));
     }
-    for (size_t d = 0; d < scene.draws.size(); ++d)
+    for (size_t d = 0; d < scene.draws.size(); ++d) {
         if (scene.draws[d].mesh < 0 || scene.draws[d].mesh >= int(scene.meshes.size()))
             throw Error(name + ": draw " + std::to_string(d) + " refers to mesh " +
                         std::to_string(scene.draws[d].mesh) + " of " + std::to_string(scene.meshes.size()));
+        const size_t weights = scene.draws[d].morph_weights.size(),
+                     targets = scene.meshes[size_t(scene.draws[d].mesh)].morph_targets.size();
+        if (weights != 0 && weights != targets)
+            throw Error(name + ": draw " + std::to_string(d) + " has " + std::to_string(weights) +
+                        " morph weights for " + std::to_string(targets) + " morph targets");
+    }
     if (scene.triangle_count() == 0) throw Error(name + ": the scene has no triangles to draw");
     if (scene.triangle_count() >= CLR_NO_TRIANGLE || scene.vertex_count() >= 0xFFFFFFFFull)
         throw Error(name + ": " + std::to_string(scene.triangle_count()) +
                     " triangles exceed the 32-bit triangle ids of the visibility buffer");
+}
+
+// Runs `enqueue`, turning an OpenCL failure into one line: "<what>: <call> on <device>: CL_...".
+template <typename Enqueue>
+static void with_device_errors(const Pipeline& p, const char* what, Enqueue&& enqueue) {
+    try {
+        enqueue();
+    } catch (const cl::Error& e) {
+        throw Error(std::string(what) + ": " + describe_cl_error(e, p.device));
+    }
 }
 
 Renderer::Renderer(const DeviceInfo& device) {
@@ -96,6 +136,12 @@ static SceneFeatures scene_features(const Scene& scene, const RenderSettings& se
             f.unlit |= material.unlit;
             f.blend |= material.alpha_mode == AlphaMode::Blend;
         }
+    }
+    for (const Draw& d : scene.draws) {
+        const Mesh& mesh = scene.meshes[size_t(d.mesh)];
+        if (mesh.indices.empty()) continue;
+        f.skinning |= draw_is_skinned(mesh, d);
+        f.morphing |= !mesh.morph_targets.empty();
     }
     if (scene_lighting && !scene.lights.empty()) {
         f.light_count = uint32_t(scene.lights.size());
@@ -156,7 +202,29 @@ void Renderer::load(const Scene& scene, const RenderSettings& settings) {
     upload_ms_ = ms_since(start);
     scene_lights_ = std::move(packed.lights);
     blend_draws_ = std::move(packed.blend_draws);
+    draw_records_ = std::move(packed.draws);
+    joint_matrices_ = std::move(packed.joint_matrices);
+    morph_weights_ = std::move(packed.morph_weights);
     set_scene_params(packed, features);
+}
+
+void Renderer::update_pose(const Scene& scene) {
+    validate_scene(scene);
+    if (scene.draws.size() < draw_records_.size())
+        throw Error(scene.source + ": the posed scene has fewer draws than the scene loaded");
+    pack_pose(scene, draw_records_, joint_matrices_, morph_weights_);
+    Pipeline& p = pipeline_;
+    with_device_errors(p, "pose upload", [&] {
+        // Blocking: the host vectors are rewritten by the next update.
+        p.queue.enqueueWriteBuffer(p.draws, CL_TRUE, 0, draw_records_.size() * sizeof(DrawRecord),
+                                   draw_records_.data());
+        if (!joint_matrices_.empty())
+            p.queue.enqueueWriteBuffer(p.joint_matrices, CL_TRUE, 0, joint_matrices_.size() * sizeof(float),
+                                       joint_matrices_.data());
+        if (!morph_weights_.empty())
+            p.queue.enqueueWriteBuffer(p.morph_weights, CL_TRUE, 0, morph_weights_.size() * sizeof(float),
+                                       morph_weights_.data());
+    });
 }
 
 // The specialised program's build options, or the general program's when the policy prefers a
@@ -193,6 +261,11 @@ void Renderer::upload_scene(const PackedScene& packed, const TextureUpload& text
         upload(p.colors, packed.colors, "vertex colours");
         upload(p.texcoords, packed.texcoords, "texture coordinates");
         upload(p.indices, packed.indices, "indices");
+        upload(p.skin_joints, packed.skin_joints, "skin joints");
+        upload(p.skin_weights, packed.skin_weights, "skin weights");
+        upload(p.morph_deltas, packed.morph_deltas, "morph target displacements");
+        upload(p.joint_matrices, packed.joint_matrices, "joint matrices");
+        upload(p.morph_weights, packed.morph_weights, "morph weights");
         upload(p.draws, packed.draws, "draws");
         upload(p.materials, packed.materials, "materials");
         upload(p.textures, textures.records, "texture descriptors");
@@ -327,16 +400,6 @@ FrameTimes Renderer::render(const View& view) {
         throw Error("render: " + describe_cl_error(e, p.device));
     }
     return times;
-}
-
-// Runs `enqueue`, turning an OpenCL failure into one line: "<what>: <call> on <device>: CL_...".
-template <typename Enqueue>
-static void with_device_errors(const Pipeline& p, const char* what, Enqueue&& enqueue) {
-    try {
-        enqueue();
-    } catch (const cl::Error& e) {
-        throw Error(std::string(what) + ": " + describe_cl_error(e, p.device));
-    }
 }
 
 template <typename T>

@@ -7,8 +7,10 @@
 #include <cstring>
 #include <limits>
 
+#include "common/error.h"
 #include "pipeline/renderer.h"
 #include "pipeline/specialization.h"
+#include "scene/posed_geometry.h"
 
 namespace clr {
 
@@ -74,7 +76,27 @@ MaterialRecord material_record(const Material& material, const int slot_texture[
 
 struct MeshLayout {
     uint32_t vertex_offset = 0, index_offset = 0, material = 0;
+    uint32_t skin_offset = 0, morph_offset = 0;
 };
+
+// Joint numbers and weights per vertex (JOINTS_0 then JOINTS_1), and each target's position and
+// normal displacements (zeros where the target has none), target-major.
+void append_deformation(const Mesh& mesh, MeshLayout& layout, PackedScene& out) {
+    const uint32_t influences = skin_influences(mesh);
+    layout.skin_offset = uint32_t(out.skin_joints.size());
+    for (size_t v = 0; v < mesh.positions.size() && influences > 0; ++v)
+        for (uint32_t k = 0; k < influences; ++k) {
+            out.skin_joints.push_back(mesh.joints[k / 4][v][int(k % 4)]);
+            out.skin_weights.push_back(mesh.weights[k / 4][v][int(k % 4)]);
+        }
+    layout.morph_offset = uint32_t(out.morph_deltas.size() / 6);
+    for (const MorphTarget& target : mesh.morph_targets)
+        for (size_t v = 0; v < mesh.positions.size(); ++v) {
+            const glm::vec3 dp = target.positions.empty() ? glm::vec3(0.0f) : target.positions[v];
+            const glm::vec3 dn = target.normals.empty() ? glm::vec3(0.0f) : target.normals[v];
+            out.morph_deltas.insert(out.morph_deltas.end(), {dp.x, dp.y, dp.z, dn.x, dn.y, dn.z});
+        }
+}
 
 // Vertex streams, indices and one material record per (material, textured slots) in use.
 std::vector<MeshLayout> pack_meshes(const Scene& scene, const RenderSettings& settings,
@@ -96,6 +118,7 @@ std::vector<MeshLayout> pack_meshes(const Scene& scene, const RenderSettings& se
         layout[m].index_offset = uint32_t(out.indices.size());
         const MeshUvSets uv = uv_sets(mesh, scene_lighting);
         append_vertices(mesh, uv, features, out);
+        if (features.skinning || features.morphing) append_deformation(mesh, layout[m], out);
         out.indices.insert(out.indices.end(), mesh.indices.begin(), mesh.indices.end());
 
         // Its material with only the slots it has UVs for (the glTF default material for
@@ -128,10 +151,6 @@ void pack_draws(const Scene& scene, const std::vector<MeshLayout>& layout, const
         const Mesh& mesh = scene.meshes[size_t(d.mesh)];
         if (mesh.indices.empty()) continue;
         DrawRecord r{};
-        copy_matrix(d.world, r.world);
-        const glm::mat3 linear(d.world);
-        const glm::mat3 normal_matrix = glm::transpose(glm::inverse(linear));
-        for (int c = 0; c < 3; ++c) store3(&r.normal_matrix[4 * c], normal_matrix[c]);
         r.src_vertex_offset = layout[size_t(d.mesh)].vertex_offset;
         r.dst_vertex_offset = out.vertex_total;
         r.vertex_count = uint32_t(mesh.positions.size());
@@ -139,15 +158,36 @@ void pack_draws(const Scene& scene, const std::vector<MeshLayout>& layout, const
         r.dst_triangle_offset = out.triangle_total;
         r.triangle_count = uint32_t(mesh.indices.size() / 3);
         r.material = layout[size_t(d.mesh)].material;
-        r.flags = glm::determinant(linear) < 0.0f ? CLR_DRAW_MIRRORED : 0u;
+        r.flags = mesh.flat_normals ? CLR_DRAW_FLAT_NORMALS : 0u;
+        if (features.skinning && draw_is_skinned(mesh, d)) {
+            r.skin_influences = skin_influences(mesh);
+            r.skin_offset = layout[size_t(d.mesh)].skin_offset;
+            r.joint_offset = uint32_t(out.joint_matrices.size() / 16);
+            out.joint_matrices.resize(out.joint_matrices.size() + 16 * d.joint_matrices.size());
+        }
+        if (features.morphing && !mesh.morph_targets.empty()) {
+            r.morph_targets = uint32_t(mesh.morph_targets.size());
+            r.morph_offset = layout[size_t(d.mesh)].morph_offset;
+            r.morph_weight_offset = uint32_t(out.morph_weights.size());
+            out.morph_weights.resize(out.morph_weights.size() + mesh.morph_targets.size());
+        }
         if (features.blend && out.materials[r.material].alpha_mode == CLR_ALPHA_BLEND) {
             glm::vec3 lo(std::numeric_limits<float>::max()), hi(-std::numeric_limits<float>::max());
             for (const glm::vec3& v : mesh.positions) {
                 lo = glm::min(lo, v);
                 hi = glm::max(hi, v);
             }
-            out.blend_draws.push_back({out.triangle_total, r.triangle_count,
-                                       glm::vec3(d.world * glm::vec4((lo + hi) * 0.5f, 1.0f))});
+            // A skinned draw's centre follows its skin: the posed centre of its first vertex's box.
+            glm::vec3 centre(d.world * glm::vec4((lo + hi) * 0.5f, 1.0f));
+            if (r.skin_influences > 0) {
+                glm::vec3 posed_lo(std::numeric_limits<float>::max()), posed_hi(-posed_lo);
+                for (uint32_t v = 0; v < r.vertex_count; ++v) {
+                    posed_lo = glm::min(posed_lo, posed_position(mesh, d, v));
+                    posed_hi = glm::max(posed_hi, posed_position(mesh, d, v));
+                }
+                centre = (posed_lo + posed_hi) * 0.5f;
+            }
+            out.blend_draws.push_back({out.triangle_total, r.triangle_count, centre});
         }
         out.vertex_total += r.vertex_count;
         out.triangle_total += r.triangle_count;
@@ -191,8 +231,54 @@ PackedScene pack_scene(const Scene& scene, const RenderSettings& settings, const
     PackedScene out;
     const std::vector<MeshLayout> layout = pack_meshes(scene, settings, features, out);
     pack_draws(scene, layout, features, out);
+    pack_pose(scene, out.draws, out.joint_matrices, out.morph_weights);
     pack_lights(scene, settings, out);
     return out;
+}
+
+void pack_pose(const Scene& scene, std::vector<DrawRecord>& draws, std::vector<float>& joint_matrices,
+               std::vector<float>& morph_weights) {
+    size_t record = 0;
+    for (size_t index = 0; index < scene.draws.size(); ++index) {
+        const Draw& d = scene.draws[index];
+        const Mesh& mesh = scene.meshes[size_t(d.mesh)];
+        if (mesh.indices.empty()) continue;
+        const std::string what =
+            scene.source + ": draw " + std::to_string(index) + " (mesh '" + mesh.name + "')";
+        if (record >= draws.size() || draws[record].vertex_count != mesh.positions.size())
+            throw Error(what + ": the posed scene's draws differ from the scene loaded");
+        DrawRecord& r = draws[record++];
+        copy_matrix(d.world, r.world);
+        const glm::mat3 linear(d.world);
+        const glm::mat3 normal_matrix = glm::transpose(glm::inverse(linear));
+        for (int c = 0; c < 3; ++c) store3(&r.normal_matrix[4 * c], normal_matrix[c]);
+        r.flags = (r.flags & ~CLR_DRAW_MIRRORED) | (glm::determinant(linear) < 0.0f ? CLR_DRAW_MIRRORED : 0u);
+        if (r.skin_influences > 0) {
+            // The matrices packed for it: up to the next skinned draw's, or the end.
+            size_t reserved_end = joint_matrices.size() / 16;
+            for (size_t next = record; next < draws.size(); ++next)
+                if (draws[next].skin_influences > 0) {
+                    reserved_end = draws[next].joint_offset;
+                    break;
+                }
+            const size_t joints = d.joint_matrices.size();
+            if (size_t(r.joint_offset) + joints != reserved_end)
+                throw Error(what + ": its skin has " + std::to_string(joints) + " joint matrices, not the " +
+                            std::to_string(reserved_end - r.joint_offset) + " of the scene loaded");
+            for (size_t v = 0; v < mesh.positions.size(); ++v)
+                for (uint32_t k = 0; k < r.skin_influences; ++k) {
+                    const uint32_t joint = mesh.joints[k / 4][v][int(k % 4)];
+                    if (mesh.weights[k / 4][v][int(k % 4)] != 0.0f && joint >= joints)
+                        throw Error(what + ": vertex " + std::to_string(v) + " weights joint " +
+                                    std::to_string(joint) + " (JOINTS_" + std::to_string(k / 4) +
+                                    "), beyond its skin's " + std::to_string(joints) + " joints");
+                }
+            for (size_t j = 0; j < joints; ++j)
+                copy_matrix(d.joint_matrices[j], &joint_matrices[16 * (r.joint_offset + j)]);
+        }
+        for (uint32_t t = 0; t < r.morph_targets; ++t)
+            morph_weights[r.morph_weight_offset + t] = morph_weight(mesh, d, t);
+    }
 }
 
 }  // namespace clr

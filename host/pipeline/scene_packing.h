@@ -28,6 +28,12 @@ struct PackedScene {
     // features have vertex colours, texcoords (3 slots per vertex) only when they have textures.
     std::vector<float> positions, normals, colors, texcoords;
     std::vector<uint32_t> indices;
+    // Skinned meshes' joint numbers and weights (DrawRecord::skin_influences per vertex) and
+    // morphed meshes' displacements (6 floats per target and vertex), laid end to end.
+    std::vector<uint32_t> skin_joints;
+    std::vector<float> skin_weights, morph_deltas;
+    // The pose: joint matrices (16 floats each) and morph weights of every draw, per frame.
+    std::vector<float> joint_matrices, morph_weights;
     std::vector<MaterialRecord> materials;  // one per (material, texture slots with UVs) in use
     std::vector<DrawRecord> draws;          // drawn node instances with triangles
     std::vector<LightRecord> lights;        // world-space scene lights (empty: the headlight)
@@ -48,6 +54,13 @@ inline void store3(float* out, glm::vec3 v) {
 }
 
 PackedScene pack_scene(const Scene& scene, const RenderSettings& settings, const SceneFeatures& features);
+
+// The parts of the draw records that follow the pose (world, normal matrix, mirroring) and the
+// pose buffers, for `scene` posed again (same meshes and draws as when packed, joint counts
+// included). Throws clr::Error naming the draw when the pose does not fit what was packed, or
+// when a skinned vertex weights a joint its draw's skin lacks.
+void pack_pose(const Scene& scene, std::vector<DrawRecord>& draws, std::vector<float>& joint_matrices,
+               std::vector<float>& morph_weights);
 
 // The glTF metallic-roughness -> Blinn-Phong mapping of CONVENTIONS.md.
 float specular_from_roughness(float roughness);

@@ -24,6 +24,8 @@ std::string program_options(const SceneFeatures& f, const RenderSettings& settin
     if (f.emissive) o += " -DCLR_USE_EMISSIVE";
     if (f.unlit) o += " -DCLR_UNLIT";
     if (f.blend) o += " -DCLR_BLEND";
+    if (f.skinning) o += " -DCLR_SKINNING";
+    if (f.morphing) o += " -DCLR_MORPHING";
     return o;
 }
 

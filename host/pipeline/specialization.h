@@ -18,6 +18,8 @@ struct SceneFeatures {
     bool emissive = false;       // an emissive factor, with scene lighting
     bool unlit = false;          // KHR_materials_unlit, with scene lighting
     bool blend = false;          // alpha BLEND, with scene lighting
+    bool skinning = false;       // a draw is skinned (joint matrices and a mesh with JOINTS_0)
+    bool morphing = false;       // a draw's mesh has morph targets
     uint32_t light_count = 1;
     bool directional_lights_only = true;
 };

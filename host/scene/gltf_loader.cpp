@@ -398,6 +398,9 @@ struct PrimitiveAttributes {
     std::vector<glm::vec2> texcoords[3];             // base colour, emissive, metallicRoughness slots
     std::vector<glm::vec2> untransformed_texcoords;  // base colour slot, when it has a transform
     std::vector<glm::vec4> colors;
+    std::vector<glm::uvec4> joints[2];  // JOINTS_0, JOINTS_1
+    std::vector<glm::vec4> weights[2];  // WEIGHTS_0, WEIGHTS_1
+    std::vector<MorphTarget> targets;
 };
 
 class SceneBuilder {
@@ -866,6 +869,68 @@ class SceneBuilder {
         return result;
     }
 
+    // JOINTS_n: VEC4 of unsigned byte or short (glTF allows no other type).
+    std::vector<glm::uvec4> read_joints(int index, const std::string& owner) const {
+        const tinygltf::Accessor& a = accessor(index, owner);
+        const int type = a.componentType;
+        if ((type != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE &&
+             type != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT) ||
+            a.normalized) {
+            fail("accessor " + std::to_string(index) + " (" + owner +
+                 "): joint indices must be unsigned byte or unsigned short, not normalized");
+        }
+        const int size = component_size(type);
+        std::vector<glm::uvec4> result;
+        visit_accessor(
+            index, owner, 4, [&](size_t count) { result.assign(count, glm::uvec4(0u)); },
+            [&](size_t element, const unsigned char* bytes) {
+                for (int c = 0; c < 4; ++c) result[element][c] = component_as_uint(bytes + c * size, type);
+            });
+        return result;
+    }
+
+    // WEIGHTS_n: VEC4 of float or normalized unsigned byte / short, each finite and >= 0.
+    std::vector<glm::vec4> read_weights(int index, const std::string& owner) const {
+        const tinygltf::Accessor& a = accessor(index, owner);
+        const int type = a.componentType;
+        const bool allowed = type == TINYGLTF_COMPONENT_TYPE_FLOAT ||
+                             (a.normalized && (type == TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE ||
+                                               type == TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT));
+        if (!allowed) {
+            fail("accessor " + std::to_string(index) + " (" + owner +
+                 "): weights must be float or normalized unsigned byte / short");
+        }
+        std::vector<glm::vec4> result = read_vectors<glm::vec4>(index, owner);
+        for (size_t v = 0; v < result.size(); ++v)
+            for (int c = 0; c < 4; ++c)
+                if (!(result[v][c] >= 0.0f) || !std::isfinite(result[v][c])) {
+                    fail("accessor " + std::to_string(index) + " (" + owner + "): weight " +
+                         std::to_string(result[v][c]) + " of vertex " + std::to_string(v) +
+                         " is negative or not finite");
+                }
+        return result;
+    }
+
+    // One morph target's displacement: VEC3 of float or normalized signed byte / short, finite.
+    std::vector<glm::vec3> read_displacements(int index, const std::string& owner) const {
+        const tinygltf::Accessor& a = accessor(index, owner);
+        const int type = a.componentType;
+        const bool allowed =
+            type == TINYGLTF_COMPONENT_TYPE_FLOAT ||
+            (a.normalized && (type == TINYGLTF_COMPONENT_TYPE_BYTE || type == TINYGLTF_COMPONENT_TYPE_SHORT));
+        if (!allowed) {
+            fail("accessor " + std::to_string(index) + " (" + owner +
+                 "): displacements must be float or normalized signed byte / short");
+        }
+        std::vector<glm::vec3> result = read_vectors<glm::vec3>(index, owner);
+        for (size_t v = 0; v < result.size(); ++v)
+            if (!is_finite(result[v])) {
+                fail("accessor " + std::to_string(index) + " (" + owner + "): the displacement of vertex " +
+                     std::to_string(v) + " is NaN or infinite");
+            }
+        return result;
+    }
+
     // ---- materials and textures -----------------------------------------------------------------
 
     int convert_material(int material_index, const std::string& owner) {
@@ -1072,6 +1137,67 @@ class SceneBuilder {
         return found == primitive.attributes.end() ? -1 : found->second;
     }
 
+    // JOINTS_0/1 with WEIGHTS_0/1 and the morph targets' POSITION, NORMAL and TANGENT
+    // displacements, each checked against POSITION's count; mesh.weights against the targets.
+    void read_skin_and_morph_attributes(const tinygltf::Mesh& mesh, const tinygltf::Primitive& primitive,
+                                        const std::string& what, PrimitiveAttributes& in) {
+        const size_t vertex_total = in.positions.size();
+        auto check_count = [&](size_t count, const std::string& name) {
+            if (count != vertex_total) {
+                fail(what + ": " + name + " has " + std::to_string(count) + " elements but POSITION has " +
+                     std::to_string(vertex_total));
+            }
+        };
+        for (int set = 0; set < 2; ++set) {
+            const std::string joints = "JOINTS_" + std::to_string(set),
+                              weights = "WEIGHTS_" + std::to_string(set);
+            const int joint_accessor = attribute(primitive, joints),
+                      weight_accessor = attribute(primitive, weights);
+            if ((joint_accessor >= 0) != (weight_accessor >= 0))
+                fail(what + ": " +
+                     (joint_accessor >= 0 ? joints + " without " + weights : weights + " without " + joints));
+            if (joint_accessor < 0) continue;
+            if (set == 1 && in.joints[0].empty()) fail(what + ": JOINTS_1 without JOINTS_0");
+            in.joints[set] = read_joints(joint_accessor, what + " " + joints);
+            check_count(in.joints[set].size(), joints);
+            in.weights[set] = read_weights(weight_accessor, what + " " + weights);
+            check_count(in.weights[set].size(), weights);
+        }
+        const size_t expected_targets = mesh.primitives.empty() ? 0 : mesh.primitives[0].targets.size();
+        if (primitive.targets.size() != expected_targets) {
+            fail(what + ": " + std::to_string(primitive.targets.size()) +
+                 " morph targets where the mesh's first primitive has " + std::to_string(expected_targets) +
+                 " (glTF requires the same number)");
+        }
+        if (!mesh.weights.empty() && mesh.weights.size() != primitive.targets.size()) {
+            fail(what + ": the mesh gives " + std::to_string(mesh.weights.size()) + " morph weights for " +
+                 std::to_string(primitive.targets.size()) + " morph targets");
+        }
+        for (double w : mesh.weights)
+            if (!std::isfinite(w)) fail(what + ": the mesh's morph weights include a NaN or infinite value");
+        std::vector<std::string> ignored;
+        for (size_t t = 0; t < primitive.targets.size(); ++t) {
+            MorphTarget target;
+            for (const auto& [name, accessor_index] : primitive.targets[t]) {
+                std::vector<glm::vec3>* out = name == "POSITION"  ? &target.positions
+                                              : name == "NORMAL"  ? &target.normals
+                                              : name == "TANGENT" ? &target.tangents
+                                                                  : nullptr;
+                if (!out) {
+                    if (std::find(ignored.begin(), ignored.end(), name) == ignored.end())
+                        ignored.push_back(name);
+                    continue;
+                }
+                const std::string owner = what + " morph target " + std::to_string(t) + " " + name;
+                *out = read_displacements(accessor_index, owner);
+                check_count(out->size(), "morph target " + std::to_string(t) + " " + name);
+            }
+            in.targets.push_back(std::move(target));
+        }
+        if (!ignored.empty())
+            warn(what + ": morph target attributes " + join(ignored, ", ") + " are not applied");
+    }
+
     // One primitive as a triangle list; -1 when it has nothing to draw.
     int convert_primitive(const tinygltf::Mesh& mesh, size_t primitive_index, int mode,
                           const std::string& what) {
@@ -1100,6 +1226,7 @@ class SceneBuilder {
             in.colors = read_colors(color_accessor, what + " COLOR_0");
             check_count(in.colors.size(), "COLOR_0");
         }
+        read_skin_and_morph_attributes(mesh, primitive, what, in);
         const int material = convert_material(primitive.material, what);
         const MaterialUv uv = material >= 0 ? material_uv_[size_t(primitive.material)] : MaterialUv{};
         const char* const slot_names[3] = {"base colour", "emissive", "metallicRoughness"};
@@ -1195,9 +1322,20 @@ class SceneBuilder {
             out.roughness_texcoords = std::move(in.texcoords[2]);
             out.untransformed_texcoords = std::move(in.untransformed_texcoords);
             out.colors = std::move(in.colors);
+            for (int set = 0; set < 2; ++set) {
+                out.joints[set] = std::move(in.joints[set]);
+                out.weights[set] = std::move(in.weights[set]);
+            }
+            out.morph_targets = std::move(in.targets);
             out.indices = std::move(triangles);
         } else {
             flat_shade(in, triangles, out);
+        }
+        if (!out.morph_targets.empty()) {
+            // mesh.weights, else 0 for every target (glTF's default).
+            out.default_weights.assign(out.morph_targets.size(), 0.0f);
+            for (size_t t = 0; t < mesh.weights.size(); ++t)
+                out.default_weights[t] = static_cast<float>(mesh.weights[t]);
         }
         scene_.meshes.push_back(std::move(out));
         return int(scene_.meshes.size() - 1);
@@ -1216,6 +1354,17 @@ class SceneBuilder {
         for (int slot = 0; slot < 4; ++slot)
             if (!uv_in[slot]->empty()) uv_out[slot]->resize(corner_total);
         if (!in.colors.empty()) out.colors.resize(corner_total);
+        for (int set = 0; set < 2; ++set) {
+            out.joints[set].resize(in.joints[set].empty() ? 0 : corner_total);
+            out.weights[set].resize(in.weights[set].empty() ? 0 : corner_total);
+        }
+        out.morph_targets.resize(in.targets.size());
+        for (size_t t = 0; t < in.targets.size(); ++t) {
+            out.morph_targets[t].positions.resize(in.targets[t].positions.empty() ? 0 : corner_total);
+            out.morph_targets[t].normals.resize(in.targets[t].normals.empty() ? 0 : corner_total);
+            out.morph_targets[t].tangents.resize(in.targets[t].tangents.empty() ? 0 : corner_total);
+        }
+        out.flat_normals = true;
         out.indices.resize(corner_total);
         for (size_t t = 0; t < corner_total; t += 3) {
             const glm::vec3 p0 = in.positions[triangles[t]], p1 = in.positions[triangles[t + 1]],
@@ -1233,6 +1382,17 @@ class SceneBuilder {
                 for (int slot = 0; slot < 4; ++slot)
                     if (!uv_in[slot]->empty()) (*uv_out[slot])[t + k] = (*uv_in[slot])[source];
                 if (!in.colors.empty()) out.colors[t + k] = in.colors[source];
+                for (int set = 0; set < 2; ++set) {
+                    if (!in.joints[set].empty()) out.joints[set][t + k] = in.joints[set][source];
+                    if (!in.weights[set].empty()) out.weights[set][t + k] = in.weights[set][source];
+                }
+                for (size_t m = 0; m < in.targets.size(); ++m) {
+                    const MorphTarget& target = in.targets[m];
+                    MorphTarget& remapped = out.morph_targets[m];
+                    if (!target.positions.empty()) remapped.positions[t + k] = target.positions[source];
+                    if (!target.normals.empty()) remapped.normals[t + k] = target.normals[source];
+                    if (!target.tangents.empty()) remapped.tangents[t + k] = target.tangents[source];
+                }
                 out.indices[t + k] = uint32_t(t + k);
             }
         }

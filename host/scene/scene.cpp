@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include "scene/posed_geometry.h"
+
 namespace clr {
 
 namespace {
@@ -76,7 +78,9 @@ bool Scene::bounds(glm::vec3& lo, glm::vec3& hi) const {
             scanned[m] = 1;
         }
         for (uint32_t v : referenced[m]) {
-            const glm::vec3 p = glm::vec3(draw.world * glm::vec4(mesh->positions[v], 1.0f));
+            // Posed as the vertex stage poses it (morph targets, skin), so a camera fitted to
+            // these bounds frames what is drawn.
+            const glm::vec3 p = posed_position(*mesh, draw, v);
             if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) continue;
             box_lo = glm::min(box_lo, p);
             box_hi = glm::max(box_hi, p);

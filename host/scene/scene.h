@@ -73,6 +73,9 @@ struct Mesh {
     Topology topology = Topology::Triangles;
     std::vector<glm::vec3> positions;
     std::vector<glm::vec3> normals;  // same count as positions (generated flat when absent)
+    // The normals were generated flat: the triangles are de-indexed, vertices 3t, 3t+1, 3t+2
+    // form triangle t, so a posed draw can take the face normal of its posed corners.
+    bool flat_normals = false;
     // UVs of each texture slot of the material, KHR_texture_transform applied: empty, or one per
     // position. texcoords: base colour; the others only where the material has that texture.
     std::vector<glm::vec2> texcoords;
@@ -203,7 +206,8 @@ struct Scene {
     uint64_t vertex_count() const;    // transformed vertices over all draws
     bool has_texcoords() const;
     bool has_colors() const;
-    // World-space bounds of every vertex a drawn triangle references; false if there is none.
+    // World-space bounds of every vertex a drawn triangle references, posed (morph targets and
+    // skins applied, posed_geometry.h); false if there is none.
     bool bounds(glm::vec3& lo, glm::vec3& hi) const;
 };
 

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <glm/gtc/matrix_transform.hpp>
 #include <string>
 #include <vector>
 
@@ -19,6 +20,7 @@ constexpr double kPi = 3.14159265358979323846;
 // one draw per quad).
 constexpr uint64_t kMaxSphereTriangles = 100000000;
 constexpr uint64_t kMaxQuadLayers = 1000000;
+constexpr uint64_t kMaxSkinnedTriangles = 50000000;
 
 [[noreturn]] void fail(const std::string& spec, const std::string& problem) {
     throw Error("synthetic scene '" + spec + "': " + problem);
@@ -117,6 +119,92 @@ void make_sphere(Scene& scene, uint64_t requested_triangles, bool textured) {
     scene.draws.push_back(Draw{0, glm::mat4(1.0f)});
 }
 
+// skinned:N, the skinning benchmark: an open tube along +Y (radius 0.25, length 4) of at least
+// N triangles, bound to a chain of 16 joints with 4 influences per vertex (cubic B-spline
+// weights along the axis) and bent 120 degrees about Z, with two morph targets applied at
+// weights 0.6 and 0.3 (a radial bulge and a ripple along the axis). The joint matrices are the
+// chain's pose times its inverse bind matrices, as a glTF skin defines them.
+void make_skinned_tube(Scene& scene, uint64_t requested_triangles) {
+    constexpr uint32_t kJoints = 16;
+    constexpr double kLength = 4.0, kRadius = 0.25, kBend = 120.0 * kPi / 180.0;
+    const double n = static_cast<double>(requested_triangles);
+    const uint32_t segments = static_cast<uint32_t>(std::clamp(std::round(std::sqrt(n / 8.0)), 8.0, 128.0));
+    const uint32_t rings = static_cast<uint32_t>(std::max(1.0, std::ceil(n / (2.0 * segments))));
+    const double joint_spacing = kLength / (kJoints - 1);
+
+    Mesh mesh;
+    mesh.name = "skinned tube";
+    const size_t vertex_total = static_cast<size_t>(rings + 1) * segments;
+    mesh.positions.reserve(vertex_total);
+    mesh.normals.reserve(vertex_total);
+    mesh.joints[0].reserve(vertex_total);
+    mesh.weights[0].reserve(vertex_total);
+    MorphTarget bulge, ripple;
+    for (uint32_t i = 0; i <= rings; ++i) {
+        const double y = kLength * i / rings;
+        // Cubic B-spline weights of the joints around y (the end joints repeated at the ends).
+        const double t = y / joint_spacing;
+        const double cell = std::min(std::floor(t), double(kJoints - 2));
+        const double f = t - cell;
+        const double w[4] = {(1 - f) * (1 - f) * (1 - f) / 6.0, (3 * f * f * f - 6 * f * f + 4) / 6.0,
+                             (-3 * f * f * f + 3 * f * f + 3 * f + 1) / 6.0, f * f * f / 6.0};
+        glm::uvec4 joints;
+        glm::vec4 weights;
+        for (int k = 0; k < 4; ++k) {
+            joints[k] = static_cast<uint32_t>(std::clamp(cell - 1.0 + k, 0.0, double(kJoints - 1)));
+            weights[k] = static_cast<float>(w[k]);
+        }
+        for (uint32_t j = 0; j < segments; ++j) {
+            const double theta = 2.0 * kPi * j / segments;
+            const glm::dvec3 radial(std::cos(theta), 0.0, -std::sin(theta));
+            mesh.positions.emplace_back(glm::dvec3(0.0, y, 0.0) + kRadius * radial);
+            mesh.normals.emplace_back(radial);
+            mesh.joints[0].push_back(joints);
+            mesh.weights[0].push_back(weights);
+            bulge.positions.emplace_back(0.15 * std::sin(kPi * y / kLength) * radial);
+            bulge.normals.emplace_back(0.0f);
+            ripple.positions.emplace_back(0.05 * std::sin(6.0 * kPi * y / kLength) * radial);
+            ripple.normals.emplace_back(0.0f);
+        }
+    }
+    mesh.morph_targets = {std::move(bulge), std::move(ripple)};
+    mesh.default_weights = {0.6f, 0.3f};
+    mesh.indices.reserve(static_cast<size_t>(6) * rings * segments);
+    for (uint32_t i = 0; i < rings; ++i) {
+        for (uint32_t j = 0; j < segments; ++j) {
+            const uint32_t next = (j + 1) % segments;
+            const uint32_t a = i * segments + j, b = i * segments + next, c = (i + 1) * segments + next,
+                           d = (i + 1) * segments + j;
+            // Counter-clockwise seen from outside (theta runs clockwise seen from +Y).
+            mesh.indices.insert(mesh.indices.end(), {a, b, c, a, c, d});
+        }
+    }
+
+    Draw draw{0, glm::mat4(1.0f)};
+    glm::mat4 parent(1.0f);
+    for (uint32_t j = 0; j < kJoints; ++j) {
+        const glm::mat4 local =
+            glm::translate(glm::mat4(1.0f),
+                           glm::vec3(0.0f, j == 0 ? 0.0f : static_cast<float>(joint_spacing), 0.0f)) *
+            glm::rotate(glm::mat4(1.0f), static_cast<float>(kBend / kJoints), glm::vec3(0.0f, 0.0f, 1.0f));
+        parent = parent * local;
+        const glm::mat4 inverse_bind =
+            glm::translate(glm::mat4(1.0f), glm::vec3(0.0f, -static_cast<float>(joint_spacing * j), 0.0f));
+        draw.joint_matrices.push_back(parent * inverse_bind);
+    }
+    draw.morph_weights = mesh.default_weights;
+
+    Material material;
+    material.name = "skinned tube";
+    material.base_color = glm::vec4(0.25f, 0.55f, 0.8f, 1.0f);
+    material.roughness = 0.5f;
+    material.double_sided = true;  // the open ends show the inside
+    mesh.material = 0;
+    scene.materials.push_back(material);
+    scene.meshes.push_back(std::move(mesh));
+    scene.draws.push_back(std::move(draw));
+}
+
 void make_quads(Scene& scene, uint32_t layers, bool textured, int width, int height) {
     const double tan_half_fovy = std::tan(22.5 * kPi / 180.0);
     if (textured) {
@@ -186,9 +274,11 @@ Texture make_checker_texture() {
 
 Scene make_synthetic_scene(const std::string& spec, int width, int height) {
     const std::vector<std::string> parts = split(spec, ':');
-    if (parts.size() < 2 || parts.size() > 3 || (parts[0] != "sphere" && parts[0] != "quads")) {
-        fail(spec, "expected sphere:N, sphere:N:tex, quads:L or quads:L:tex");
+    if (parts.size() < 2 || parts.size() > 3 ||
+        (parts[0] != "sphere" && parts[0] != "quads" && parts[0] != "skinned")) {
+        fail(spec, "expected sphere:N, sphere:N:tex, quads:L, quads:L:tex or skinned:N");
     }
+    if (parts[0] == "skinned" && parts.size() == 3) fail(spec, "skinned:N takes no option");
     bool textured = false;
     if (parts.size() == 3) {
         if (parts[2] != "tex") fail(spec, "unknown option '" + parts[2] + "' (expected 'tex')");
@@ -198,6 +288,8 @@ Scene make_synthetic_scene(const std::string& spec, int width, int height) {
     scene.source = spec;
     if (parts[0] == "sphere") {
         make_sphere(scene, parse_count(spec, parts[1], kMaxSphereTriangles), textured);
+    } else if (parts[0] == "skinned") {
+        make_skinned_tube(scene, parse_count(spec, parts[1], kMaxSkinnedTriangles));
     } else {
         const uint64_t layers = parse_count(spec, parts[1], kMaxQuadLayers);
         if (width <= 0 || height <= 0) {

@@ -7,8 +7,9 @@
 
 namespace clr {
 
-// spec: "sphere:N", "sphere:N:tex", "quads:L", "quads:L:tex". quads depend on the viewport's
-// aspect ratio, hence width and height. Throws clr::Error for a malformed spec.
+// spec: "sphere:N", "sphere:N:tex", "quads:L", "quads:L:tex", "skinned:N" (a skinned, morphed
+// tube of at least N triangles: the skinning benchmark, not in CONVENTIONS.md). quads depend on the
+// viewport's aspect ratio, hence width and height. Throws clr::Error for a malformed spec.
 Scene make_synthetic_scene(const std::string& spec, int width, int height);
 
 // The 512 x 256 checker texture of the ":tex" variants.
