@@ -5,7 +5,7 @@
 // skinned and morphed Khronos scenes against the oracle.
 #include <tiny_gltf.h>
 
-#include <catch2/catch_test_macros.hpp>
+#include <catch2/catch.hpp>
 #include <cstring>
 #include <glm/gtc/matrix_transform.hpp>
 #include <random>
@@ -544,7 +544,10 @@ clr::Scene posed_for_test(clr::Scene scene) {
 
 TEST_CASE("loader: the Khronos skins' JOINTS_0/WEIGHTS_0 and morph targets are the files' own",
           "[skinning]") {
-    if (!shared_scenes_here()) SKIP("../shared/scenes is not here");
+    if (!shared_scenes_here()) {
+        WARN("../shared/scenes is not here; skipped");
+        return;
+    }
     for (const char* name : kSkinnedAndMorphedScenes) {
         INFO(name);
         const std::string file = scene_file(name);
@@ -608,7 +611,10 @@ TEST_CASE("loader: the Khronos skins' JOINTS_0/WEIGHTS_0 and morph targets are t
 
 TEST_CASE("the skinned and morphed Khronos scenes match the oracle, at rest and posed",
           "[skinning][oracle]") {
-    if (!shared_scenes_here()) SKIP("../shared/scenes is not here");
+    if (!shared_scenes_here()) {
+        WARN("../shared/scenes is not here; skipped");
+        return;
+    }
     // The simulator (device.oclgrind) runs the smallest skinned and morphed ones.
     const bool simulator = running_on_simulator();
     const int size = simulator ? 40 : 160;

@@ -202,10 +202,10 @@ void Renderer::load(const Scene& scene, const RenderSettings& settings) {
     upload_ms_ = ms_since(start);
     scene_lights_ = std::move(packed.lights);
     blend_draws_ = std::move(packed.blend_draws);
+    set_scene_params(packed, features);
     draw_records_ = std::move(packed.draws);
     joint_matrices_ = std::move(packed.joint_matrices);
     morph_weights_ = std::move(packed.morph_weights);
-    set_scene_params(packed, features);
 }
 
 void Renderer::update_pose(const Scene& scene) {
