@@ -2,8 +2,9 @@
  * skin or the node's matrix (object -> world), world -> clip, the world-space normal and, for flat
  * and Gouraud shading, the vertex's lighting for its front and back face.
  *
- * Build options (host/pipeline/specialization.cpp): CLR_MORPHING and CLR_SKINNING compile in the
- * morph and skin paths; a scene without them runs the plain affine transform only. Every float
+ * Build options (vertex_program_options, host/pipeline/specialization.cpp): CLR_MORPHING and
+ * CLR_SKINNING compile in the morph and skin paths, also in the general build; a scene without
+ * them runs the plain affine transform only. Every float
  * operation below is in a stated order without contraction; host/scene/posed_geometry.cpp (which
  * the oracle uses) performs the same sequence, so the results match bit for bit. */
 
@@ -15,10 +16,10 @@
               (m)[2] * (p).x + (m)[6] * (p).y + (m)[10] * (p).z + (m)[14], \
               (m)[3] * (p).x + (m)[7] * (p).y + (m)[11] * (p).z + (m)[15]))
 
-#if defined(CLR_SKINNING) || defined(CLR_GENERAL)
+#ifdef CLR_SKINNING
 #define VERTEX_SKINNING 1
 #endif
-#if defined(CLR_MORPHING) || defined(CLR_GENERAL)
+#ifdef CLR_MORPHING
 #define VERTEX_MORPHING 1
 #endif
 

@@ -165,7 +165,8 @@ TEST_CASE("vertex stage: skinned and morphed vertices match the oracle bit for b
     const clr::ReferenceVertices ref =
         clr::reference_vertex_transform(in.positions, in.normals, in.draws, &view_proj[0][0], in.deformation);
     // The specialised program and the general one run the same sequence.
-    for (const std::string options : {"-DCLR_SKINNING -DCLR_MORPHING", "-DCLR_GENERAL"}) {
+    for (const std::string options :
+         {"-DCLR_SKINNING -DCLR_MORPHING", "-DCLR_GENERAL -DCLR_SKINNING -DCLR_MORPHING"}) {
         INFO("options " << options);
         const StageOutputs out = run_vertex_stage(in, view_proj, options);
         CHECK(differing_bits(out.clip, ref.clip) == 0);

@@ -5,9 +5,12 @@
 
 namespace clr {
 
+std::string general_program_options() {
+    return "-DCLR_GENERAL -DCLR_TEXTURES -DCLR_USE_VERTEX_COLORS -DCLR_USE_EMISSIVE";
+}
+
 std::string program_options(const SceneFeatures& f, const RenderSettings& settings) {
-    if (settings.general_kernels)
-        return "-DCLR_GENERAL -DCLR_TEXTURES -DCLR_USE_VERTEX_COLORS -DCLR_USE_EMISSIVE";
+    if (settings.general_kernels) return general_program_options();
     std::string o = "-DCLR_SHADING_MODE=" + std::to_string(shading_code(settings.shading));
     o += " -DCLR_SPECULAR=" + std::string(settings.specular ? "1" : "0");
     o += " -DCLR_LIGHT_COUNT=" + std::to_string(f.light_count);
@@ -24,6 +27,11 @@ std::string program_options(const SceneFeatures& f, const RenderSettings& settin
     if (f.emissive) o += " -DCLR_USE_EMISSIVE";
     if (f.unlit) o += " -DCLR_UNLIT";
     if (f.blend) o += " -DCLR_BLEND";
+    return o;
+}
+
+std::string vertex_program_options(const SceneFeatures& f) {
+    std::string o;
     if (f.skinning) o += " -DCLR_SKINNING";
     if (f.morphing) o += " -DCLR_MORPHING";
     return o;

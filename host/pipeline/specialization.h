@@ -1,7 +1,7 @@
 // specialization.h: the OpenCL build options that specialise the kernels for one scene and one
 // set of render settings, so a scene compiles in only what it needs (no texture code without
-// textures, no light loop for one light, no per-vertex lighting for Phong). Programs are cached
-// by their options (opencl_device.cpp).
+// textures, no light loop for one light, no per-vertex lighting for Phong). Only the shading program
+// is specialised (program_groups.h); programs are cached by their options (program_cache.cpp).
 #pragma once
 
 #include <string>
@@ -24,8 +24,15 @@ struct SceneFeatures {
     bool directional_lights_only = true;
 };
 
+// Every feature compiled in, FrameParams deciding at run time: the same for every scene.
+std::string general_program_options();
+
 // The build options: "-DCLR_GENERAL ..." (every feature compiled in, FrameParams decides at run
 // time) when settings.general_kernels, else the specialisation for `features`.
 std::string program_options(const SceneFeatures& features, const RenderSettings& settings);
+
+// What the vertex program adds to the general options for the scene: " -DCLR_SKINNING" and
+// " -DCLR_MORPHING" where it has skins or morph targets, so other scenes run the plain transform.
+std::string vertex_program_options(const SceneFeatures& features);
 
 }  // namespace clr
