@@ -290,8 +290,7 @@ TEST_CASE("posed bounds follow the joints, not the skinned node's world", "[skin
     CHECK(hi.x == 2.0f);
 }
 
-TEST_CASE("a skinned draw renders where its joints put it, and update_pose moves it",
-          "[skinning][pipeline]") {
+TEST_CASE("a skinned draw renders where its joints put it, and set_pose moves it", "[skinning][pipeline]") {
     // Joint 1 lifts the right triangle by 0.5: in an identity view its pixels move up.
     const clr::Scene scene = two_joint_scene(glm::translate(glm::mat4(1.0f), glm::vec3(-1.0f, -0.5f, 0.0f)));
     const int w = 64, h = 64;
@@ -310,14 +309,14 @@ TEST_CASE("a skinned draw renders where its joints put it, and update_pose moves
     CHECK(id_at(vis, 36, 52) == CLR_NO_TRIANGLE);
     clr::Scene posed = scene;
     posed.draws[0].joint_matrices[1] = glm::translate(glm::mat4(1.0f), glm::vec3(-1.0f, 0.0f, 0.0f));
-    renderer.update_pose(posed);
+    renderer.set_pose(posed);
     renderer.render(identity_view());
     vis = renderer.read_visibility();
     CHECK(id_at(vis, 36, 20) == CLR_NO_TRIANGLE);
     CHECK(id_at(vis, 36, 36) == 1u);
     // A pose with another number of joints is refused.
     posed.draws[0].joint_matrices.push_back(glm::mat4(1.0f));
-    CHECK_THROWS_AS(renderer.update_pose(posed), clr::Error);
+    CHECK_THROWS_AS(renderer.set_pose(posed), clr::Error);
 }
 
 TEST_CASE("a joint index beyond the draw's skin is one clear error", "[skinning]") {

@@ -42,7 +42,7 @@ struct Pipeline {
     cl::Buffer positions, normals, texcoords, colors, indices, draws, materials, textures, texels;
     // Skin and morph-target streams of the meshes (placeholders without skins or morphs).
     cl::Buffer skin_joints, skin_weights, morph_deltas;
-    // Per-frame inputs. joint_matrices and morph_weights are the pose (Renderer::update_pose).
+    // Per-frame inputs. joint_matrices and morph_weights are the pose (Renderer::set_pose).
     cl::Buffer frame, lights, blend_list, joint_matrices, morph_weights;
     // Written once per pipeline: byte -> linear (textures) and linear -> byte (output) tables.
     cl::Buffer srgb_decode, srgb8_thresholds, srgb8_first_code;

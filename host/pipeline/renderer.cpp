@@ -213,11 +213,11 @@ void Renderer::load(const Scene& scene, const RenderSettings& settings) {
     morph_weights_ = std::move(packed.morph_weights);
 }
 
-void Renderer::update_pose(const Scene& scene) {
+void Renderer::set_pose(const Scene& scene) {
     validate_scene(scene);
     if (scene.draws.size() < draw_records_.size())
         throw Error(scene.source + ": the posed scene has fewer draws than the scene loaded");
-    pack_pose(scene, draw_records_, joint_matrices_, morph_weights_);
+    pose_draw_records(scene, draw_records_, joint_matrices_, morph_weights_);
     Pipeline& p = pipeline_;
     with_device_errors(p, "pose upload", [&] {
         // Blocking: the host vectors are rewritten by the next update.
@@ -230,6 +230,7 @@ void Renderer::update_pose(const Scene& scene) {
             p.queue.enqueueWriteBuffer(p.morph_weights, CL_TRUE, 0, morph_weights_.size() * sizeof(float),
                                        morph_weights_.data());
     });
+    linear_color_current_ = resolved_current_ = false;
 }
 
 // Every group's options: shading specialised, or the general shading program when the policy

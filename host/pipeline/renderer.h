@@ -54,7 +54,7 @@ class Renderer {
     // Uploads the pose of `scene`, the scene loaded last posed again (at another animation time):
     // draws' world matrices, joint matrices and morph weights. Meshes and draws must be those
     // loaded; throws clr::Error naming the draw otherwise. The next render shows it.
-    void update_pose(const Scene& scene);
+    void set_pose(const Scene& scene);
 
     // Renders one frame from `view` into the device colour buffers and waits for it.
     FrameTimes render(const View& view);
@@ -103,7 +103,7 @@ class Renderer {
     std::vector<LightRecord> frame_lights_;              // what the current frame's light upload reads
     std::vector<BlendDraw> blend_draws_;                 // alpha-BLEND draws, sorted per frame
     std::vector<uint32_t> frame_blend_list_;             // what the current frame's blend-list upload reads
-    std::vector<DrawRecord> draw_records_;               // as uploaded, for update_pose
+    std::vector<DrawRecord> draw_records_;               // as uploaded, for set_pose
     std::vector<float> joint_matrices_, morph_weights_;  // the pose uploaded last
     double upload_ms_ = 0.0;
     std::vector<ProgramBuild> program_builds_;

@@ -231,13 +231,13 @@ PackedScene pack_scene(const Scene& scene, const RenderSettings& settings, const
     PackedScene out;
     const std::vector<MeshLayout> layout = pack_meshes(scene, settings, features, out);
     pack_draws(scene, layout, features, out);
-    pack_pose(scene, out.draws, out.joint_matrices, out.morph_weights);
+    pose_draw_records(scene, out.draws, out.joint_matrices, out.morph_weights);
     pack_lights(scene, settings, out);
     return out;
 }
 
-void pack_pose(const Scene& scene, std::vector<DrawRecord>& draws, std::vector<float>& joint_matrices,
-               std::vector<float>& morph_weights) {
+void pose_draw_records(const Scene& scene, std::vector<DrawRecord>& draws, std::vector<float>& joint_matrices,
+                       std::vector<float>& morph_weights) {
     size_t record = 0;
     for (size_t index = 0; index < scene.draws.size(); ++index) {
         const Draw& d = scene.draws[index];

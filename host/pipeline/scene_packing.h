@@ -59,8 +59,8 @@ PackedScene pack_scene(const Scene& scene, const RenderSettings& settings, const
 // pose buffers, for `scene` posed again (same meshes and draws as when packed, joint counts
 // included). Throws clr::Error naming the draw when the pose does not fit what was packed, or
 // when a skinned vertex weights a joint its draw's skin lacks.
-void pack_pose(const Scene& scene, std::vector<DrawRecord>& draws, std::vector<float>& joint_matrices,
-               std::vector<float>& morph_weights);
+void pose_draw_records(const Scene& scene, std::vector<DrawRecord>& draws, std::vector<float>& joint_matrices,
+                       std::vector<float>& morph_weights);
 
 // The glTF metallic-roughness -> Blinn-Phong mapping of CONVENTIONS.md.
 float specular_from_roughness(float roughness);
