@@ -45,8 +45,10 @@ struct Pipeline {
     // placeholders unless the scene has them; world_tan grows with allocate_tangent_buffer.
     cl::Buffer tangents, world_tan;
     uint32_t tangent_capacity = 0;
-    // Per-frame inputs.
-    cl::Buffer frame, lights, blend_list;
+    // Skin and morph-target streams of the meshes (placeholders without skins or morphs).
+    cl::Buffer skin_joints, skin_weights, morph_deltas;
+    // Per-frame inputs. joint_matrices and morph_weights are the pose (Renderer::set_pose).
+    cl::Buffer frame, lights, blend_list, joint_matrices, morph_weights;
     // Written once per pipeline: byte -> linear (textures) and linear -> byte (output) tables.
     cl::Buffer srgb_decode, srgb8_thresholds, srgb8_first_code;
     // Stage outputs.

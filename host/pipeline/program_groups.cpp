@@ -102,9 +102,10 @@ ProgramGroup group_of_kernel(const std::string& kernel_name) {
     return found->second;
 }
 
-ProgramOptions group_options(const std::string& shading_options) {
+ProgramOptions group_options(const std::string& shading_options, const std::string& vertex_options) {
     ProgramOptions options = uniform_group_options(general_program_options());
     options[ProgramGroup::Shading] = shading_options;
+    options[ProgramGroup::Vertex] += vertex_options;
     return options;
 }
 

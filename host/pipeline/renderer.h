@@ -53,9 +53,10 @@ class Renderer {
     // Validates and uploads the scene, and builds (or fetches from the cache) the program
     // specialised for it. Frame buffers are (re)allocated only when the size grows or changes.
     void load(const Scene& scene, const RenderSettings& settings);
-    // The scene last loaded, posed again (pose_scene): uploads only what posing changes (the
-    // draws' transforms and the lights), keeping the program and every other buffer. Throws
-    // clr::Error when the scene's draws are not those of the last load.
+    // The scene last loaded, posed again (pose_scene, at another animation time): uploads only
+    // what posing changes (draws' transforms, joint matrices, morph weights, lights), keeping the
+    // program and every other buffer. Throws clr::Error when the scene's draws are not those of
+    // the last load. The next render shows it.
     void set_pose(const Scene& scene);
 
     // Renders one frame from `view` into the device colour buffers and waits for it.
@@ -106,15 +107,18 @@ class Renderer {
 
     Pipeline pipeline_;
     RenderSettings settings_;
-    std::vector<LightRecord> scene_lights_;   // world-space lights of the scene
-    std::vector<LightRecord> frame_lights_;   // what the current frame's light upload reads
-    std::vector<BlendDraw> blend_draws_;      // alpha-BLEND draws, sorted per frame
-    std::vector<uint32_t> frame_blend_list_;  // what the current frame's blend-list upload reads
-    SceneFeatures features_;                  // of the last load, for set_pose
-    uint32_t loaded_draws_ = 0;               // draw records of the last load
+    std::vector<LightRecord> scene_lights_;              // world-space lights of the scene
+    std::vector<LightRecord> frame_lights_;              // what the current frame's light upload reads
+    std::vector<BlendDraw> blend_draws_;                 // alpha-BLEND draws, sorted per frame
+    std::vector<uint32_t> frame_blend_list_;             // what the current frame's blend-list upload reads
+    SceneFeatures features_;                             // of the last load, for set_pose
+    uint32_t loaded_draws_ = 0;                          // draw records of the last load
+    std::vector<DrawRecord> draw_records_;               // as uploaded, for set_pose
+    std::vector<float> joint_matrices_, morph_weights_;  // the pose uploaded last
     double upload_ms_ = 0.0;
     std::vector<ProgramBuild> program_builds_;
     std::string specialised_options_;
+    std::string vertex_options_;  // the vertex program's skin and morph options (vertex_program_options)
     ProgramPolicy policy_ = ProgramPolicy::Specialised;
     bool general_program_ = false;
     bool linear_color_current_ = false;  // `color` holds the last frame's linear colour

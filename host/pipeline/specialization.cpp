@@ -31,4 +31,11 @@ std::string program_options(const SceneFeatures& f, const RenderSettings& settin
     return o;
 }
 
+std::string vertex_program_options(const SceneFeatures& f) {
+    std::string o;
+    if (f.skinning) o += " -DCLR_SKINNING";
+    if (f.morphing) o += " -DCLR_MORPHING";
+    return o;
+}
+
 }  // namespace clr

@@ -19,6 +19,8 @@ struct SceneFeatures {
     bool unlit = false;          // KHR_materials_unlit, with scene lighting
     bool blend = false;          // alpha BLEND, with scene lighting
     bool normal_maps = false;    // a normal map with UVs and tangents, with scene lighting
+    bool skinning = false;       // a draw is skinned (joint matrices and a mesh with JOINTS_0)
+    bool morphing = false;       // a draw's mesh has morph targets
     uint32_t light_count = 1;
     bool directional_lights_only = true;
 };
@@ -29,5 +31,9 @@ std::string general_program_options();
 // The build options: "-DCLR_GENERAL ..." (every feature compiled in, FrameParams decides at run
 // time) when settings.general_kernels, else the specialisation for `features`.
 std::string program_options(const SceneFeatures& features, const RenderSettings& settings);
+
+// What the vertex program adds to the general options for the scene: " -DCLR_SKINNING" and
+// " -DCLR_MORPHING" where it has skins or morph targets, so other scenes run the plain transform.
+std::string vertex_program_options(const SceneFeatures& features);
 
 }  // namespace clr
