@@ -46,6 +46,7 @@ set(KERNEL_FILES
   kernels/vertex_transform.cl
   kernels/setup_triangles.cl
   kernels/setup_attributes.cl
+  kernels/rasterize_lines.cl
   kernels/rasterize_atomic.cl
   kernels/rasterize_binned.cl
   kernels/shade_pixels.cl

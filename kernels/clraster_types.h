@@ -19,7 +19,8 @@
  *   textures    TextureRecord[X]  host upload      R shade_pixels, rasterize_*
  *   texels      uchar4[...]       host upload      R shade_pixels, rasterize_*  all mip levels
  *   srgb_decode float[256]        host, once       R shade_pixels, rasterize_*  byte -> linear
- *   indices     uint[3 * Tsrc]    host upload      R setup_triangles            mesh-local indices
+ *   indices     uint[...]         host upload      R setup_triangles, setup_lines   mesh-local indices:
+ *                                 3 per triangle, 2 per line segment, 1 per point
  *   draws       DrawRecord[D]     host upload      R vertex_transform, setup_triangles, shade_pixels
  *   materials   MaterialRecord[M] host upload      R setup_triangles, shade_pixels
  *   lights      LightRecord[L]    host per frame   R shade_pixels
@@ -30,14 +31,19 @@
  *   vtx_light   float[12 * V]     W vertex_transform   R shade_pixels   (flat and Gouraud only)
  *                                 diffuse+ambient RGB and specular RGB, front then back face
  *   window_pos  WindowVertex[V]   W project_vertices   R setup_triangles
- *   tri_setup   TriSetup[T]       W setup_triangles    R rasterize_*, shade_pixels
- *   tri_attrib  TriAttributes[T]  W setup_attributes   R shade_pixels, blend_pixels, rasterize_* (alpha
+ *   tri_setup   TriSetup[T]       W setup_triangles, setup_lines (line and point slots)
+ *                                 R rasterize_*, shade_pixels   T counts every primitive: the
+ *                                 primitive ids of triangles, segments and points in draw order
+ *   tri_attrib  TriAttributes[T]  W setup_attributes, setup_lines   R shade_pixels, blend_pixels, rasterize_* (alpha
  *                                 test)   barycentric planes; not written for culled triangles
  *   tri_bounds  int4[T]           W setup_triangles    R count_bins, scatter_bins   pixel box
  *                                 (min_x, min_y, max_x, max_y) of what the opaque pass draws,
  *                                 empty (1, 1, 0, 0) for culled and blended triangles
  *   visibility  ulong[P]          W rasterize_* (atomic min)  R shade_pixels   cleared to CLR_EMPTY_KEY
  *                                 (rasterize_tiles writes every pixel once instead: no clear)
+ * Lines and points (kernels/rasterize_lines.cl; S = segments and points, only when the scene has any):
+ *   line_draws  LineDraw[DL]      host upload      R setup_lines   the draws of lines and points
+ *   line_setup  LineSetup[S]      W setup_lines        R rasterize_lines*   snapped, clipped ends, depth
  * The binned coverage path (kernels/rasterize_binned.cl; N = tiles, C = bin_grid->chunks):
  *   bin_grid    BinGrid[1]        host per size    R count_bins, scan_*, scatter_bins, rasterize_tiles
  *   bin_counts  uint[N * C]       W count_bins (which clears it), scan_bin_chunks, scatter_bins
@@ -86,7 +92,8 @@ typedef float clr_f32;
 #define CLR_SRGB8_FIRST_BITS 0x39000000u /* 2^-13: every code below thresholds[1] ~ 2^-12.7 is 0 */
 #define CLR_SRGB8_INTERVALS 3328u         /* (bits(1.0f) - bits(2^-13)) >> 15 */
 
-/* Visibility key: (float bits of window depth << 32) | triangle index. Depth is >= 0, so its bit
+/* Visibility key: (float bits of window depth << 32) | primitive index (triangles, segments and
+ * points share one numbering, in draw order, so depth ties go to the primitive drawn first). Depth is >= 0, so its bit
  * pattern orders like the value; an atomic min keeps the nearest fragment and, at equal depth,
  * the lower triangle index: the result does not depend on execution order. */
 #define CLR_EMPTY_KEY 0x3F800000FFFFFFFFUL /* depth 1.0 (GL clear value), no triangle */
@@ -111,9 +118,13 @@ typedef struct {
 
 /* DrawRecord.flags */
 #define CLR_DRAW_MIRRORED 1u /* det(mat3(world)) < 0: front faces are clockwise */
+#define CLR_DRAW_LINES 2u    /* the draw's primitives are line segments (2 indices each) */
+#define CLR_DRAW_POINTS 4u   /* ... points (1 index each) */
 
-/* One node instance of one mesh primitive. Transformed vertices and triangles of all draws are
- * laid end to end in draw order; a draw's mesh data may be shared with other draws (instancing). */
+/* One node instance of one mesh primitive. Transformed vertices and primitives of all draws are
+ * laid end to end in draw order; a draw's mesh data may be shared with other draws (instancing).
+ * dst_triangle_offset and triangle_count number the draw's primitives: triangles, or segments or
+ * points for CLR_DRAW_LINES / CLR_DRAW_POINTS draws. */
 typedef struct {
     clr_f32 world[16];         /* object -> world, column-major */
     clr_f32 normal_matrix[12]; /* transpose(inverse(mat3(world))), 3 columns of (x, y, z, 0) */
@@ -250,6 +261,8 @@ typedef struct {
 #define CLR_TRI_NONFINITE 8u /* culled because a vertex was NaN or Inf */
 #define CLR_TRI_ALPHA_TEST 16u /* alpha MASK with a texture: test each fragment in coverage */
 #define CLR_TRI_BLEND 32u      /* alpha BLEND: drawn by blend_pixels, not the opaque pass */
+#define CLR_TRI_LINE 64u       /* the slot of a segment or point (setup_lines): CULLED for every
+                                  triangle path, shaded unlit from its two-vertex planes */
 
 /* The per-triangle record triangle setup writes. Edges are oriented counter-clockwise in window
  * coordinates (y up), so a pixel (px, py) is covered when every edge function
@@ -286,6 +299,31 @@ typedef struct {
     clr_i32 origin_x, origin_y;
     clr_u32 pad0, pad1;
 } TriAttributes;
+
+/* A draw of segments or points, for setup_lines, which numbers the scene's segments and points
+ * compactly (first_item) and finds each one's draw by binary search. */
+typedef struct {
+    clr_u32 draw;       /* DrawRecord index */
+    clr_u32 first_item; /* its first segment or point in line_setup */
+    clr_u32 pad0, pad1;
+} LineDraw;
+
+/* LineSetup.flags */
+#define CLR_LINE_CULLED 1u /* nothing drawn: outside, clipped away, zero length, non-finite */
+#define CLR_LINE_POINT 2u  /* a point: covers pixel (x0 >> 8, y0 >> 8) */
+
+/* One segment (or point) after clipping in homogeneous space and snapping to 1/256 pixel, as
+ * rasterize_lines draws it: from (x0, y0) to (x1, y1) with OpenGL's diamond-exit rule. Depth is
+ * linear in window space along the segment, a plane in pixel coordinates evaluated like a
+ * triangle's: z(px, py) = z_ref + ((px - origin_x) z_dx + (py - origin_y) z_dy), clamped at 0. */
+typedef struct {
+    clr_i32 x0, y0, x1, y1;
+    clr_f32 z_ref, z_dx, z_dy;
+    clr_i32 origin_x, origin_y; /* the pixel holding (x0, y0) */
+    clr_u32 primitive;          /* its primitive id (the visibility key's low bits) */
+    clr_u32 flags;
+    clr_u32 pad0;
+} LineSetup;
 
 /* The buffers every surface-reading kernel (shading, blending, the alpha test in coverage) takes
  * first, in this order, defined once: X(qualifiers, element type, name) for each, S() between

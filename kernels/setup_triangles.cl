@@ -129,6 +129,9 @@ TriSetup setup_triangle(uint t, __global const uint* indices, __global const Dra
 
     uint d = find_draw_by_triangle(draws, frame->draw_count, t);
     __global const DrawRecord* draw = &draws[d];
+    s.draw = d;
+    for (int i = 0; i < 3; ++i) s.vertex[i] = draw->dst_vertex_offset;
+    if (draw->flags & (CLR_DRAW_LINES | CLR_DRAW_POINTS)) return s; /* setup_lines fills the slot */
     uint first = draw->src_index_offset + 3 * (t - draw->dst_triangle_offset);
     uint local_index[3] = {indices[first], indices[first + 1], indices[first + 2]};
     s.draw = d;

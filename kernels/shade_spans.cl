@@ -298,6 +298,7 @@ float3L shade_lanes(const SurfaceInputs* in, const Fragment* f, const Barycentri
     __constant FrameParams* frame = in->frame;
     __global const MaterialRecord* material = f->material;
     float3L base3 = {base.x, base.y, base.z};
+    if (f->flags & CLR_TRI_LINE) return base3; /* lines and points are unlit */
 #ifdef CLR_GENERAL
     if (SCENE_LIGHTING(frame) && (material->flags & CLR_MATERIAL_UNLIT)) return base3;
 #elif defined(CLR_UNLIT)

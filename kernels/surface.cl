@@ -139,6 +139,7 @@ float3 interpolate3(__global const float* a, uint3 v, float3 b) {
 float3 shade_fragment(const SurfaceInputs* in, const Fragment* f, float4 base) {
     __constant FrameParams* frame = in->frame;
     __global const MaterialRecord* material = f->material;
+    if (f->flags & CLR_TRI_LINE) return base.xyz; /* lines and points are unlit */
 #ifdef CLR_GENERAL
     if (SCENE_LIGHTING(frame) && (material->flags & CLR_MATERIAL_UNLIT)) return base.xyz;
 #elif defined(CLR_UNLIT)

@@ -225,7 +225,8 @@ TEST_CASE("Box loads with its node matrix, material and bounds", "[scene][gltf]"
     CHECK(scene.vertex_count() == 24);
     CHECK_FALSE(scene.has_texcoords());
     CHECK_FALSE(scene.has_colors());
-    CHECK(scene.skipped_primitives == 0);
+    CHECK(scene.line_count() == 0);
+    CHECK(scene.point_count() == 0);
     CHECK(scene.warnings.empty());
     CHECK(scene.cameras.empty());
     // Root matrix columns (1,0,0,0), (0,0,-1,0), (0,1,0,0), (0,0,0,1): (x, y, z) -> (x, z, -y).
@@ -394,18 +395,6 @@ TEST_CASE("TextureTransformTest: instanced meshes are stored once", "[scene][glt
         clr::load_gltf(kSharedScenes + "/TextureTransformTest/TextureTransformTest.gltf");
     CHECK(scene.triangle_count() == 24);
     CHECK(scene.draws.size() > scene.meshes.size());
-}
-
-TEST_CASE("MeshPrimitiveModes: points and lines are skipped with a warning", "[scene][gltf][shared]") {
-    if (!shared_scenes_present()) return;
-    const clr::Scene scene = clr::load_gltf(kSharedScenes + "/MeshPrimitiveModes/MeshPrimitiveModes.gltf");
-    CHECK(scene.triangle_count() == 16);
-    CHECK(scene.skipped_primitives == 4);
-    std::string all;
-    for (const std::string& warning : scene.warnings) all += warning + "\n";
-    CHECK_THAT(all,
-               Contains("POINTS") && Contains("LINES") && Contains("LINE_LOOP") && Contains("LINE_STRIP"));
-    CHECK_THAT(all, Contains("mesh with POINTS"));
 }
 
 TEST_CASE("SimpleSparseAccessor: sparse values replace the base positions", "[scene][gltf][shared]") {
@@ -723,16 +712,66 @@ TEST_CASE("strips, fans and lists become triangle lists in the conventional orde
         ",\"mode\":1}]}],"
         "\"nodes\":[{\"mesh\":0}],\"scenes\":[{\"nodes\":[0]}]";
     const clr::Scene scene = clr::load_gltf(gltf.write(dir, "modes.gltf", members));
-    REQUIRE(scene.meshes.size() == 4);
-    REQUIRE(scene.draws.size() == 4);
-    CHECK(scene.skipped_primitives == 1);
+    REQUIRE(scene.meshes.size() == 5);
+    REQUIRE(scene.draws.size() == 5);
     CHECK(scene.meshes[0].indices == std::vector<uint32_t>{0, 1, 2, 2, 1, 3, 2, 3, 4});  // strip
     CHECK(scene.meshes[1].indices == std::vector<uint32_t>{0, 1, 2, 0, 2, 3, 0, 3, 4});  // fan
     CHECK(scene.meshes[2].indices == std::vector<uint32_t>{4, 3, 2, 0, 1, 2});  // list, 1 index dropped
     CHECK(scene.meshes[3].indices == std::vector<uint32_t>{0, 1, 2, 2, 1, 3, 2, 3, 4});  // non-indexed strip
+    CHECK(scene.meshes[4].topology == clr::Topology::Lines);  // non-indexed LINES: 1 vertex dropped
+    CHECK(scene.meshes[4].indices == std::vector<uint32_t>{0, 1, 2, 3});
     CHECK(scene.triangle_count() == 3 + 3 + 2 + 3);
-    REQUIRE(scene.warnings.size() == 1);
-    CHECK_THAT(scene.warnings[0], Contains("LINES") && Contains("mesh 'M'"));
+    CHECK(scene.line_count() == 2);
+    CHECK(scene.warnings.empty());
+}
+
+TEST_CASE("points and lines: LINE_LOOP closes, LINE_STRIP chains, no normals are generated",
+          "[scene][gltf]") {
+    TempDir dir;
+    GltfBuilder gltf;
+    const int positions = gltf.add_accessor(
+        gltf.add_view(bytes_of<float>({0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0, 2, 2, 2})), kFloat, 5, "VEC3");
+    const int four =
+        gltf.add_accessor(gltf.add_view(bytes_of<uint16_t>({3, 0, 1, 2})), kUnsignedShort, 4, "SCALAR");
+    const int bad = gltf.add_accessor(gltf.add_view(bytes_of<uint8_t>({0, 5})), kUnsignedByte, 2, "SCALAR");
+    const std::string attributes = "\"attributes\":{\"POSITION\":" + std::to_string(positions) + "}";
+    auto primitive = [&](int mode, int indices) {
+        return "{" + attributes + (indices >= 0 ? ",\"indices\":" + std::to_string(indices) : std::string()) +
+               ",\"mode\":" + std::to_string(mode) + "}";
+    };
+    auto scene_of = [&](const std::string& name, const std::string& primitives) {
+        return clr::load_gltf(gltf.write(dir, name,
+                                         "\"meshes\":[{\"name\":\"M\",\"primitives\":[" + primitives +
+                                             "]}],\"nodes\":[{\"mesh\":0}],\"scenes\":[{\"nodes\":[0]}]"));
+    };
+    const clr::Scene scene =
+        scene_of("lines.gltf", primitive(2, four) + "," + primitive(3, four) + "," + primitive(1, four) +
+                                   "," + primitive(0, -1) + "," + primitive(3, -1));
+    REQUIRE(scene.meshes.size() == 5);
+    CHECK(scene.warnings.empty());
+    const clr::Mesh& loop = scene.meshes[0];
+    CHECK(loop.topology == clr::Topology::Lines);
+    CHECK(loop.indices == std::vector<uint32_t>{3, 0, 0, 1, 1, 2, 2, 3});       // closed
+    CHECK(scene.meshes[1].indices == std::vector<uint32_t>{3, 0, 0, 1, 1, 2});  // strip
+    CHECK(scene.meshes[2].indices == std::vector<uint32_t>{3, 0, 1, 2});        // pairs
+    CHECK(scene.meshes[3].topology == clr::Topology::Points);                   // in order
+    CHECK(scene.meshes[3].indices == std::vector<uint32_t>{0, 1, 2, 3, 4});
+    CHECK(scene.meshes[4].indices == std::vector<uint32_t>{0, 1, 1, 2, 2, 3, 3, 4});
+    // No NORMAL: the vertices stay shared (no de-indexing for flat normals).
+    CHECK(loop.positions.size() == 5);
+    CHECK(loop.normals.size() == 5);
+    CHECK(scene.line_count() == 4 + 3 + 2 + 4);
+    CHECK(scene.point_count() == 5);
+    CHECK(scene.triangle_count() == 0);
+    // Bounds include the point (2, 2, 2) that only the points and the strips reach.
+    glm::vec3 lo, hi;
+    REQUIRE(scene.bounds(lo, hi));
+    check_vec3(hi, 2.0f, 2.0f, 2.0f);
+    // Indices are validated as for triangles.
+    const std::string path = gltf.write(dir, "bad.gltf",
+                                        "\"meshes\":[{\"primitives\":[" + primitive(1, bad) +
+                                            "]}],\"nodes\":[{\"mesh\":0}],\"scenes\":[{\"nodes\":[0]}]");
+    CHECK_THAT(load_error(path), Contains("index 5 out of range for 5 vertices"));
 }
 
 TEST_CASE("normalized integer attributes use the conventional formulas", "[scene][gltf]") {
@@ -1121,7 +1160,7 @@ TEST_CASE("load errors are one line and start with the path", "[scene][gltf][err
     SECTION("no triangles") {
         GltfBuilder gltf;
         const std::string path = gltf.write(dir, "empty.gltf", "\"nodes\":[{}],\"scenes\":[{\"nodes\":[0]}]");
-        CHECK(load_error(path) == path + ": the scene has no triangles to draw");
+        CHECK(load_error(path) == path + ": the scene has no triangles, lines or points to draw");
     }
     SECTION("node cycle") {
         GltfBuilder gltf;

@@ -33,7 +33,9 @@ void add_compression_options(CLI::App& command, TextOption& png, TextOption& exr
 void add_scene_options(CLI::App& command, std::string& scene, std::string& synthetic) {
     add_positional(command, "SCENE", scene, ".gltf or .glb file");
     command
-        .add_option("--synthetic", synthetic, "a built-in scene: sphere:N, quads:L[:tex] (CONVENTIONS.md)")
+        .add_option("--synthetic", synthetic,
+                    "a built-in scene: sphere:N, quads:L[:tex] (CONVENTIONS.md), wireframe:N (sphere:N and "
+                    "its edges as lines)")
         ->type_name("SPEC");
 }
 

@@ -40,8 +40,8 @@ int run_info(const InfoArgs& args) {
     std::printf("vertices    %llu (transformed, over all draws)\n",
                 static_cast<unsigned long long>(scene.vertex_count()));
     std::printf("meshes      %zu primitives in %zu draws\n", scene.meshes.size(), scene.draws.size());
-    std::printf("skipped     %llu primitives (points, lines)\n",
-                static_cast<unsigned long long>(scene.skipped_primitives));
+    std::printf("lines       %llu segments\n", static_cast<unsigned long long>(scene.line_count()));
+    std::printf("points      %llu\n", static_cast<unsigned long long>(scene.point_count()));
     std::printf("materials   %zu\n", scene.materials.size());
     for (size_t i = 0; i < scene.materials.size(); ++i) {
         const clr::Material& m = scene.materials[i];

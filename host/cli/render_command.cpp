@@ -136,6 +136,7 @@ int run_render(const RenderArgs& args) {
         }
         j["stage_kernels"] = stage_kernels;
         j["triangles"] = renderer.triangle_count();
+        j["lines_and_points"] = renderer.line_and_point_count();
         j["width"] = w;
         j["height"] = h;
         j["samples"] = settings.samples;
@@ -145,8 +146,10 @@ int run_render(const RenderArgs& args) {
         std::cout << clr::json::dump(j, -1) << "\n";
     } else if (stats) {
         std::printf("device       %s\n", device.label().c_str());
-        std::printf("scene        %s: %llu triangles, %dx%d\n", scene.source.c_str(),
-                    static_cast<unsigned long long>(renderer.triangle_count()), w, h);
+        std::printf("scene        %s: %llu triangles, %llu segments, %llu points, %dx%d\n",
+                    scene.source.c_str(), static_cast<unsigned long long>(renderer.triangle_count()),
+                    static_cast<unsigned long long>(scene.line_count()),
+                    static_cast<unsigned long long>(scene.point_count()), w, h);
         std::printf("program      %s, %s (%.2f ms)\n", renderer.general_program() ? "general" : "specialised",
                     renderer.program_from_cache() ? "cached" : "compiled", renderer.compile_ms());
         std::printf("upload       %.2f ms\n", renderer.upload_ms());

@@ -51,7 +51,8 @@ void mark_clipped_edge(const ReferenceEdge& e, int width, int height, std::vecto
 }  // namespace
 
 ReferenceVisibility reference_coverage(const std::vector<ReferenceTriangle>& triangles, int width, int height,
-                                       const AlphaTestFunction& alpha_test) {
+                                       const AlphaTestFunction& alpha_test,
+                                       const std::vector<ReferenceLine>& lines) {
     ReferenceVisibility v;
     v.width = width;
     v.height = height;
@@ -84,6 +85,23 @@ ReferenceVisibility reference_coverage(const std::vector<ReferenceTriangle>& tri
                 v.triangle[p] = t;
             }
     }
+    // Segments and points after them: at equal depth the lower primitive id stays.
+    std::vector<const ReferenceLine*> line_of(triangles.size(), nullptr);
+    for (const ReferenceLine& l : lines) {
+        if (l.primitive < line_of.size()) line_of[l.primitive] = &l;
+        for (const std::array<int, 2>& at : reference_line_pixels(l, width, height)) {
+            size_t p = size_t(at[1]) * size_t(width) + size_t(at[0]);
+            double z = reference_line_depth(l, at[0], at[1]);
+            if (!(z < 1.0) || !(z < v.depth[p] || (z == v.depth[p] && l.primitive < v.triangle[p]))) continue;
+            v.depth[p] = z;
+            v.triangle[p] = l.primitive;
+        }
+    }
+    auto winner_tolerance = [&](uint32_t id, int px, int py) {
+        const ReferenceLine* l = id < line_of.size() ? line_of[id] : nullptr;
+        return l ? reference_line_depth_tolerance(*l, px, py)
+                 : reference_depth_tolerance(triangles[id], px, py);
+    };
 
     // Pass 2: could float32 depths (or alpha) have chosen differently? Yes where the winner lies
     // within its bound of the far plane, or another candidate (not a bit-identical twin) lies
@@ -93,7 +111,7 @@ ReferenceVisibility reference_coverage(const std::vector<ReferenceTriangle>& tri
     for (size_t p = 0; p < pixels; ++p) {
         if (v.triangle[p] == CLR_NO_TRIANGLE) continue;
         int px = int(p % size_t(width)), py = int(p / size_t(width));
-        winner_bound[p] = reference_depth_tolerance(triangles[v.triangle[p]], px, py);
+        winner_bound[p] = winner_tolerance(v.triangle[p], px, py);
         if (v.depth[p] + winner_bound[p] >= 1.0) v.uncertain[p] |= kUncertainDepth;
     }
     for (uint32_t t = 0; t < triangles.size(); ++t) {
@@ -118,6 +136,16 @@ ReferenceVisibility reference_coverage(const std::vector<ReferenceTriangle>& tri
                     v.uncertain[p] |= kUncertainDepth;
             }
     }
+
+    for (const ReferenceLine& l : lines)
+        for (const std::array<int, 2>& at : reference_line_pixels(l, width, height)) {
+            size_t p = size_t(at[1]) * size_t(width) + size_t(at[0]);
+            double z = reference_line_depth(l, at[0], at[1]),
+                   bound = reference_line_depth_tolerance(l, at[0], at[1]);
+            if (z - bound >= 1.0 || v.triangle[p] == l.primitive) continue;
+            if (v.triangle[p] == CLR_NO_TRIANGLE || z - bound <= v.depth[p] + winner_bound[p])
+                v.uncertain[p] |= kUncertainDepth;
+        }
 
     // Pass 3: clipped triangles, drawn or not (a float vertex can make a culled sliver visible),
     // make coverage itself uncertain next to their clipped edges; one whose very drawing is in

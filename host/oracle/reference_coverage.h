@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "clraster_types.h"
+#include "oracle/reference_lines.h"
 #include "oracle/reference_setup_triangles.h"
 
 namespace clr {
@@ -30,11 +31,13 @@ struct ReferenceVisibility {
 enum class AlphaTest { Keep, Discard, Uncertain };
 using AlphaTestFunction = std::function<AlphaTest(uint32_t triangle, int px, int py)>;
 
-// The opaque pass: depth test GL_LESS against 1.0, ties to the lower triangle index, in double;
+// The opaque pass: depth test GL_LESS against 1.0, ties to the lower primitive index, in double;
 // BLEND triangles are left out (but counted in `coverage`), alpha-tested fragments asked of
-// alpha_test (every one kept when it is empty).
+// alpha_test (every one kept when it is empty). `lines`: the segments and points, whose ids are
+// slots of `triangles` (culled there), competing by the same test (not counted in `coverage`).
 ReferenceVisibility reference_coverage(const std::vector<ReferenceTriangle>& triangles, int width, int height,
-                                       const AlphaTestFunction& alpha_test = {});
+                                       const AlphaTestFunction& alpha_test = {},
+                                       const std::vector<ReferenceLine>& lines = {});
 
 // The rasterizer stage on its own, given TriSetup records as its input buffer: the exact edge test
 // at every pixel centre of each bounding box, and the record's float depth plane evaluated the way

@@ -47,6 +47,7 @@ ReferenceFrame reference_render(const Scene& scene, const View& view, const Rend
         return int(texture_uses.size() - 1);
     };
     std::vector<ReferenceSetupMaterial> setup_materials;
+    std::vector<char> line_mask_discards;  // per material record: MASK with a factor below the cutoff
     for (const Mesh& mesh : scene.meshes) {
         mesh_vertex_offset.push_back(uint32_t(positions.size() / 3));
         mesh_index_offset.push_back(uint32_t(indices.size()));
@@ -95,6 +96,8 @@ ReferenceFrame reference_render(const Scene& scene, const View& view, const Rend
             sm.alpha_flags = CLR_TRI_BLEND;
         }
         setup_materials.push_back(sm);
+        line_mask_discards.push_back(material.alpha_mode == AlphaMode::Mask &&
+                                     material.base_color.a < material.alpha_cutoff);
     }
 
     struct BlendDraw {
@@ -117,10 +120,12 @@ ReferenceFrame reference_render(const Scene& scene, const View& view, const Rend
         r.vertex_count = uint32_t(mesh.positions.size());
         r.src_index_offset = mesh_index_offset[size_t(d.mesh)];
         r.dst_triangle_offset = triangle_total;
-        r.triangle_count = uint32_t(mesh.indices.size() / 3);
+        const bool lines = mesh.topology == Topology::Lines, points = mesh.topology == Topology::Points;
+        r.triangle_count = uint32_t(mesh.indices.size() / (lines ? 2 : points ? 1 : 3));
         r.material = uint32_t(d.mesh);
-        r.flags = glm::determinant(linear) < 0.0 ? CLR_DRAW_MIRRORED : 0u;
-        if (setup_materials[size_t(d.mesh)].alpha_flags & CLR_TRI_BLEND) {
+        r.flags = (glm::determinant(linear) < 0.0 ? CLR_DRAW_MIRRORED : 0u) | (lines ? CLR_DRAW_LINES : 0u) |
+                  (points ? CLR_DRAW_POINTS : 0u);
+        if (!lines && !points && (setup_materials[size_t(d.mesh)].alpha_flags & CLR_TRI_BLEND)) {
             // Back to front by the distance of the draw's bounding-box centre from the eye.
             glm::dvec3 lo(std::numeric_limits<double>::max()), hi(-std::numeric_limits<double>::max());
             for (const glm::vec3& v : mesh.positions) {
@@ -145,6 +150,15 @@ ReferenceFrame reference_render(const Scene& scene, const View& view, const Rend
     shading.vertices = reference_vertex_transform(positions, normals, shading.draws, &view_proj[0][0]);
     frame.triangles = reference_setup_triangles(indices, shading.draws, setup_materials,
                                                 shading.vertices.clip, width, height);
+    frame.lines = reference_setup_lines(indices, shading.draws, line_mask_discards, shading.vertices.clip,
+                                        width, height);
+    std::vector<const ReferenceLine*> line_of(frame.triangles.size(), nullptr);
+    for (const ReferenceLine& l : frame.lines) {
+        ReferenceTriangle& slot = frame.triangles[l.primitive];
+        slot.vertex = {l.vertex[0], l.vertex[1], l.vertex[1]};
+        slot.flags = CLR_TRI_CULLED | CLR_TRI_LINE;
+        line_of[l.primitive] = &l;
+    }
 
     shading.ambient = settings.ambient;
     shading.eye = glm::dvec3(view.eye);
@@ -185,7 +199,7 @@ ReferenceFrame reference_render(const Scene& scene, const View& view, const Rend
         return reference_alpha_test(shading, reference_fragment(shading, px, py, tri.vertex, tri.draw,
                                                                 (tri.flags & CLR_TRI_BACKFACE) != 0));
     };
-    frame.visibility = reference_coverage(frame.triangles, width, height, alpha_test);
+    frame.visibility = reference_coverage(frame.triangles, width, height, alpha_test, frame.lines);
 
     const double background = reference_background();
     frame.color.assign(size_t(width) * size_t(height), glm::dvec3(background));
@@ -193,7 +207,19 @@ ReferenceFrame reference_render(const Scene& scene, const View& view, const Rend
         for (int px = 0; px < width; ++px) {
             size_t p = size_t(py) * size_t(width) + size_t(px);
             uint32_t t = frame.visibility.triangle[p];
-            if (t != CLR_NO_TRIANGLE) {
+            if (t != CLR_NO_TRIANGLE && line_of[t]) {
+                // Unlit: the base colour with the two vertices' perspective-correct weights.
+                const ReferenceLine& l = *line_of[t];
+                ReferenceFragment f;
+                f.vertex = frame.triangles[t].vertex;
+                f.draw = l.draw;
+                glm::dvec2 d_dx, d_dy;
+                const glm::dvec2 b = reference_line_weights(l, px, py, &d_dx, &d_dy);
+                f.b = glm::dvec3(b, 0.0);
+                f.db_dx = glm::dvec3(d_dx, 0.0);
+                f.db_dy = glm::dvec3(d_dy, 0.0);
+                frame.color[p] = glm::dvec3(reference_base_color(shading, f));
+            } else if (t != CLR_NO_TRIANGLE) {
                 const ReferenceTriangle& tri = frame.triangles[t];
                 frame.color[p] = reference_shade_pixel(shading, px, py, tri.vertex, tri.draw,
                                                        (tri.flags & CLR_TRI_BACKFACE) != 0);

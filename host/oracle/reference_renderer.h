@@ -24,6 +24,7 @@
 // One header per stage, beside its kernels: each states that stage's promise.
 #include "oracle/reference_coverage.h"
 #include "oracle/reference_frame_buffer.h"
+#include "oracle/reference_lines.h"
 #include "oracle/reference_setup_triangles.h"
 #include "oracle/reference_shading.h"
 #include "oracle/reference_texture_sampling.h"
@@ -36,6 +37,7 @@ namespace clr {
 struct ReferenceFrame {
     int width = 0, height = 0;
     std::vector<ReferenceTriangle> triangles;  // numbered as the pipeline numbers them
+    std::vector<ReferenceLine> lines;          // segments and points (their ids are slots of `triangles`)
     ReferenceVisibility visibility;            // the opaque pass
     std::vector<glm::dvec3> color;             // linear, window rows (row 0 = bottom), background where empty
     std::vector<uint32_t> blend_list;          // BLEND triangles, back to front, composited over `color`

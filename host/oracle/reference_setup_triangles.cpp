@@ -374,6 +374,15 @@ std::vector<ReferenceTriangle> reference_setup_triangles(const std::vector<uint3
     for (uint32_t d = 0; d < draws.size(); ++d) {
         const DrawRecord& draw = draws[d];
         const bool mirrored = (draw.flags & CLR_DRAW_MIRRORED) != 0;
+        if (draw.flags & (CLR_DRAW_LINES | CLR_DRAW_POINTS)) {
+            // Segments and points hold primitive ids here too (reference_lines.cpp sets them up):
+            // culled as triangles.
+            ReferenceTriangle t;
+            t.draw = d;
+            t.vertex.fill(draw.dst_vertex_offset);
+            out.insert(out.end(), draw.triangle_count, t);
+            continue;
+        }
         for (uint32_t i = 0; i < draw.triangle_count; ++i) {
             std::array<uint32_t, 3> local{};
             std::array<glm::vec4, 3> c{};

@@ -75,6 +75,12 @@ double build_kernels(Pipeline& p, const std::string& options, bool* from_cache) 
         p.rasterize_tiles = cl::Kernel(p.program, "rasterize_tiles");
         if (device.int64_atomics)
             p.rasterize_small_triangles = cl::Kernel(p.program, "rasterize_small_triangles");
+        p.setup_lines = cl::Kernel(p.program, "setup_lines");
+        if (device.int64_atomics) p.rasterize_lines = cl::Kernel(p.program, "rasterize_lines");
+        p.split_visibility = cl::Kernel(p.program, "split_visibility");
+        p.rasterize_lines_depth32 = cl::Kernel(p.program, "rasterize_lines_depth32");
+        p.drop_superseded_ids = cl::Kernel(p.program, "drop_superseded_ids");
+        p.rasterize_lines_id32 = cl::Kernel(p.program, "rasterize_lines_id32");
         p.group_limits.clear();  // new kernel objects
     } catch (const cl::Error& e) {
         throw Error(describe_cl_error(e, device));
@@ -305,3 +311,5 @@ static_assert(sizeof(TriSetup) == 112, "TriSetup layout");
 static_assert(sizeof(TriAttributes) == 64, "TriAttributes layout");
 static_assert(sizeof(BinGrid) == 32, "BinGrid layout");
 static_assert(sizeof(WindowVertex) == 16, "WindowVertex layout");
+static_assert(sizeof(LineDraw) == 16, "LineDraw layout");
+static_assert(sizeof(LineSetup) == 48, "LineSetup layout");

@@ -33,16 +33,21 @@ struct Pipeline {
         rasterize_depth32, rasterize_id32, pack_visibility, count_coverage, shade_pixels, shade_pixels_srgb8,
         shade_spans, shade_spans_srgb8, blend_pixels, encode_srgb8, sample_texture_points, count_bins,
         scan_bin_chunks, scan_tiles, scatter_bins, rasterize_tiles, rasterize_small_triangles;
+    // Segments and points (kernels/rasterize_lines.cl); rasterize_lines needs 64-bit atomics.
+    cl::Kernel setup_lines, rasterize_lines, split_visibility, rasterize_lines_depth32, drop_superseded_ids,
+        rasterize_lines_id32;
 
     // Scene data (uploaded once per scene); unused ones are 16-byte placeholders.
-    cl::Buffer positions, normals, texcoords, colors, indices, draws, materials, textures, texels;
+    cl::Buffer positions, normals, texcoords, colors, indices, draws, materials, textures, texels, line_draws;
+    // The scene's segments and points (0: no line kernel runs) and their draws.
+    uint32_t line_count = 0, line_draw_count = 0;
     // Per-frame inputs.
     cl::Buffer frame, lights, blend_list;
     // Written once per pipeline: byte -> linear (textures) and linear -> byte (output) tables.
     cl::Buffer srgb_decode, srgb8_thresholds, srgb8_first_code;
     // Stage outputs.
     cl::Buffer clip_pos, world_pos, world_nrm, vtx_light, window_pos, tri_setup, tri_attrib, tri_bounds,
-        visibility, depth32, ids32, coverage, color, rgba8;
+        visibility, depth32, ids32, coverage, color, rgba8, line_setup;
     // Supersampling (samples_per_axis k > 1): visibility and color hold the k x k sample grid
     // (params.width = k x the output width); rgba8 and `resolved` (linear, allocated only when
     // k > 1) hold the output size. The resolve kernels are in kernels/frame_buffer.cl.
@@ -135,7 +140,12 @@ std::vector<cl::Event> enqueue_vertex_transform(Pipeline& p);
 std::vector<cl::Event> enqueue_setup_triangles(Pipeline& p);
 // After setup: the barycentric planes of every drawn triangle (tri_attrib), which shading reads.
 std::vector<cl::Event> enqueue_setup_attributes(Pipeline& p);
-std::vector<cl::Event> enqueue_coverage(Pipeline& p);        // clear + rasterize into `visibility`
+std::vector<cl::Event> enqueue_coverage(Pipeline& p);  // clear + rasterize into `visibility`
+// Segments and points (host/pipeline/rasterize_lines.cpp), when line_count > 0: their setup after
+// setup_triangles and setup_attributes (it fills their TriSetup and TriAttributes slots), and
+// their fragments into `visibility` after the triangles' coverage, whichever path produced it.
+std::vector<cl::Event> enqueue_setup_lines(Pipeline& p);
+std::vector<cl::Event> enqueue_line_coverage(Pipeline& p);
 std::vector<cl::Event> enqueue_coverage_count(Pipeline& p);  // clear + count into `coverage`
 // The binned path (enqueue_coverage calls it for CoveragePath::Binned). Bins grow only on
 // overflow: after the frame's commands finish, binned_coverage_complete returns false when the

@@ -54,9 +54,12 @@ void validate_scene(const Scene& scene) {
             throw Error(name + ": " + where + " has a texture coordinate count different from its positions");
         if (!mesh.colors.empty() && mesh.colors.size() != n)
             throw Error(name + ": " + where + " has a colour count different from its positions");
-        if (mesh.indices.size() % 3 != 0)
+        const size_t per_primitive = mesh.topology == Topology::Triangles ? 3
+                                     : mesh.topology == Topology::Lines   ? 2
+                                                                          : 1;
+        if (mesh.indices.size() % per_primitive != 0)
             throw Error(name + ": " + where + " has " + std::to_string(mesh.indices.size()) +
-                        " indices, not a multiple of 3");
+                        " indices, not a multiple of " + std::to_string(per_primitive));
         for (uint32_t index : mesh.indices)
             if (index >= n)
                 throw Error(name + ": " + where + ": index " + std::to_string(index) + " out of range for " +
@@ -69,10 +72,11 @@ void validate_scene(const Scene& scene) {
         if (scene.draws[d].mesh < 0 || scene.draws[d].mesh >= int(scene.meshes.size()))
             throw Error(name + ": draw " + std::to_string(d) + " refers to mesh " +
                         std::to_string(scene.draws[d].mesh) + " of " + std::to_string(scene.meshes.size()));
-    if (scene.triangle_count() == 0) throw Error(name + ": the scene has no triangles to draw");
-    if (scene.triangle_count() >= CLR_NO_TRIANGLE || scene.vertex_count() >= 0xFFFFFFFFull)
-        throw Error(name + ": " + std::to_string(scene.triangle_count()) +
-                    " triangles exceed the 32-bit triangle ids of the visibility buffer");
+    if (scene.primitive_count() == 0)
+        throw Error(name + ": the scene has no triangles, lines or points to draw");
+    if (scene.primitive_count() >= CLR_NO_TRIANGLE || scene.vertex_count() >= 0xFFFFFFFFull)
+        throw Error(name + ": " + std::to_string(scene.primitive_count()) +
+                    " primitives exceed the 32-bit primitive ids of the visibility buffer");
 }
 
 Renderer::Renderer(const DeviceInfo& device) {
@@ -197,6 +201,11 @@ void Renderer::upload_scene(const PackedScene& packed, const TextureUpload& text
         upload(p.materials, packed.materials, "materials");
         upload(p.textures, textures.records, "texture descriptors");
         upload(p.texels, textures.texels, "texels");
+        upload(p.line_draws, packed.line_draws, "line and point draws");
+        p.line_draw_count = uint32_t(packed.line_draws.size());
+        p.line_count = packed.line_total;
+        p.line_setup = make_buffer(p, CL_MEM_READ_WRITE,
+                                   std::max<size_t>(packed.line_total, 1) * sizeof(LineSetup), "line setup");
         allocate_frame_buffers(p, packed.vertex_total, packed.triangle_total, settings_.width,
                                settings_.height, uint32_t(std::max<size_t>(packed.lights.size(), 1)),
                                settings_.shading != ShadingMode::Phong || general_program_,
@@ -290,7 +299,9 @@ FrameTimes Renderer::render(const View& view) {
                                    attributes = enqueue_setup_attributes(p);
             setup.insert(setup.end(), attributes.begin(), attributes.end());
             stages.emplace_back("setup_triangles", setup);
+            if (p.line_count > 0) stages.emplace_back("setup_lines", enqueue_setup_lines(p));
             stages.emplace_back("rasterize", enqueue_coverage(p));
+            if (p.line_count > 0) stages.emplace_back("rasterize_lines", enqueue_line_coverage(p));
             // Without blending, shading writes 8-bit sRGB directly; the linear colour is shaded again
             // only if someone reads it (read_color_linear).
             linear_color_current_ = p.params.blend_count > 0 || p.samples_per_axis > 1;

@@ -62,7 +62,10 @@ class Renderer {
     bool program_from_cache() const { return program_from_cache_; }
     bool general_program() const { return general_program_; }  // the last load ran the general program
     double upload_ms() const { return upload_ms_; }
-    uint64_t triangle_count() const { return pipeline_.params.triangle_count; }
+    // Triangles and the segments and points (lines) of the loaded scene; they share the
+    // primitive ids, params.triangle_count of them.
+    uint64_t triangle_count() const { return pipeline_.params.triangle_count - pipeline_.line_count; }
+    uint64_t line_and_point_count() const { return pipeline_.line_count; }
     uint64_t device_bytes() const { return pipeline_.device_bytes(); }  // every buffer held now
     int output_width() const { return settings_.width; }                // the image read_rgba8 returns
     int output_height() const { return settings_.height; }

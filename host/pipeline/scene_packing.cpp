@@ -121,7 +121,8 @@ std::vector<MeshLayout> pack_meshes(const Scene& scene, const RenderSettings& se
     return layout;
 }
 
-// One draw record per node instance of a mesh with triangles, and the BLEND draws' ranges.
+// One draw record per node instance of a mesh with primitives, the BLEND draws' ranges, and the
+// line and point draws' table. Every topology shares the primitive numbering, in draw order.
 void pack_draws(const Scene& scene, const std::vector<MeshLayout>& layout, const SceneFeatures& features,
                 PackedScene& out) {
     for (const Draw& d : scene.draws) {
@@ -137,10 +138,18 @@ void pack_draws(const Scene& scene, const std::vector<MeshLayout>& layout, const
         r.vertex_count = uint32_t(mesh.positions.size());
         r.src_index_offset = layout[size_t(d.mesh)].index_offset;
         r.dst_triangle_offset = out.triangle_total;
-        r.triangle_count = uint32_t(mesh.indices.size() / 3);
+        const uint32_t per_primitive = mesh.topology == Topology::Triangles ? 3
+                                       : mesh.topology == Topology::Lines   ? 2
+                                                                            : 1;
+        r.triangle_count = uint32_t(mesh.indices.size() / per_primitive);
         r.material = layout[size_t(d.mesh)].material;
         r.flags = glm::determinant(linear) < 0.0f ? CLR_DRAW_MIRRORED : 0u;
-        if (features.blend && out.materials[r.material].alpha_mode == CLR_ALPHA_BLEND) {
+        if (mesh.topology != Topology::Triangles) {
+            // Lines and points are opaque whatever their material's alpha mode (README).
+            r.flags |= mesh.topology == Topology::Lines ? CLR_DRAW_LINES : CLR_DRAW_POINTS;
+            out.line_draws.push_back({uint32_t(out.draws.size()), out.line_total, 0u, 0u});
+            out.line_total += r.triangle_count;
+        } else if (features.blend && out.materials[r.material].alpha_mode == CLR_ALPHA_BLEND) {
             glm::vec3 lo(std::numeric_limits<float>::max()), hi(-std::numeric_limits<float>::max());
             for (const glm::vec3& v : mesh.positions) {
                 lo = glm::min(lo, v);

@@ -29,12 +29,17 @@ struct PackedScene {
     std::vector<float> positions, normals, colors, texcoords;
     std::vector<uint32_t> indices;
     std::vector<MaterialRecord> materials;  // one per (material, texture slots with UVs) in use
-    std::vector<DrawRecord> draws;          // drawn node instances with triangles
-    std::vector<LightRecord> lights;        // world-space scene lights (empty: the headlight)
+    std::vector<DrawRecord> draws;          // drawn node instances with primitives, in draw order
+    // The draws of segments and points (CLR_DRAW_LINES / CLR_DRAW_POINTS), numbering their
+    // segments and points 0 .. line_total - 1 for setup_lines.
+    std::vector<LineDraw> line_draws;
+    std::vector<LightRecord> lights;  // world-space scene lights (empty: the headlight)
     std::vector<BlendDraw> blend_draws;
     // The (texture, sRGB) pairs the material records' slots index, in record order.
     std::vector<std::pair<int, bool>> texture_uses;
-    uint32_t vertex_total = 0, triangle_total = 0;  // transformed vertices and triangles of all draws
+    // Transformed vertices and primitives (triangles, segments and points: the primitive ids) of
+    // all draws; line_total of those primitives are segments or points.
+    uint32_t vertex_total = 0, triangle_total = 0, line_total = 0;
 };
 
 // Into the float arrays of clraster_types.h's records: a column-major 4x4 matrix, a vec3.

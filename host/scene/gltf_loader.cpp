@@ -340,17 +340,6 @@ bool is_finite(const glm::vec3& p) {
     return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z);
 }
 
-// The primitive modes the pipeline does not draw, for their warning.
-const char* mode_name(int mode) {
-    static const std::pair<int, const char*> names[] = {{TINYGLTF_MODE_POINTS, "POINTS"},
-                                                        {TINYGLTF_MODE_LINE, "LINES"},
-                                                        {TINYGLTF_MODE_LINE_LOOP, "LINE_LOOP"},
-                                                        {TINYGLTF_MODE_LINE_STRIP, "LINE_STRIP"}};
-    for (const auto& [value, name] : names)
-        if (value == mode) return name;
-    return "unknown";
-}
-
 WrapMode wrap_mode(int gl_wrap) {
     if (gl_wrap == TINYGLTF_TEXTURE_WRAP_CLAMP_TO_EDGE) return WrapMode::ClampToEdge;
     if (gl_wrap == TINYGLTF_TEXTURE_WRAP_MIRRORED_REPEAT) return WrapMode::MirroredRepeat;
@@ -411,10 +400,9 @@ class SceneBuilder {
         material_uv_.assign(model_.materials.size(), MaterialUv{});
         texture_ids_.assign(model_.textures.size(), kNotConverted);
         mesh_primitives_.assign(model_.meshes.size(), {});
-        mesh_skipped_.assign(model_.meshes.size(), 0);
         mesh_converted_.assign(model_.meshes.size(), 0);
         walk_nodes(scene_roots());
-        if (scene_.triangle_count() == 0) fail("the scene has no triangles to draw");
+        if (scene_.primitive_count() == 0) fail("the scene has no triangles, lines or points to draw");
     }
 
   private:
@@ -601,7 +589,6 @@ class SceneBuilder {
             for (int mesh_id : mesh_primitives_[mesh_index]) {
                 if (mesh_id >= 0) scene_.draws.push_back(Draw{mesh_id, world});
             }
-            scene_.skipped_primitives += mesh_skipped_[mesh_index];
         }
         if (node.camera >= 0) {
             if (size_t(node.camera) >= model_.cameras.size())
@@ -1039,31 +1026,14 @@ class SceneBuilder {
     void convert_mesh(size_t mesh_index) {
         const tinygltf::Mesh& mesh = model_.meshes[mesh_index];
         const std::string mesh_what = quoted_or_index("mesh", mesh.name, mesh_index);
-        std::map<int, int> skipped_modes;  // mode -> primitives
         for (size_t p = 0; p < mesh.primitives.size(); ++p) {
             const tinygltf::Primitive& primitive = mesh.primitives[p];
             const int mode = primitive.mode < 0 ? TINYGLTF_MODE_TRIANGLES : primitive.mode;
-            if (mode >= TINYGLTF_MODE_POINTS && mode <= TINYGLTF_MODE_LINE_STRIP) {
-                ++skipped_modes[mode];
-                mesh_primitives_[mesh_index].push_back(-1);
-                continue;
-            }
             const std::string what = mesh_what + " primitive " + std::to_string(p);
-            if (mode > TINYGLTF_MODE_TRIANGLE_FAN) fail(what + ": invalid mode " + std::to_string(mode));
+            if (mode < TINYGLTF_MODE_POINTS || mode > TINYGLTF_MODE_TRIANGLE_FAN)
+                fail(what + ": invalid mode " + std::to_string(mode));
             mesh_primitives_[mesh_index].push_back(convert_primitive(mesh, p, mode, what));
         }
-        uint64_t skipped = 0;
-        std::vector<std::string> described;
-        for (const auto& [mode, count] : skipped_modes) {
-            skipped += uint64_t(count);
-            described.push_back(std::string(mode_name(mode)) + " (mode " + std::to_string(mode) + ")");
-        }
-        if (skipped > 0) {
-            warn(mesh_what + ": skipped " + std::to_string(skipped) + " primitive" +
-                 (skipped > 1 ? "s" : "") + " of " + join(described, ", ") +
-                 "; points and lines are not drawn");
-        }
-        mesh_skipped_[mesh_index] = skipped;
         mesh_converted_[mesh_index] = 1;
     }
 
@@ -1072,7 +1042,7 @@ class SceneBuilder {
         return found == primitive.attributes.end() ? -1 : found->second;
     }
 
-    // One primitive as a triangle list; -1 when it has nothing to draw.
+    // One primitive as a triangle, segment or point list; -1 when it has nothing to draw.
     int convert_primitive(const tinygltf::Mesh& mesh, size_t primitive_index, int mode,
                           const std::string& what) {
         const tinygltf::Primitive& primitive = mesh.primitives[primitive_index];
@@ -1145,6 +1115,9 @@ class SceneBuilder {
             for (size_t v = 0; v < vertex_total; ++v) corners[v] = uint32_t(v);
         }
 
+        if (mode <= TINYGLTF_MODE_LINE_STRIP)
+            return convert_points_or_lines(mesh, primitive_index, mode, what, material, in, corners);
+
         // Strips and fans become lists (CONVENTIONS.md); trailing partial triangles are dropped.
         std::vector<uint32_t> triangles;
         const size_t n = corners.size();
@@ -1164,18 +1137,7 @@ class SceneBuilder {
         }
 
         // Triangles touching a non-finite position cannot be rasterized: drop them.
-        size_t dropped = 0, kept = 0;
-        for (size_t t = 0; t + 2 < triangles.size(); t += 3) {
-            if (is_finite(in.positions[triangles[t]]) && is_finite(in.positions[triangles[t + 1]]) &&
-                is_finite(in.positions[triangles[t + 2]])) {
-                std::copy(triangles.begin() + ptrdiff_t(t), triangles.begin() + ptrdiff_t(t + 3),
-                          triangles.begin() + ptrdiff_t(kept));
-                kept += 3;
-            } else {
-                ++dropped;
-            }
-        }
-        triangles.resize(kept);
+        const size_t dropped = drop_nonfinite(in.positions, 3, triangles);
         if (dropped > 0) {
             warn("POSITION accessor " + std::to_string(position_accessor) + " of " + what +
                  " has NaN or infinite coordinates: dropped " + std::to_string(dropped) + " triangle" +
@@ -1199,6 +1161,68 @@ class SceneBuilder {
         } else {
             flat_shade(in, triangles, out);
         }
+        scene_.meshes.push_back(std::move(out));
+        return int(scene_.meshes.size() - 1);
+    }
+
+    // Drops the primitives (`per` indices each) that touch a non-finite position; returns how many.
+    static size_t drop_nonfinite(const std::vector<glm::vec3>& positions, size_t per,
+                                 std::vector<uint32_t>& list) {
+        size_t dropped = 0, kept = 0;
+        for (size_t t = 0; t + per <= list.size(); t += per) {
+            bool finite = true;
+            for (size_t k = 0; k < per; ++k) finite = finite && is_finite(positions[list[t + k]]);
+            if (!finite) {
+                ++dropped;
+                continue;
+            }
+            std::copy(list.begin() + ptrdiff_t(t), list.begin() + ptrdiff_t(t + per),
+                      list.begin() + ptrdiff_t(kept));
+            kept += per;
+        }
+        list.resize(kept);
+        return dropped;
+    }
+
+    // POINTS, LINES, LINE_LOOP and LINE_STRIP as a point list or a segment list (2 indices each,
+    // start then end): LINE_STRIP joins each vertex to the next, LINE_LOOP also the last to the
+    // first, LINES pairs them (a trailing single index is dropped). They are unlit: a missing NORMAL
+    // generates nothing (the normals are placeholders the vertex stage reads and shading ignores).
+    int convert_points_or_lines(const tinygltf::Mesh& mesh, size_t primitive_index, int mode,
+                                const std::string& what, int material, PrimitiveAttributes& in,
+                                const std::vector<uint32_t>& corners) {
+        std::vector<uint32_t> list;
+        const size_t n = corners.size();
+        if (mode == TINYGLTF_MODE_POINTS) {
+            list = corners;
+        } else if (mode == TINYGLTF_MODE_LINE) {
+            list.assign(corners.begin(), corners.begin() + ptrdiff_t(n / 2 * 2));
+        } else if (n >= 2) {
+            for (size_t i = 0; i + 1 < n; ++i) list.insert(list.end(), {corners[i], corners[i + 1]});
+            if (mode == TINYGLTF_MODE_LINE_LOOP) list.insert(list.end(), {corners[n - 1], corners[0]});
+        }
+        const bool points = mode == TINYGLTF_MODE_POINTS;
+        const size_t dropped = drop_nonfinite(in.positions, points ? 1 : 2, list);
+        if (dropped > 0) {
+            warn(what + " has NaN or infinite positions: dropped " + std::to_string(dropped) +
+                 (points ? " point" : " segment") + (dropped > 1 ? "s" : ""));
+        }
+        if (list.empty()) return -1;
+        Mesh out;
+        out.name =
+            primitive_index == 0 && mesh.primitives.size() == 1 && !mesh.name.empty() ? mesh.name : what;
+        out.topology = points ? Topology::Points : Topology::Lines;
+        out.material = material;
+        out.positions = std::move(in.positions);
+        out.normals = in.normals.empty()
+                          ? std::vector<glm::vec3>(out.positions.size(), glm::vec3(0.0f, 0.0f, 1.0f))
+                          : std::move(in.normals);
+        out.texcoords = std::move(in.texcoords[0]);
+        out.emissive_texcoords = std::move(in.texcoords[1]);
+        out.roughness_texcoords = std::move(in.texcoords[2]);
+        out.untransformed_texcoords = std::move(in.untransformed_texcoords);
+        out.colors = std::move(in.colors);
+        out.indices = std::move(list);
         scene_.meshes.push_back(std::move(out));
         return int(scene_.meshes.size() - 1);
     }
@@ -1245,7 +1269,6 @@ class SceneBuilder {
     std::vector<MaterialUv> material_uv_;
     std::vector<int> texture_ids_;                   // glTF texture -> Scene::textures, -1, kNotConverted
     std::vector<std::vector<int>> mesh_primitives_;  // glTF mesh -> Scene::meshes per primitive (-1: none)
-    std::vector<uint64_t> mesh_skipped_;             // points/lines primitives per glTF mesh
     std::vector<char> mesh_converted_;
 };
 

@@ -13,7 +13,7 @@ const Mesh* drawn_mesh(const Scene& scene, const Draw& draw) {
     return &scene.meshes[static_cast<size_t>(draw.mesh)];
 }
 
-// Vertex ids a mesh's triangles reference, each once, ascending.
+// Vertex ids a mesh's primitives reference, each once, ascending.
 std::vector<uint32_t> referenced_vertices(const Mesh& mesh) {
     std::vector<char> used(mesh.positions.size(), 0);
     for (uint32_t index : mesh.indices) {
@@ -26,14 +26,28 @@ std::vector<uint32_t> referenced_vertices(const Mesh& mesh) {
     return vertices;
 }
 
+uint64_t primitives_of(const Scene& scene, Topology topology) {
+    const size_t per_primitive = topology == Topology::Triangles ? 3 : topology == Topology::Lines ? 2 : 1;
+    uint64_t count = 0;
+    for (const Draw& draw : scene.draws) {
+        const Mesh* mesh = drawn_mesh(scene, draw);
+        if (mesh && mesh->topology == topology) count += mesh->indices.size() / per_primitive;
+    }
+    return count;
+}
+
 }  // namespace
 
 uint64_t Scene::triangle_count() const {
-    uint64_t count = 0;
-    for (const Draw& draw : draws) {
-        if (const Mesh* mesh = drawn_mesh(*this, draw)) count += mesh->indices.size() / 3;
-    }
-    return count;
+    return primitives_of(*this, Topology::Triangles);
+}
+
+uint64_t Scene::line_count() const {
+    return primitives_of(*this, Topology::Lines);
+}
+
+uint64_t Scene::point_count() const {
+    return primitives_of(*this, Topology::Points);
 }
 
 uint64_t Scene::vertex_count() const {

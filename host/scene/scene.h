@@ -193,17 +193,20 @@ struct Scene {
     std::vector<Skin> skins;
     std::vector<Animation> animations;
     std::vector<std::string> warnings;  // shown to the user by the CLI
-    uint64_t skipped_primitives = 0;    // primitives not drawn (unsupported modes)
     // Synthetic scenes fix their camera (CONVENTIONS.md); glTF scenes leave this unset.
     bool has_fixed_camera = false;
     glm::vec3 fixed_eye{0.0f}, fixed_target{0.0f, 0.0f, -1.0f}, fixed_up{0.0f, 1.0f, 0.0f};
     float fixed_yfov = 0.785398163f, fixed_near = 0.1f, fixed_far = 100.0f;
 
     uint64_t triangle_count() const;  // submitted triangles over all draws (instances count)
-    uint64_t vertex_count() const;    // transformed vertices over all draws
+    uint64_t line_count() const;      // submitted line segments (LINE_LOOP/STRIP as segments)
+    uint64_t point_count() const;     // submitted points
+    // Primitives of every topology: the pipeline's primitive ids (visibility keys) number them.
+    uint64_t primitive_count() const { return triangle_count() + line_count() + point_count(); }
+    uint64_t vertex_count() const;  // transformed vertices over all draws
     bool has_texcoords() const;
     bool has_colors() const;
-    // World-space bounds of every vertex a drawn triangle references; false if there is none.
+    // World-space bounds of every vertex a drawn primitive references; false if there is none.
     bool bounds(glm::vec3& lo, glm::vec3& hi) const;
 };
 

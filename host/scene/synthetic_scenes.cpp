@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdint>
 #include <string>
+#include <unordered_set>
 #include <vector>
 
 #include "common/error.h"
@@ -117,6 +118,31 @@ void make_sphere(Scene& scene, uint64_t requested_triangles, bool textured) {
     scene.draws.push_back(Draw{0, glm::mat4(1.0f)});
 }
 
+// The sphere with its wireframe: every edge once as a segment, on a sphere 0.2% larger, so the
+// front edges pass the depth test against the surface and the back ones fail it.
+void add_wireframe(Scene& scene) {
+    const Mesh& sphere = scene.meshes[0];
+    Mesh lines;
+    lines.name = "wireframe";
+    lines.topology = Topology::Lines;
+    for (const glm::vec3& p : sphere.positions) lines.positions.push_back(p * 1.002f);
+    lines.normals = sphere.normals;
+    std::unordered_set<uint64_t> seen;
+    for (size_t t = 0; t + 2 < sphere.indices.size(); t += 3)
+        for (int e = 0; e < 3; ++e) {
+            uint32_t a = sphere.indices[t + size_t(e)], b = sphere.indices[t + size_t((e + 1) % 3)];
+            if (!seen.insert((uint64_t(std::min(a, b)) << 32) | std::max(a, b)).second) continue;
+            lines.indices.insert(lines.indices.end(), {a, b});
+        }
+    Material material;
+    material.name = "wireframe";
+    material.base_color = glm::vec4(0.1f, 0.9f, 0.3f, 1.0f);
+    lines.material = int(scene.materials.size());
+    scene.materials.push_back(material);
+    scene.meshes.push_back(std::move(lines));
+    scene.draws.push_back(Draw{1, glm::mat4(1.0f)});
+}
+
 void make_quads(Scene& scene, uint32_t layers, bool textured, int width, int height) {
     const double tan_half_fovy = std::tan(22.5 * kPi / 180.0);
     if (textured) {
@@ -186,8 +212,9 @@ Texture make_checker_texture() {
 
 Scene make_synthetic_scene(const std::string& spec, int width, int height) {
     const std::vector<std::string> parts = split(spec, ':');
-    if (parts.size() < 2 || parts.size() > 3 || (parts[0] != "sphere" && parts[0] != "quads")) {
-        fail(spec, "expected sphere:N, sphere:N:tex, quads:L or quads:L:tex");
+    if (parts.size() < 2 || parts.size() > 3 ||
+        (parts[0] != "sphere" && parts[0] != "quads" && parts[0] != "wireframe")) {
+        fail(spec, "expected sphere:N, sphere:N:tex, wireframe:N, quads:L or quads:L:tex");
     }
     bool textured = false;
     if (parts.size() == 3) {
@@ -196,8 +223,9 @@ Scene make_synthetic_scene(const std::string& spec, int width, int height) {
     }
     Scene scene;
     scene.source = spec;
-    if (parts[0] == "sphere") {
+    if (parts[0] == "sphere" || parts[0] == "wireframe") {
         make_sphere(scene, parse_count(spec, parts[1], kMaxSphereTriangles), textured);
+        if (parts[0] == "wireframe") add_wireframe(scene);
     } else {
         const uint64_t layers = parse_count(spec, parts[1], kMaxQuadLayers);
         if (width <= 0 || height <= 0) {

@@ -7,7 +7,8 @@
 
 namespace clr {
 
-// spec: "sphere:N", "sphere:N:tex", "quads:L", "quads:L:tex". quads depend on the viewport's
+// spec: "sphere:N", "sphere:N:tex", "wireframe:N" (the sphere and its edges as segments),
+// "quads:L", "quads:L:tex". quads depend on the viewport's
 // aspect ratio, hence width and height. Throws clr::Error for a malformed spec.
 Scene make_synthetic_scene(const std::string& spec, int width, int height);
 
