@@ -38,8 +38,9 @@ float line_clip_distance(float4 c, int plane, float hw, float hh) {
     return clip_plane_distance(c, plane == 0 ? 0 : plane - 1, hw, hh);
 }
 
+/* The builtin, not a < 0 ? -a : a, which LLVM turns into an intrinsic Oclgrind lacks. */
 long magnitude(long a) {
-    return a < 0 ? -a : a;
+    return (long)abs(a);
 }
 
 long floor_div(long a, long b) { /* b > 0 */
