@@ -502,3 +502,32 @@ TEST_CASE("MeshPrimitiveModes draws its points and lines as the oracle does", "[
         CHECK(want_line_pixels > size_t(w) / 2);
     }
 }
+
+TEST_CASE("lines and points with --samples 4: rasterized on the sample grid, as the 2x larger render",
+          "[lines][pipeline]") {
+    const int w = 40, h = 30;
+    clr::Scene scene =
+        triangles_scene({{-0.8f, -0.7f, 0.1f}, {0.7f, -0.8f, -0.2f}, {0.1f, 0.9f, 0.3f}}, {0, 1, 2});
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<float> unit(-1.2f, 1.2f), z(-0.6f, 0.6f);
+    std::vector<glm::vec3> segments, dots;
+    for (int i = 0; i < 40; ++i) segments.emplace_back(unit(rng), unit(rng), z(rng));
+    for (int i = 0; i < 20; ++i) dots.emplace_back(unit(rng), unit(rng), z(rng));
+    scene.meshes.push_back(line_mesh(segments, clr::Topology::Lines));
+    scene.meshes.push_back(line_mesh(dots, clr::Topology::Points));
+    scene.draws.push_back(clr::Draw{1, glm::mat4(1.0f)});
+    scene.draws.push_back(clr::Draw{2, glm::mat4(1.0f)});
+    clr::View view = clr::make_view(scene, clr::kAutoCamera, w, h);
+    clr::RenderSettings supersampled;
+    supersampled.samples = 4;
+    std::vector<uint64_t> samples = rendered_frame(scene, view, w, h, supersampled)->read_visibility();
+    std::vector<uint64_t> larger = rendered_frame(scene, view, 2 * w, 2 * h)->read_visibility();
+    REQUIRE(samples.size() == larger.size());
+    size_t differ = 0, line_samples = 0;
+    for (size_t i = 0; i < samples.size(); ++i) {
+        differ += samples[i] != larger[i];
+        line_samples += triangle_of(samples[i]) != CLR_NO_TRIANGLE && triangle_of(samples[i]) >= 1;
+    }
+    CHECK(differ == 0);
+    CHECK(line_samples > 100);
+}
