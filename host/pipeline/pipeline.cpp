@@ -69,6 +69,12 @@ constexpr KernelSlot kKernelSlots[] = {
     {&Pipeline::scatter_bins, "scatter_bins", false},
     {&Pipeline::rasterize_tiles, "rasterize_tiles", false},
     {&Pipeline::rasterize_small_triangles, "rasterize_small_triangles", true},
+    {&Pipeline::setup_lines, "setup_lines", false},
+    {&Pipeline::rasterize_lines, "rasterize_lines", true},
+    {&Pipeline::split_visibility, "split_visibility", false},
+    {&Pipeline::rasterize_lines_depth32, "rasterize_lines_depth32", false},
+    {&Pipeline::drop_superseded_ids, "drop_superseded_ids", false},
+    {&Pipeline::rasterize_lines_id32, "rasterize_lines_id32", false},
 };
 
 }  // namespace
@@ -366,3 +372,5 @@ static_assert(sizeof(TriSetup) == 112, "TriSetup layout");
 static_assert(sizeof(TriAttributes) == 64, "TriAttributes layout");
 static_assert(sizeof(BinGrid) == 32, "BinGrid layout");
 static_assert(sizeof(WindowVertex) == 16, "WindowVertex layout");
+static_assert(sizeof(LineDraw) == 16, "LineDraw layout");
+static_assert(sizeof(LineSetup) == 48, "LineSetup layout");

@@ -30,6 +30,7 @@ const std::vector<KernelFileGroup>& kernel_file_groups() {
         {"vertex_transform.cl", false, G::Vertex},
         {"setup_triangles.cl", false, G::Setup},
         {"setup_attributes.cl", false, G::Setup},
+        {"rasterize_lines.cl", false, G::Setup},  // uses setup_triangles.cl's clipping and snapping
         {"rasterize_atomic.cl", false, G::Coverage},
         {"rasterize_binned.cl", false, G::Coverage},
         {"shade_pixels.cl", false, G::Shading},

@@ -89,7 +89,10 @@ class Renderer {
     // Whether the general shading program for these settings is built or cached on this device.
     bool general_program_cached(const RenderSettings& settings);
     double upload_ms() const { return upload_ms_; }
-    uint64_t triangle_count() const { return pipeline_.params.triangle_count; }
+    // Triangles and the segments and points (lines) of the loaded scene; they share the
+    // primitive ids, params.triangle_count of them.
+    uint64_t triangle_count() const { return pipeline_.params.triangle_count - pipeline_.line_count; }
+    uint64_t line_and_point_count() const { return pipeline_.line_count; }
     uint64_t vertex_count() const { return pipeline_.params.vertex_count; }  // transformed vertices
     uint64_t device_bytes() const { return pipeline_.device_bytes(); }       // every buffer held now
     int output_width() const { return settings_.width; }                     // the image read_rgba8 returns
