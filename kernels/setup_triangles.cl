@@ -315,8 +315,8 @@ __kernel void setup_triangles(__global const uint* indices, __global const DrawR
  * vectors. Every lane evaluates project_vertex's and setup_triangle's operations on the same
  * values (exact integers after snapping; the same uncontracted, correctly rounded float
  * operations), so window_pos, tri_setup and tri_bounds are bit-identical to the scalar kernels'.
- * Lanes that need clipping, groups that span two draws and the last, partial group take the
- * scalar functions. */
+ * Lanes that need clipping, groups that span two draws or lie in a line or point draw, and the
+ * last, partial group take the scalar functions. */
 #ifndef CLR_SETUP_LANES
 #define CLR_SETUP_LANES 8
 #endif
@@ -421,7 +421,7 @@ __kernel void setup_triangle_groups(__global const uint* indices, __global const
     if (first >= count) return;
     uint d = find_draw_by_triangle(draws, frame->draw_count, first);
     __global const DrawRecord* draw = &draws[d];
-    if (count - first < SETUP_LANES ||
+    if (count - first < SETUP_LANES || (draw->flags & (CLR_DRAW_LINES | CLR_DRAW_POINTS)) ||
         first + SETUP_LANES > draw->dst_triangle_offset + draw->triangle_count) {
         for (uint t = first; t < min(first + SETUP_LANES, count); ++t)
             store_triangle_setup(t, setup_triangle(t, indices, draws, materials, clip_pos, window_pos, frame),
