@@ -8,6 +8,7 @@
 #include "api/api_internal.h"
 #include "output/aov.h"
 #include "pipeline/renderer.h"
+#include "scene/animation.h"
 #include "scene/camera.h"
 #include "scene/gltf_loader.h"
 #include "scene/synthetic_scenes.h"
@@ -292,6 +293,7 @@ struct Renderer::Impl {
     std::shared_ptr<const clr::Scene> loaded_scene;
     clr::RenderSettings loaded_settings;
     bool loaded_prefer_cached = false;
+    std::optional<double> loaded_time;  // the pose on the device: a time, or the rest pose
     std::unique_ptr<clr::SceneAovTables> tables;
     bool rendered = false;
 
@@ -309,10 +311,19 @@ Image Renderer::Impl::frame(const Scene& scene, const RenderOptions& options, Co
     uint64_t scene_id = 0;
     std::shared_ptr<const clr::Scene> posed =
         scene.impl().at_size(settings.width, settings.height, &scene_id);
-    if (options.time && !posed->animations.empty())
-        throw Error(posed->source +
-                    ": rendering at a time needs the animation player (pose_scene), which this "
-                    "build does not have yet");
+    // At a time, a posed copy (as `clraster render --time` without --animation: the scene's one
+    // animation); it replaces the pose on the device when the scene is already loaded.
+    const bool timed = options.time && !posed->animations.empty();
+    if (timed) {
+        if (posed->animations.size() != 1)
+            throw Error(posed->source + ": time " + std::to_string(*options.time) + ": the scene has " +
+                        std::to_string(posed->animations.size()) +
+                        " animations; a time needs a scene with exactly one");
+        auto copy = std::make_shared<clr::Scene>(*posed);
+        clr::pose_scene(*copy, 0, float(*options.time));
+        posed = std::move(copy);
+    }
+    const std::optional<double> pose_time = timed ? options.time : std::nullopt;
 
     clr::View view;
     const Camera& camera = options.camera;
@@ -340,8 +351,13 @@ Image Renderer::Impl::frame(const Scene& scene, const RenderOptions& options, Co
         loaded_settings = settings;
         loaded_prefer_cached = prefer_cached;
         loaded_id = scene_id;
+        loaded_time = pose_time;
         stats.compile_ms = renderer.compile_ms();
         stats.upload_ms = renderer.upload_ms();
+    } else if (pose_time != loaded_time) {
+        renderer.set_pose(*posed);
+        loaded_scene = posed;
+        loaded_time = pose_time;
     }
     const clr::FrameTimes times = renderer.render(view);
     rendered = true;

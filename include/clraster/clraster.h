@@ -178,9 +178,9 @@ struct RenderOptions {
     Settings settings;
     ColorFormat color = ColorFormat::Srgb8;
     std::vector<Pass> passes;  // need samples 1
-    // Seconds into the scene's animations. Empty: the rest pose the loader built. Scenes without
-    // animations look the same at every time; for a scene with animations a time throws Error
-    // until the animation player (host/scene/animation.h, pose_scene) is in this build.
+    // Seconds into the scene's animation (clamped to its key range), as `clraster render --time`.
+    // Empty: the rest pose the loader built. Scenes without animations look the same at every
+    // time; a scene with several animations throws Error for a time.
     std::optional<double> time;
 };
 

@@ -7,7 +7,7 @@ import time
 import numpy as np
 import pytest
 
-from conftest import scene_path
+from conftest import SOURCE_DIR, scene_path
 from image_files import read_png
 
 
@@ -113,6 +113,21 @@ def test_time_is_the_rest_pose_for_a_static_scene(clraster, renderer):
     assert scene.animations == []
     rest = renderer.render(scene, width=64, height=48)
     assert np.array_equal(renderer.render(scene, width=64, height=48, time=1.5), rest)
+
+
+def test_time_poses_an_animated_scene_as_the_cli_does(clraster, renderer, cli, tmp_path):
+    path = SOURCE_DIR.parent / "shared" / "scenes" / "BoxAnimated" / "BoxAnimated.gltf"
+    if not path.exists():
+        pytest.skip("no ../shared/scenes (BoxAnimated)")
+    scene = clraster.Scene.load(str(path))
+    rest = renderer.render(scene, width=96, height=72)
+    for seconds in (1.0, 2.5, 1.0):  # back to an earlier time: the pose is replaced, not added
+        image = renderer.render(scene, width=96, height=72, time=seconds)
+        want = png_array(cli_image(cli, tmp_path, [path], "--width", 96, "--height", 72, "--time", seconds,
+                                   name=f"t{seconds}.png"))
+        assert np.array_equal(image[..., :3], want), f"time {seconds}"
+        assert not np.array_equal(image, rest), f"time {seconds} shows the rest pose"
+    assert np.array_equal(renderer.render(scene, width=96, height=72), rest)
 
 
 def test_gil_released_while_rendering(clraster, renderer):
