@@ -14,6 +14,7 @@
 #include "oracle/reference_vertex_transform.h"
 #include "pipeline/scene_packing.h"
 #include "pipeline/specialization.h"
+#include "scene/animation.h"
 #include "scene/gltf_loader.h"
 #include "scene/posed_geometry.h"
 #include "scene/synthetic_scenes.h"
@@ -645,4 +646,45 @@ TEST_CASE("the skinned and morphed Khronos scenes match the oracle, at rest and 
                 CHECK(ref.visibility.triangle != rest_ids);  // the pose moved something
         }
     }
+}
+
+TEST_CASE("the skinned and morphed Khronos scenes match the oracle at animation times", "[skinning]") {
+    if (!shared_scenes_here()) {
+        WARN("../shared/scenes is not here; skipped");
+        return;
+    }
+    const int size = 120;
+    int animated = 0;
+    for (const char* name : kSkinnedAndMorphedScenes) {
+        INFO(name);
+        const std::string file = scene_file(name);
+        REQUIRE(std::filesystem::exists(file));
+        const clr::Scene rest = clr::load_gltf(file);
+        if (rest.animations.empty()) continue;
+        ++animated;
+        const clr::Animation& animation = rest.animations[0];
+        clr::RenderSettings settings;
+        settings.width = settings.height = size;
+        const clr::View view = clr::make_view(rest, clr::kAutoCamera, size, size);
+        clr::ReferenceFrame rest_ref;
+        render_and_compare(rest, view, size, size, settings, kSceneColorTolerance, &rest_ref);
+        bool moved = false;
+        // A third and two thirds into the key range, and the last key.
+        for (const float fraction : {1.0f / 3.0f, 2.0f / 3.0f, 1.0f}) {
+            const float time = animation.start + fraction * (animation.end - animation.start);
+            INFO("time " << time);
+            clr::Scene posed = rest;
+            clr::pose_scene(posed, 0, time);
+            clr::ReferenceFrame ref;
+            const OracleComparison c =
+                render_and_compare(posed, view, size, size, settings, kSceneColorTolerance, &ref);
+            INFO(c.summary());
+            CHECK(c.covered > 0);
+            CHECK(c.id_mismatches == 0);
+            CHECK(c.color_mismatches == 0);
+            moved |= ref.visibility.triangle != rest_ref.visibility.triangle;
+        }
+        CHECK(moved);  // the animation changes the image at some time
+    }
+    CHECK(animated >= 6);
 }

@@ -194,6 +194,11 @@ int shading_lanes_for(int shading_width, const DeviceInfo& device) {
 int setup_lanes_for(int setup_width, const DeviceInfo& device) {
     if (setup_width != 0) return setup_width;
     if (!(device.type & CL_DEVICE_TYPE_CPU)) return 1;  // GPUs: one vertex or triangle per work-item
+    // The vector kernels pay where the compiler keeps explicit vectors as vectors (PoCL's CPU
+    // devices, where they are tested bit for bit against the scalar ones). Other CPU runtimes get
+    // the scalar kernels every device runs: Oclgrind's results from project_vertex_groups differ
+    // from project_vertices' (docs/ARCHITECTURE.md, stage 2).
+    if (device.platform_name != "Portable Computing Language") return 1;
     return device.device.getInfo<CL_DEVICE_NATIVE_VECTOR_WIDTH_FLOAT>() >= 16 ? 16 : 8;
 }
 
