@@ -60,7 +60,7 @@ std::string first_difference(const std::vector<TriSetup>& a, const std::vector<T
 std::vector<TriSetup> check_setup_widths(const clr::Scene& scene, const clr::View& view,
                                          const clr::RenderSettings& settings, const std::string& what) {
     SetupResult scalar = set_up_at_width(scene, view, settings, 1);
-    REQUIRE(scalar.setup.size() == scene.triangle_count());
+    REQUIRE(scalar.setup.size() == scene.primitive_count());
     // Every box that binning reads lies inside the viewport.
     size_t outside = 0;
     for (size_t t = 0; t + 3 < scalar.bounds.size(); t += 4) {
