@@ -235,8 +235,10 @@ TEST_CASE("setup widths: every scene and a large sphere, both light modes, bit-i
     settings.height = h;
     std::vector<TriSetup> setup =
         check_setup_widths(scene, clr::make_view(scene, clr::kAutoCamera, w, h), settings, sphere);
+    // Both outcomes in bulk: the back half is culled, and at this size many front triangles snap
+    // to zero area, so a tenth of them drawn is already thousands of triangles.
     FlagCounts c = count_flags(setup);
-    CHECK(c.drawn > setup.size() / 4);
+    CHECK(c.drawn > setup.size() / 10);
     CHECK(c.culled > setup.size() / 4);
 }
 
