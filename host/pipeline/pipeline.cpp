@@ -26,9 +26,9 @@ void create_pipeline(Pipeline& p, const DeviceInfo& device) {
         make_buffer(p, CL_MEM_READ_ONLY, thresholds.size() * 4, "sRGB table", thresholds.data());
     p.srgb8_first_code =
         make_buffer(p, CL_MEM_READ_ONLY, first_codes.size(), "sRGB table", first_codes.data());
-    for (cl::Buffer* placeholder :
-         {&p.texcoords, &p.colors, &p.textures, &p.texels, &p.blend_list, &p.vtx_light, &p.tangents,
-          &p.world_tan, &p.skin_joints, &p.skin_weights, &p.morph_deltas, &p.joint_matrices, &p.morph_weights})
+    for (cl::Buffer* placeholder : {&p.texcoords, &p.colors, &p.textures, &p.texels, &p.blend_list,
+                                    &p.vtx_light, &p.tangents, &p.world_tan, &p.skin_joints, &p.skin_weights,
+                                    &p.morph_deltas, &p.joint_matrices, &p.morph_weights})
         *placeholder = make_buffer(p, CL_MEM_READ_ONLY, 16, "placeholder");
 }
 

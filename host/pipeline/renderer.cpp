@@ -378,7 +378,8 @@ bool Renderer::use_ready_specialisation() {
         !program_is_cached(pipeline_.device, ProgramGroup::Shading, specialised_options_))
         return false;
     std::vector<ProgramBuild> builds = build_kernels(
-        pipeline_, with_setup_lanes(group_options(specialised_options_, vertex_options_), pipeline_.setup_lanes));
+        pipeline_,
+        with_setup_lanes(group_options(specialised_options_, vertex_options_), pipeline_.setup_lanes));
     for (const ProgramBuild& b : builds)
         if (b.source != ProgramSource::Kept) program_builds_.push_back(b);
     general_program_ = false;

@@ -392,7 +392,7 @@ struct PrimitiveAttributes {
     std::vector<glm::vec2> texcoords[5];
     std::vector<glm::vec2> untransformed_texcoords;  // base colour slot, when it has a transform
     std::vector<glm::vec4> colors;
-    std::vector<glm::vec4> tangents;  // TANGENT, w forced to +-1
+    std::vector<glm::vec4> tangents;    // TANGENT, w forced to +-1
     std::vector<glm::uvec4> joints[2];  // JOINTS_0, JOINTS_1
     std::vector<glm::vec4> weights[2];  // WEIGHTS_0, WEIGHTS_1
     std::vector<MorphTarget> targets;
