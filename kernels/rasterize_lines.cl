@@ -83,14 +83,7 @@ __kernel void setup_lines(__global const uint* indices, __global const DrawRecor
     ls.flags = CLR_LINE_CULLED | (point ? CLR_LINE_POINT : 0u);
     ls.pad0 = 0;
     /* The slot triangle paths skip (CULLED) and shading reads: vertices, draw, unlit. */
-    TriSetup s;
-    for (int e = 0; e < 4; ++e) {
-        s.edge_a[e] = 0;
-        s.edge_b[e] = 0;
-        s.edge_c[e] = 0;
-    }
-    s.min_x = 1; s.max_x = 0; s.min_y = 1; s.max_y = 0;
-    s.z_ref = 1.0f; s.z_dx = 0.0f; s.z_dy = 0.0f;
+    TriSetup s = culled_tri_setup();
     s.vertex[0] = va; s.vertex[1] = vb; s.vertex[2] = vb;
     s.draw = ld->draw;
     s.flags = CLR_TRI_CULLED | CLR_TRI_LINE;

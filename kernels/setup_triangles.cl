@@ -141,10 +141,8 @@ uint material_alpha_flags(__global const MaterialRecord* material, __constant Fr
     return alpha_flags;
 }
 
-/* The setup of triangle t (flags CLR_TRI_CULLED and an empty box when nothing of it is drawn). */
-TriSetup setup_triangle(uint t, __global const uint* indices, __global const DrawRecord* draws,
-                        __global const MaterialRecord* materials, __global const float* clip_pos,
-                        __global const WindowVertex* window_pos, __constant FrameParams* frame) {
+/* A slot that no triangle path draws: zero edges, an empty box, depth 1, CLR_TRI_CULLED. */
+TriSetup culled_tri_setup(void) {
     TriSetup s;
     for (int e = 0; e < 4; ++e) {
         s.edge_a[e] = 0;
@@ -154,6 +152,14 @@ TriSetup setup_triangle(uint t, __global const uint* indices, __global const Dra
     s.min_x = 1; s.max_x = 0; s.min_y = 1; s.max_y = 0;
     s.z_ref = 1.0f; s.z_dx = 0.0f; s.z_dy = 0.0f;
     s.flags = CLR_TRI_CULLED;
+    return s;
+}
+
+/* The setup of triangle t (flags CLR_TRI_CULLED and an empty box when nothing of it is drawn). */
+TriSetup setup_triangle(uint t, __global const uint* indices, __global const DrawRecord* draws,
+                        __global const MaterialRecord* materials, __global const float* clip_pos,
+                        __global const WindowVertex* window_pos, __constant FrameParams* frame) {
+    TriSetup s = culled_tri_setup();
 
     uint d = find_draw_by_triangle(draws, frame->draw_count, t);
     __global const DrawRecord* draw = &draws[d];
