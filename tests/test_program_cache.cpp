@@ -242,6 +242,11 @@ TEST_CASE("program groups: a changed source or option of one group never reuses 
 
 TEST_CASE("program groups: a batch needing two specialisations compiles them beside its first frames",
           "[cache][program-groups][batch]") {
+    // PoCL's own kernel cache would let a specialisation "compile" in milliseconds when an earlier
+    // run built the same source, racing the first frame; an empty one makes it take seconds.
+    // (Read when PoCL starts: this holds when the test runs in a process of its own, as ctest runs it.)
+    TempDir pocl_cache;
+    setenv("POCL_CACHE_DIR", pocl_cache.path.c_str(), 1);
     ScopedCacheDir cache;
     TempDir dir;
     const int width = 64, height = 48;
