@@ -246,6 +246,13 @@ void Renderer::load(const Scene& scene, const RenderSettings& settings) {
     set_scene_params(packed, features);
     features_ = features;
     loaded_draws_ = uint32_t(packed.draws.size());
+    const float inf = std::numeric_limits<float>::infinity();
+    mesh_boxes_.assign(scene.meshes.size(), {glm::vec3(inf), glm::vec3(-inf)});
+    for (size_t m = 0; m < scene.meshes.size(); ++m)
+        for (const glm::vec3& v : scene.meshes[m].positions) {
+            mesh_boxes_[m].first = glm::min(mesh_boxes_[m].first, v);
+            mesh_boxes_[m].second = glm::max(mesh_boxes_[m].second, v);
+        }
     draw_records_ = std::move(packed.draws);
     joint_matrices_ = std::move(packed.joint_matrices);
     morph_weights_ = std::move(packed.morph_weights);
@@ -292,12 +299,7 @@ void Renderer::find_geometry_bounds(const Scene& scene) {
             geometry_bounds_known_ = false;
             return;
         }
-        glm::vec3 mesh_lo(std::numeric_limits<float>::infinity()),
-            mesh_hi(-std::numeric_limits<float>::infinity());
-        for (const glm::vec3& v : mesh.positions) {
-            mesh_lo = glm::min(mesh_lo, v);
-            mesh_hi = glm::max(mesh_hi, v);
-        }
+        const auto& [mesh_lo, mesh_hi] = mesh_boxes_[size_t(draw.mesh)];
         for (int corner = 0; corner < 8; ++corner) {
             glm::vec3 c((corner & 1) ? mesh_hi.x : mesh_lo.x, (corner & 2) ? mesh_hi.y : mesh_lo.y,
                         (corner & 4) ? mesh_hi.z : mesh_lo.z);

@@ -130,6 +130,8 @@ class Renderer {
     // draw matrices alone (no skins, no morph targets, triangles only): frames shade only the
     // pixels it projects to.
     bool geometry_bounds_known_ = false;
+    // Object-space box of each mesh's positions, found once per load: a pose moves only draws.
+    std::vector<std::pair<glm::vec3, glm::vec3>> mesh_boxes_;
     glm::vec3 geometry_lo_{0.0f}, geometry_hi_{0.0f};
 
   public:
