@@ -15,9 +15,11 @@
  *   skin_weights float[S]         host upload      R vertex_transform   vertex DrawRecord.
  *                                 skin_influences (4 or 8) joint numbers and weights, JOINTS_0/1
  *                                 and WEIGHTS_0/1 in order, from DrawRecord.skin_offset
- *   morph_deltas float[6 * Dm]    host upload      R vertex_transform   morphed meshes only: per
+ *   morph_deltas float[...]       host upload      R vertex_transform   morphed meshes only: per
  *                                 target, per vertex, POSITION then NORMAL displacement (0 where
- *                                 the target has none), target-major from DrawRecord.morph_offset
+ *                                 the target has none), and TANGENT's (xyz) for a draw with
+ *                                 CLR_DRAW_MORPH_TANGENTS: 6 or 9 floats each, target-major from
+ *                                 float DrawRecord.morph_offset
  *   joint_matrices float[16 * J]  host per frame   R vertex_transform   joint world x inverse
  *                                 bind, column-major, DrawRecord.joint_offset onwards per draw
  *   morph_weights float[W]        host per frame   R vertex_transform   one per morph target of
@@ -42,7 +44,8 @@
  *   world_pos   float[3 * V]      W vertex_transform   R shade_pixels
  *   world_nrm   float[3 * V]      W vertex_transform   R shade_pixels
  *   world_tan   float[4 * V]      W vertex_transform   R shade_pixels   (only with normal maps)
- *                                 mat3(world) * tangent, w = handedness x sign(det(world))
+ *                                 morphed, then mat3(world) * tangent (skinned: the blended joint
+ *                                 matrix's linear part), w = handedness x sign(det(that matrix))
  *   vtx_light   float[12 * V]     W vertex_transform   R shade_pixels   (flat and Gouraud only)
  *                                 diffuse+ambient RGB and specular RGB, front then back face
  *   window_pos  WindowVertex[V]   W project_vertices (or project_vertex_groups)   R setup_triangles
@@ -142,6 +145,10 @@ typedef struct {
 #define CLR_DRAW_FLAT_NORMALS 2u
 #define CLR_DRAW_LINES 4u  /* the draw's primitives are line segments (2 indices each) */
 #define CLR_DRAW_POINTS 8u /* ... points (1 index each) */
+/* The mesh has TANGENT morph displacements and the scene normal maps: its morph_deltas hold 9
+ * floats per target and vertex (POSITION, NORMAL, TANGENT xyz) instead of 6, so meshes without
+ * them pay nothing for them. */
+#define CLR_DRAW_MORPH_TANGENTS 16u
 
 /* One node instance of one mesh primitive. Transformed vertices and primitives of all draws are
  * laid end to end in draw order; a draw's mesh data may be shared with other draws (instancing).
@@ -164,7 +171,7 @@ typedef struct {
     clr_u32 joint_offset;        /* first matrix of this draw in joint_matrices */
     /* Morph targets (morph_targets 0: none). */
     clr_u32 morph_targets;
-    clr_u32 morph_offset;        /* first (target 0, vertex 0) delta of the mesh in morph_deltas */
+    clr_u32 morph_offset;        /* first float of the mesh's (target 0, vertex 0) deltas in morph_deltas */
     clr_u32 morph_weight_offset; /* first weight of this draw in morph_weights */
 } DrawRecord;
 

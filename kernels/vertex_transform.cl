@@ -1,7 +1,7 @@
 /* vertex_transform.cl: stage 1. One work-item per transformed vertex: morph targets, then the
  * skin or the node's matrix (object -> world), world -> clip, the world-space normal, the
- * world-space tangent where the scene has normal maps, and, for flat and Gouraud shading, the
- * vertex's lighting for its front and back face.
+ * world-space tangent where the scene has normal maps (morphed and skinned like the normal), and, for flat
+ * and Gouraud shading, the vertex's lighting for its front and back face.
  *
  * Build options (vertex_program_options, host/pipeline/specialization.cpp): CLR_MORPHING and
  * CLR_SKINNING compile in the morph and skin paths, also in the general build; a scene without
@@ -19,13 +19,10 @@
 /* A tangent follows the surface like a position difference: mat3(world) * t, summed left to
  * right as the oracle does. A mirroring transform (det < 0) flips the frame's handedness, so the
  * bitangent cross(n, t) * w still follows the mirrored surface. */
-void transform_tangent(__global const DrawRecord* draw, __global const float* tangents, uint src, uint v,
-                       __global float* world_tan) {
-    float4 t = vload4(src, tangents);
+float4 transform_tangent(__global const DrawRecord* draw, float4 t) {
     __global const float* m = draw->world;
-    float4 wt = (float4)(m[0] * t.x + m[4] * t.y + m[8] * t.z, m[1] * t.x + m[5] * t.y + m[9] * t.z,
-                         m[2] * t.x + m[6] * t.y + m[10] * t.z, (draw->flags & CLR_DRAW_MIRRORED) ? -t.w : t.w);
-    vstore4(wt, v, world_tan);
+    return (float4)(m[0] * t.x + m[4] * t.y + m[8] * t.z, m[1] * t.x + m[5] * t.y + m[9] * t.z,
+                    m[2] * t.x + m[6] * t.y + m[10] * t.z, (draw->flags & CLR_DRAW_MIRRORED) ? -t.w : t.w);
 }
 
 /* m * (p, 1) for a column-major 4x4 matrix m (any address space), summed left to right; the
@@ -52,6 +49,7 @@ typedef struct {
     __global const float* morph_deltas;
     __global const float* joint_matrices;
     __global const float* morph_weights;
+    __global const float* tangents;
 } VertexInputs;
 
 /* a x b, component by component as written (no builtin: its order is not specified). */
@@ -61,15 +59,22 @@ float3 cross_ordered(float3 a, float3 b) {
 
 #ifdef VERTEX_MORPHING
 /* Base attributes plus each target's displacement times its weight, targets in order; weights of
- * exactly 0 are skipped (they add nothing, and most targets of a frame are usually off). */
-void morph_vertex(const VertexInputs* in, __global const DrawRecord* draw, uint i, float3* p, float3* n) {
+ * exactly 0 are skipped (they add nothing, and most targets of a frame are usually off). A draw
+ * with CLR_DRAW_MORPH_TANGENTS has 9 floats per target and vertex, the TANGENT displacement
+ * moving the tangent's xyz (glTF keeps its w); `tangent` is null when the tangent is not wanted. */
+void morph_vertex(const VertexInputs* in, __global const DrawRecord* draw, uint i, float3* p, float3* n,
+                  float4* tangent) {
+    uint stride = (draw->flags & CLR_DRAW_MORPH_TANGENTS) ? 9u : 6u;
     for (uint t = 0; t < draw->morph_targets; ++t) {
         float w = in->morph_weights[draw->morph_weight_offset + t];
         if (w == 0.0f) continue;
         __global const float* d =
-            in->morph_deltas + 6 * ((size_t)draw->morph_offset + (size_t)t * draw->vertex_count + i);
+            in->morph_deltas + draw->morph_offset + stride * ((size_t)t * draw->vertex_count + i);
         *p = (float3)((*p).x + w * d[0], (*p).y + w * d[1], (*p).z + w * d[2]);
         *n = (float3)((*n).x + w * d[3], (*n).y + w * d[4], (*n).z + w * d[5]);
+        if (tangent && stride == 9u)
+            *tangent = (float4)((*tangent).x + w * d[6], (*tangent).y + w * d[7], (*tangent).z + w * d[8],
+                                (*tangent).w);
     }
 }
 #endif
@@ -107,21 +112,35 @@ float3 skin_normal(const float m[12], float3 n) {
                          a.z * n.x + b.z * n.y + c.z * n.z);
     return det < 0.0f ? -wn : wn;
 }
+
+/* The tangent, a direction in the surface, by the skin's linear part itself (not its cofactor),
+ * its handedness flipped where the skin mirrors (the determinant as skin_normal computes it). */
+float4 skin_tangent(const float m[12], float4 t) {
+    float3 c0 = (float3)(m[0], m[1], m[2]), c1 = (float3)(m[3], m[4], m[5]), c2 = (float3)(m[6], m[7], m[8]);
+    float3 a = cross_ordered(c1, c2);
+    float det = c0.x * a.x + c0.y * a.y + c0.z * a.z;
+    return (float4)(m[0] * t.x + m[3] * t.y + m[6] * t.z, m[1] * t.x + m[4] * t.y + m[7] * t.z,
+                    m[2] * t.x + m[5] * t.y + m[8] * t.z, det < 0.0f ? -t.w : t.w);
+}
 #endif
 
-/* Vertex i of the draw in world space, with its world normal when `nrm` is not null. */
-float3 posed_vertex(const VertexInputs* in, __global const DrawRecord* draw, uint i, float3* nrm) {
+/* Vertex i of the draw in world space, with its world normal when `nrm` is not null and its world
+ * tangent when `tangent` is not null. */
+float3 posed_vertex(const VertexInputs* in, __global const DrawRecord* draw, uint i, float3* nrm,
+                    float4* tangent) {
     uint src = draw->src_vertex_offset + i;
     float3 p = vload3(src, in->positions);
     float3 n = nrm ? vload3(src, in->normals) : (float3)(0.0f);
+    float4 t = tangent ? vload4(src, in->tangents) : (float4)(0.0f);
 #ifdef VERTEX_MORPHING
-    if (draw->morph_targets > 0) morph_vertex(in, draw, i, &p, &n);
+    if (draw->morph_targets > 0) morph_vertex(in, draw, i, &p, &n, tangent ? &t : 0);
 #endif
 #ifdef VERTEX_SKINNING
     if (draw->skin_influences > 0) {
         float m[12];
         blend_joints(in, draw, i, m);
         if (nrm) *nrm = skin_normal(m, n);
+        if (tangent) *tangent = skin_tangent(m, t);
         return skin_point(m, p);
     }
 #endif
@@ -130,6 +149,7 @@ float3 posed_vertex(const VertexInputs* in, __global const DrawRecord* draw, uin
         *nrm = (float3)(nm[0] * n.x + nm[4] * n.y + nm[8] * n.z, nm[1] * n.x + nm[5] * n.y + nm[9] * n.z,
                         nm[2] * n.x + nm[6] * n.y + nm[10] * n.z);
     }
+    if (tangent) *tangent = transform_tangent(draw, t);
     return TRANSFORM_POINT(draw->world, p).xyz; /* glTF node matrices are affine */
 }
 
@@ -147,25 +167,27 @@ __kernel void vertex_transform(__global const float* positions, __global const f
     uint d = find_draw_by_vertex(draws, frame->draw_count, v);
     __global const DrawRecord* draw = &draws[d];
     uint i = v - draw->dst_vertex_offset;
-    VertexInputs in = {positions,    normals,        skin_joints,  skin_weights,
-                       morph_deltas, joint_matrices, morph_weights};
+    VertexInputs in = {positions,    normals,        skin_joints,   skin_weights,
+                       morph_deltas, joint_matrices, morph_weights, tangents};
 
     float3 wn;
-    float3 world = posed_vertex(&in, draw, i, &wn);
+    float4 wt;
+    bool want_tangent = NORMAL_MAPS_ON(frame);
+    float3 world = posed_vertex(&in, draw, i, &wn, want_tangent ? &wt : 0);
     uint first = i - i % 3;
     if ((draw->flags & CLR_DRAW_FLAT_NORMALS) && (draw->skin_influences > 0 || draw->morph_targets > 0) &&
         first + 2 < draw->vertex_count) {
         /* The face normal of the posed triangle, as a mesh without normals posed and then flat
          * shaded has; every corner computes the same one. */
-        float3 p0 = first == i ? world : posed_vertex(&in, draw, first, 0);
-        float3 p1 = first + 1 == i ? world : posed_vertex(&in, draw, first + 1, 0);
-        float3 p2 = first + 2 == i ? world : posed_vertex(&in, draw, first + 2, 0);
+        float3 p0 = first == i ? world : posed_vertex(&in, draw, first, 0, 0);
+        float3 p1 = first + 1 == i ? world : posed_vertex(&in, draw, first + 1, 0, 0);
+        float3 p2 = first + 2 == i ? world : posed_vertex(&in, draw, first + 2, 0, 0);
         wn = cross_ordered(p1 - p0, p2 - p0);
     }
     vstore3(world, v, world_pos);
     vstore4(TRANSFORM_POINT(frame->view_proj, world), v, clip_pos);
     vstore3(wn, v, world_nrm);
-    if (NORMAL_MAPS_ON(frame)) transform_tangent(draw, tangents, draw->src_vertex_offset + i, v, world_tan);
+    if (want_tangent) vstore4(wt, v, world_tan);
 
     if (SHADING_MODE(frame) != CLR_SHADING_PHONG) {
         float nl = length(wn);

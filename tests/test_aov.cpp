@@ -199,8 +199,6 @@ TEST_CASE("aov: the triangle and material tables follow the uploaded draws", "[a
     clr::SceneAovTables tables(scene);
     REQUIRE(tables.draws().size() == 4);  // the empty mesh's draw is not uploaded
     CHECK(tables.draws()[1].first_triangle == 2);
-    CHECK(tables.draws()[3].mirrored);
-    CHECK(!tables.draws()[1].mirrored);
     CHECK(tables.material_of_triangle(0) == 1);
     CHECK(tables.material_of_triangle(3) == clr::kAovDefaultMaterial);
     CHECK(tables.material_of_triangle(5) == 2);

@@ -1,17 +1,22 @@
 // test_skinning.cpp: skins and morph targets. The vertex stage alone on given inputs against the
 // oracle (bit for bit) and against values computed here in double precision; a control with
 // wrong joint matrices that must differ; the loader's JOINTS/WEIGHTS/targets against the glTF
-// files' own accessors; bad input; the posed bounds; the skinned synthetic scene; and the
-// skinned and morphed Khronos scenes against the oracle.
+// files' own accessors; bad input; the posed bounds; the skinned synthetic scene; the skinned
+// and morphed Khronos scenes against the oracle; the world tangents of skinned and morphed draws
+// (TANGENT displacements, the blended joint matrix); and mirroring that follows the pose.
 #include <tiny_gltf.h>
 
 #include <catch2/catch.hpp>
 #include <cstring>
+#include <filesystem>
 #include <glm/gtc/matrix_transform.hpp>
+#include <glm/gtc/quaternion.hpp>
 #include <random>
 
 #include "common/error.h"
+#include "oracle/reference_renderer.h"
 #include "oracle/reference_vertex_transform.h"
+#include "output/aov.h"
 #include "pipeline/scene_packing.h"
 #include "pipeline/specialization.h"
 #include "scene/animation.h"
@@ -42,7 +47,7 @@ size_t differing_bits(const std::vector<float>& a, const std::vector<float>& b) 
 
 // Random vertex-stage inputs: draws of every kind the stage distinguishes.
 struct StageInputs {
-    std::vector<float> positions, normals;
+    std::vector<float> positions, normals, tangents;  // tangents: 4 per vertex
     std::vector<DrawRecord> draws;
     clr::ReferenceDeformation deformation;
     uint32_t vertices = 0;
@@ -57,8 +62,9 @@ glm::mat4 random_affine(std::mt19937& rng, float scale_z = 1.0f) {
 }
 
 // kinds: 0 plain, 1 skinned x4, 2 skinned x8 (zero weights, a singular and a mirroring joint),
-// 3 morphed (a zero weight), 4 morphed and skinned, 5 skinned with flat normals.
-StageInputs random_stage_inputs(uint32_t per_draw) {
+// 3 morphed (a zero weight), 4 morphed and skinned, 5 skinned with flat normals; the morphed
+// ones with TANGENT displacements too when `tangent_deltas`.
+StageInputs random_stage_inputs(uint32_t per_draw, bool tangent_deltas = false) {
     std::mt19937 rng(7151);
     std::uniform_real_distribution<float> unit(-1.0f, 1.0f), positive(0.0f, 1.0f);
     StageInputs in;
@@ -73,9 +79,10 @@ StageInputs random_stage_inputs(uint32_t per_draw) {
         r.src_vertex_offset = r.dst_vertex_offset = in.vertices;
         r.vertex_count = per_draw;
         for (uint32_t v = 0; v < per_draw; ++v)
-            for (int c = 0; c < 3; ++c) {
-                in.positions.push_back(unit(rng) * 2.0f);
-                in.normals.push_back(unit(rng));
+            for (int c = 0; c < 4; ++c) {
+                if (c < 3) in.positions.push_back(unit(rng) * 2.0f);
+                if (c < 3) in.normals.push_back(unit(rng));
+                in.tangents.push_back(c < 3 ? unit(rng) : (rng() % 2 ? 1.0f : -1.0f));
             }
         if (kind == 1 || kind == 2 || kind == 4 || kind == 5) {
             r.skin_influences = kind == 2 ? 8 : 4;
@@ -100,11 +107,12 @@ StageInputs random_stage_inputs(uint32_t per_draw) {
         }
         if (kind == 3 || kind == 4) {
             r.morph_targets = kTargets;
-            r.morph_offset = uint32_t(in.deformation.morph_deltas.size() / 6);
+            r.morph_offset = uint32_t(in.deformation.morph_deltas.size());
             r.morph_weight_offset = uint32_t(in.deformation.morph_weights.size());
+            if (tangent_deltas) r.flags |= CLR_DRAW_MORPH_TANGENTS;
             for (uint32_t t = 0; t < kTargets; ++t) {
                 in.deformation.morph_weights.push_back(t == 1 ? 0.0f : unit(rng));
-                for (uint32_t v = 0; v < 6 * per_draw; ++v)
+                for (uint32_t v = 0; v < (tangent_deltas ? 9 : 6) * per_draw; ++v)
                     in.deformation.morph_deltas.push_back(0.3f * unit(rng));
             }
         }
@@ -116,10 +124,11 @@ StageInputs random_stage_inputs(uint32_t per_draw) {
 }
 
 struct StageOutputs {
-    std::vector<float> clip, world, normal;
+    std::vector<float> clip, world, normal, tangent;
 };
 
-StageOutputs run_vertex_stage(const StageInputs& in, const glm::mat4& view_proj, const std::string& options) {
+StageOutputs run_vertex_stage(const StageInputs& in, const glm::mat4& view_proj, const std::string& options,
+                              bool tangents = false) {
     StageRunner run(options);
     clr::Pipeline& p = run.p;
     p.positions = run.input(in.positions);
@@ -134,6 +143,10 @@ StageOutputs run_vertex_stage(const StageInputs& in, const glm::mat4& view_proj,
     material.shininess = 1.0f;
     p.materials = run.input(std::vector<MaterialRecord>{material});
     clr::allocate_frame_buffers(p, in.vertices, 1, 8, 8, 1, false);
+    if (tangents) {
+        p.tangents = run.input(in.tangents);
+        clr::allocate_tangent_buffer(p, in.vertices);
+    }
     p.lights = run.input(std::vector<LightRecord>(1));
     p.params = FrameParams{};
     p.params.width = p.params.height = 8;
@@ -141,12 +154,14 @@ StageOutputs run_vertex_stage(const StageInputs& in, const glm::mat4& view_proj,
     p.params.draw_count = uint32_t(in.draws.size());
     p.params.light_count = 1;
     p.params.shading_mode = CLR_SHADING_PHONG;
+    p.params.normal_maps = tangents ? 1u : 0u;
     std::memcpy(p.params.view_proj, &view_proj[0][0], sizeof p.params.view_proj);
     clr::write_frame_params(p);
     clr::enqueue_vertex_transform(p);
     return {run.read<float>(p.clip_pos, 4 * size_t(in.vertices)),
             run.read<float>(p.world_pos, 3 * size_t(in.vertices)),
-            run.read<float>(p.world_nrm, 3 * size_t(in.vertices))};
+            run.read<float>(p.world_nrm, 3 * size_t(in.vertices)),
+            tangents ? run.read<float>(p.world_tan, 4 * size_t(in.vertices)) : std::vector<float>{}};
 }
 
 glm::dmat4 joint_matrix(const clr::ReferenceDeformation& d, size_t index) {
@@ -176,6 +191,53 @@ TEST_CASE("vertex stage: skinned and morphed vertices match the oracle bit for b
     }
 }
 
+TEST_CASE(
+    "vertex stage: skinned and morphed tangents (TANGENT displacements too) match the oracle bit for bit",
+    "[skinning][normal-maps][oracle][stages]") {
+    const uint32_t per_draw = running_on_simulator() ? 24 : 600;
+    const StageInputs in = random_stage_inputs(per_draw, true);
+    const glm::mat4 view_proj = glm::perspective(0.9f, 1.3f, 0.05f, 400.0f) *
+                                glm::lookAt(glm::vec3(3, 4, 12), glm::vec3(0, 0, 0), glm::vec3(0, 1, 0));
+    const clr::ReferenceVertices ref =
+        clr::reference_vertex_transform(in.positions, in.normals, in.draws, &view_proj[0][0], in.deformation);
+    const std::vector<float> ref_tangents =
+        clr::reference_transform_tangents(in.tangents, in.draws, in.deformation);
+    // Tangents are written with normal maps: compiled in, or read from FrameParams when general.
+    for (const std::string options :
+         {"-DCLR_SKINNING -DCLR_MORPHING -DCLR_NORMAL_MAPS", "-DCLR_GENERAL -DCLR_SKINNING -DCLR_MORPHING"}) {
+        INFO("options " << options);
+        const StageOutputs out = run_vertex_stage(in, view_proj, options, true);
+        CHECK(differing_bits(out.world, ref.world) == 0);
+        CHECK(differing_bits(out.normal, ref.normal) == 0);
+        CHECK(differing_bits(out.tangent, ref_tangents) == 0);
+    }
+    // The mirroring joint flips the handedness of the vertices it dominates: some skinned w are
+    // the negated source w, and the oracle's tangents without the displacements differ.
+    StageInputs no_deltas = in;
+    for (DrawRecord& d : no_deltas.draws) d.flags &= ~CLR_DRAW_MORPH_TANGENTS;
+    CHECK(differing_bits(clr::reference_transform_tangents(in.tangents, no_deltas.draws, in.deformation),
+                         ref_tangents) > 0);
+    // The handedness against the blend's determinant in double precision (clear signs only).
+    size_t flipped = 0, wrong_hand = 0;
+    const DrawRecord& mirroring = in.draws[2];
+    for (uint32_t i = 0; i < mirroring.vertex_count; ++i) {
+        glm::dmat4 m(0.0);
+        for (uint32_t k = 0; k < mirroring.skin_influences; ++k) {
+            const size_t e = mirroring.skin_offset + size_t(i) * mirroring.skin_influences + k;
+            m += double(in.deformation.skin_weights[e]) *
+                 joint_matrix(in.deformation, mirroring.joint_offset + in.deformation.skin_joints[e]);
+        }
+        const double det = glm::determinant(glm::dmat3(m));
+        if (std::abs(det) < 1e-3) continue;
+        const float source_w = in.tangents[4 * (mirroring.src_vertex_offset + i) + 3];
+        const float got_w = ref_tangents[4 * (mirroring.dst_vertex_offset + i) + 3];
+        flipped += det < 0.0;
+        wrong_hand += got_w != (det < 0.0 ? -source_w : source_w);
+    }
+    CHECK(wrong_hand == 0);
+    if (!running_on_simulator()) CHECK(flipped > 0);
+}
+
 TEST_CASE("vertex stage: skinned positions and normals agree with a double-precision skin",
           "[skinning][oracle][stages]") {
     const uint32_t per_draw = running_on_simulator() ? 24 : 300;
@@ -192,7 +254,7 @@ TEST_CASE("vertex stage: skinned positions and normals agree with a double-preci
             glm::dvec3 n(in.normals[3 * src], in.normals[3 * src + 1], in.normals[3 * src + 2]);
             for (uint32_t t = 0; t < d.morph_targets; ++t) {
                 const double w = def.morph_weights[d.morph_weight_offset + t];
-                const float* delta = &def.morph_deltas[6 * (d.morph_offset + size_t(t) * d.vertex_count + i)];
+                const float* delta = &def.morph_deltas[d.morph_offset + 6 * (size_t(t) * d.vertex_count + i)];
                 p += w * glm::dvec3(delta[0], delta[1], delta[2]);
                 n += w * glm::dvec3(delta[3], delta[4], delta[5]);
             }
@@ -687,4 +749,409 @@ TEST_CASE("the skinned and morphed Khronos scenes match the oracle at animation 
         CHECK(moved);  // the animation changes the image at some time
     }
     CHECK(animated >= 6);
+}
+
+// ---- tangents of skinned and morphed draws ---------------------------------------------------------
+
+namespace {
+
+// A flat normal map (every texel +Z) or, with `bumps`, one whose normals tilt by column and row.
+clr::Texture tangent_test_texture(bool bumps) {
+    clr::Texture t;
+    t.name = bumps ? "bumps" : "flat";
+    t.width = t.height = 8;
+    t.min_filter = t.mag_filter = clr::Filter::Nearest;
+    t.rgba.resize(8 * 8 * 4);
+    for (int y = 0; y < 8; ++y)
+        for (int x = 0; x < 8; ++x) {
+            uint8_t* c = &t.rgba[size_t(y * 8 + x) * 4];
+            c[0] = uint8_t(bumps ? 64 + 16 * x : 128);
+            c[1] = uint8_t(bumps ? 192 - 16 * y : 128);
+            c[2] = c[3] = 255;
+        }
+    return t;
+}
+
+// A strip of 4 quads along X (columns x = -2 .. 2, rows y = -0.5, 0.5) with TANGENT along +X,
+// normal-mapped. Draw 0 skins it: columns 0 and 1 on joint 0 (identity), column 2 half and half,
+// columns 3 and 4 on joint 1, a 90-degree turn about Z around the origin, so the skin turns
+// the tangent where the node matrix (a turn about Y, and ignored for a skinned draw) would not.
+// Its two morph targets: TANGENT (and POSITION) displacements, and POSITION only. Draw 1 is the
+// strip morphed alone (TANGENT displacements) under a mirroring node matrix; draw 2 a mesh with
+// POSITION displacements only, which pays no tangent floats.
+clr::Scene skinned_tangent_scene(bool bumps) {
+    clr::Scene scene;
+    scene.source = "skinned tangent strip";
+    clr::Material material;
+    material.normal_texture = 0;
+    material.double_sided = true;
+    material.roughness = 0.6f;
+    scene.materials.push_back(material);
+    scene.textures.push_back(tangent_test_texture(bumps));
+    clr::Mesh strip;
+    for (int col = 0; col < 5; ++col)
+        for (int row = 0; row < 2; ++row) {
+            strip.positions.push_back({float(col) - 2.0f, float(row) - 0.5f, 0.0f});
+            strip.normals.push_back({0.0f, 0.0f, 1.0f});
+            strip.tangents.push_back(glm::vec4(1.0f, 0.125f * float(row), 0.0f, 1.0f));
+            strip.normal_texcoords.push_back({float(col) / 4.0f, float(row)});
+        }
+    for (uint32_t col = 0; col < 4; ++col) {
+        const uint32_t a = 2 * col, b = a + 2;
+        strip.indices.insert(strip.indices.end(), {a, b, b + 1, a, b + 1, a + 1});
+    }
+    strip.material = 0;
+    clr::MorphTarget with_tangents, positions_only;
+    for (size_t v = 0; v < strip.positions.size(); ++v) {
+        const float col = float(v / 2);
+        with_tangents.positions.push_back({0.0f, 0.0f, 0.1f * col});
+        with_tangents.normals.push_back({0.0f, 0.0f, 0.0f});
+        with_tangents.tangents.push_back({0.0f, 0.25f + 0.125f * col, -0.375f});
+        positions_only.positions.push_back({0.0f, 0.05f * col, 0.0f});
+    }
+    strip.morph_targets = {with_tangents, positions_only};
+    strip.default_weights = {0.75f, 0.5f};
+    clr::Mesh skinned = strip;
+    for (size_t v = 0; v < skinned.positions.size(); ++v) {
+        const size_t col = v / 2;
+        const float on_joint1 = col < 2 ? 0.0f : col == 2 ? 0.5f : 1.0f;
+        skinned.joints[0].push_back(glm::uvec4(0u, 1u, 0u, 0u));
+        skinned.weights[0].push_back(glm::vec4(1.0f - on_joint1, on_joint1, 0.0f, 0.0f));
+    }
+    clr::Mesh plain = strip;
+    plain.morph_targets = {positions_only};
+    plain.default_weights = {1.0f};
+    scene.meshes = {skinned, strip, plain};
+    clr::Draw skin_draw{0, glm::rotate(glm::mat4(1.0f), 0.5f, glm::vec3(0, 1, 0)) *
+                               glm::scale(glm::mat4(1.0f), glm::vec3(1.5f))};
+    skin_draw.joint_matrices = {glm::mat4(1.0f),
+                                glm::rotate(glm::mat4(1.0f), glm::radians(90.0f), glm::vec3(0, 0, 1))};
+    clr::Draw mirrored_draw{1, glm::translate(glm::mat4(1.0f), glm::vec3(0.0f, 2.0f, 0.0f)) *
+                                   glm::scale(glm::mat4(1.0f), glm::vec3(-1.0f, 1.0f, 1.0f))};
+    clr::Draw plain_draw{2, glm::translate(glm::mat4(1.0f), glm::vec3(0.0f, -2.0f, 0.0f))};
+    scene.draws = {skin_draw, mirrored_draw, plain_draw};
+    clr::Light light;
+    light.direction = glm::normalize(glm::vec3(-0.3f, -0.4f, -1.0f));
+    scene.lights.push_back(light);
+    return scene;
+}
+
+std::vector<float> read_world_tangents(clr::Renderer& renderer) {
+    clr::Pipeline& p = renderer.pipeline();
+    std::vector<float> out(4 * size_t(renderer.vertex_count()));
+    p.queue.enqueueReadBuffer(p.world_tan, CL_TRUE, 0, out.size() * sizeof(float), out.data());
+    return out;
+}
+
+// The stage's world tangent in double precision: TANGENT plus the weighted displacements, by the
+// blended joint matrix (skinned) or the node matrix (or, as a control, the node matrix always).
+glm::dvec4 double_tangent(const clr::Mesh& mesh, const clr::Draw& draw, uint32_t v, bool node_matrix) {
+    glm::dvec3 t(mesh.tangents[v]);
+    for (size_t k = 0; k < mesh.morph_targets.size(); ++k)
+        if (!mesh.morph_targets[k].tangents.empty())
+            t += double(clr::morph_weight(mesh, draw, k)) * glm::dvec3(mesh.morph_targets[k].tangents[v]);
+    glm::dmat4 m(0.0);
+    if (!node_matrix && clr::draw_is_skinned(mesh, draw)) {
+        for (int k = 0; k < 4; ++k)
+            m += double(mesh.weights[0][v][k]) * glm::dmat4(draw.joint_matrices[mesh.joints[0][v][k]]);
+    } else {
+        m = glm::dmat4(draw.world);
+    }
+    const glm::dmat3 linear(m);
+    return glm::dvec4(linear * t, glm::determinant(linear) < 0.0 ? -mesh.tangents[v].w : mesh.tangents[v].w);
+}
+
+// Whether a float tangent is the double one within the bound: direction within 1e-5 rad, length
+// within 1e-5 relative, the same handedness.
+constexpr double kTangentBound = 1e-5;
+bool tangent_within_bound(const float* got, const glm::dvec4& want) {
+    const glm::dvec3 g(got[0], got[1], got[2]), w(want);
+    return glm::length(g - w) <= kTangentBound * glm::length(w) && double(got[3]) == want.w;
+}
+
+}  // namespace
+
+TEST_CASE(
+    "vertex stage: skinned and morphed tangents are posed_geometry's bit for bit, the double "
+    "skin's within 1e-5, not the node matrix's (control)",
+    "[skinning][normal-maps][stages]") {
+    const clr::Scene scene = skinned_tangent_scene(false);
+    clr::RenderSettings settings;
+    settings.width = settings.height = 32;
+    settings.light = clr::LightMode::Scene;
+    const clr::View view = clr::make_view(scene, clr::kAutoCamera, 32, 32);
+    clr::Renderer renderer(test_device());
+    renderer.load(scene, settings);
+    renderer.render(view);
+    const std::vector<float> got = read_world_tangents(renderer);
+    const std::vector<DrawRecord>& records = renderer.draw_records();
+    REQUIRE(records.size() == 3);
+    CHECK((records[0].flags & CLR_DRAW_MORPH_TANGENTS) != 0);
+    CHECK((records[1].flags & CLR_DRAW_MORPH_TANGENTS) != 0);
+    CHECK((records[2].flags & CLR_DRAW_MORPH_TANGENTS) == 0);
+    CHECK((records[1].flags & CLR_DRAW_MIRRORED) != 0);
+
+    const clr::ReferenceFrame ref = clr::reference_render(scene, view, settings);
+    REQUIRE(ref.shading.world_tangents.size() == got.size());
+    size_t differing_posed = 0, differing_oracle = 0, outside_bound = 0, node_matrix_within = 0, skinned = 0;
+    for (size_t d = 0; d < scene.draws.size(); ++d) {
+        const clr::Draw& draw = scene.draws[d];
+        const clr::Mesh& mesh = scene.meshes[size_t(draw.mesh)];
+        for (uint32_t v = 0; v < mesh.positions.size(); ++v) {
+            const size_t dst = records[d].dst_vertex_offset + v;
+            const glm::vec4 posed = clr::posed_tangent(mesh, draw, v);
+            for (int c = 0; c < 4; ++c) {
+                differing_posed += !same_bits(got[4 * dst + size_t(c)], posed[c]);
+                differing_oracle +=
+                    !same_bits(got[4 * dst + size_t(c)], ref.shading.world_tangents[4 * dst + size_t(c)]);
+            }
+            INFO("draw " << d << " vertex " << v);
+            outside_bound += !tangent_within_bound(&got[4 * dst], double_tangent(mesh, draw, v, false));
+            if (clr::draw_is_skinned(mesh, draw)) {
+                ++skinned;
+                node_matrix_within +=
+                    tangent_within_bound(&got[4 * dst], double_tangent(mesh, draw, v, true));
+            }
+        }
+    }
+    CHECK(differing_posed == 0);
+    CHECK(differing_oracle == 0);
+    CHECK(outside_bound == 0);
+    // The node matrix (what skinned tangents took before) puts no skinned tangent within the bound.
+    CHECK(skinned == 10);
+    CHECK(node_matrix_within == 0);
+
+    // The mesh without TANGENT displacements pays 6 floats per target and vertex; the others 9.
+    clr::SceneFeatures features;
+    features.skinning = features.morphing = features.normal_maps = features.textures = true;
+    CHECK(clr::pack_scene(scene, settings, features).morph_deltas.size() == (9 * 2 + 9 * 2 + 6 * 1) * 10);
+    features.normal_maps = false;  // without normal maps nobody reads them: 6 floats throughout
+    CHECK(clr::pack_scene(scene, settings, features).morph_deltas.size() == (6 * 2 + 6 * 2 + 6 * 1) * 10);
+}
+
+TEST_CASE(
+    "vertex stage: a morph target's TANGENT displacements move the world tangent (control: "
+    "without them it differs)",
+    "[skinning][normal-maps][stages]") {
+    clr::Scene scene = skinned_tangent_scene(false);
+    clr::RenderSettings settings;
+    settings.width = settings.height = 16;
+    settings.light = clr::LightMode::Scene;
+    const clr::View view = clr::make_view(scene, clr::kAutoCamera, 16, 16);
+    clr::Renderer renderer(test_device());
+    renderer.load(scene, settings);
+    // Chosen weights, set through a pose: the tangent is TANGENT + w0 x displacement (target 1
+    // has none), computed here from the mesh's own arrays, by the mirroring node matrix.
+    const clr::Mesh& strip = scene.meshes[1];
+    for (const std::vector<float>& weights :
+         std::vector<std::vector<float>>{{0.25f, 1.0f}, {1.0f, 0.0f}, {-0.5f, 0.3f}}) {
+        INFO("weights " << weights[0] << " " << weights[1]);
+        scene.draws[1].morph_weights = weights;
+        renderer.set_pose(scene);
+        renderer.render(view);
+        const std::vector<float> got = read_world_tangents(renderer);
+        const size_t first = renderer.draw_records()[1].dst_vertex_offset;
+        size_t outside = 0, control_within = 0;
+        for (uint32_t v = 0; v < strip.positions.size(); ++v) {
+            const glm::dvec3 t = glm::dvec3(strip.tangents[v]) +
+                                 double(weights[0]) * glm::dvec3(strip.morph_targets[0].tangents[v]);
+            const glm::dvec3 world(-t.x, t.y,
+                                   t.z);  // the node's scale (-1, 1, 1); its translation moves no direction
+            outside += !tangent_within_bound(&got[4 * (first + v)], glm::dvec4(world, -1.0));
+            const glm::dvec3 unmorphed(-strip.tangents[v].x, strip.tangents[v].y, strip.tangents[v].z);
+            control_within += tangent_within_bound(&got[4 * (first + v)], glm::dvec4(unmorphed, -1.0));
+        }
+        CHECK(outside == 0);
+        CHECK(control_within == 0);
+    }
+}
+
+TEST_CASE("a normal-mapped skinned and morphed mesh with --light scene matches the oracle",
+          "[skinning][normal-maps][oracle]") {
+    const clr::Scene scene = skinned_tangent_scene(true);
+    clr::RenderSettings settings;
+    settings.light = clr::LightMode::Scene;
+    const int size = running_on_simulator() ? 24 : 96;
+    const clr::View view = clr::make_view(scene, clr::kAutoCamera, size, size);
+    const OracleComparison c = render_and_compare(scene, view, size, size, settings, kSceneColorTolerance);
+    INFO(c.summary());
+    CHECK(c.covered > size_t(size * size) / 10);
+    CHECK(c.id_mismatches == 0);
+    CHECK(c.nonfinite == 0);
+    CHECK(c.color_mismatches == 0);
+    CHECK(c.color_checked > size_t(size * size) / 10);
+}
+
+TEST_CASE(
+    "AnimatedMorphCube's TANGENT displacements: the world tangent is TANGENT + sum w_i delta_i from "
+    "the file",
+    "[skinning][normal-maps]") {
+    if (!shared_scenes_here()) {
+        WARN("../shared/scenes is not here; skipped");
+        return;
+    }
+    const std::string file = scene_file("AnimatedMorphCube");
+    REQUIRE(std::filesystem::exists(file));
+    clr::Scene scene = clr::load_gltf(file);
+    // The file read here: its accessors, and its node's rotation and scale.
+    tinygltf::Model model;
+    tinygltf::TinyGLTF parser;
+    std::string err, warn;
+    REQUIRE(parser.LoadASCIIFromFile(&model, &err, &warn, file));
+    auto vectors = [&](int accessor_index, int components) {
+        const tinygltf::Accessor& a = model.accessors[size_t(accessor_index)];
+        const tinygltf::BufferView& view = model.bufferViews[size_t(a.bufferView)];
+        REQUIRE(a.componentType == TINYGLTF_COMPONENT_TYPE_FLOAT);
+        const size_t stride = view.byteStride ? view.byteStride : size_t(4 * components);
+        std::vector<glm::dvec4> out(a.count);
+        for (size_t i = 0; i < a.count; ++i)
+            for (int c = 0; c < components; ++c) {
+                float f;
+                std::memcpy(&f,
+                            &model.buffers[size_t(view.buffer)]
+                                 .data[view.byteOffset + a.byteOffset + i * stride + size_t(4 * c)],
+                            4);
+                out[i][c] = f;
+            }
+        return out;
+    };
+    const tinygltf::Primitive& primitive = model.meshes[0].primitives[0];
+    const std::vector<glm::dvec4> positions = vectors(primitive.attributes.at("POSITION"), 3),
+                                  tangents = vectors(primitive.attributes.at("TANGENT"), 4);
+    std::vector<std::vector<glm::dvec4>> deltas;
+    for (const auto& target : primitive.targets) deltas.push_back(vectors(target.at("TANGENT"), 3));
+    REQUIRE(deltas.size() == 2);
+    const tinygltf::Node& node = model.nodes[0];
+    REQUIRE(node.rotation.size() == 4);
+    REQUIRE(node.scale.size() == 3);
+    const glm::dmat3 world =
+        glm::dmat3(glm::mat3_cast(
+            glm::dquat(node.rotation[3], node.rotation[0], node.rotation[1], node.rotation[2]))) *
+        glm::dmat3(glm::scale(glm::dmat4(1.0), glm::dvec3(node.scale[0], node.scale[1], node.scale[2])));
+    // The loader keeps the file's vertex order here (NORMAL given: no de-indexing) and its target
+    // TANGENTs; it drops TANGENT without a normal map, so the test gives the mesh one: the file's
+    // TANGENT, UVs and a flat normal map.
+    clr::Mesh& mesh = scene.meshes[0];
+    REQUIRE(mesh.positions.size() == positions.size());
+    for (size_t v = 0; v < positions.size(); ++v)
+        REQUIRE(glm::dvec3(mesh.positions[v]) == glm::dvec3(positions[v]));
+    for (size_t t = 0; t < 2; ++t) REQUIRE(mesh.morph_targets[t].tangents.size() == positions.size());
+    mesh.tangents.clear();
+    mesh.normal_texcoords.clear();
+    for (size_t v = 0; v < positions.size(); ++v) {
+        mesh.tangents.push_back(glm::vec4(glm::vec3(tangents[v]), tangents[v].w < 0.0 ? -1.0f : 1.0f));
+        mesh.normal_texcoords.push_back(glm::vec2(float(v % 2), float(v / 2 % 2)));
+    }
+    scene.textures.push_back(tangent_test_texture(false));
+    scene.materials[size_t(mesh.material)].normal_texture = int(scene.textures.size() - 1);
+
+    clr::RenderSettings settings;
+    settings.width = settings.height = 32;
+    settings.light = clr::LightMode::Scene;
+    const clr::View view = clr::make_view(scene, clr::kAutoCamera, 32, 32);
+    clr::Renderer renderer(test_device());
+    renderer.load(scene, settings);
+    CHECK((renderer.draw_records()[0].flags & CLR_DRAW_MORPH_TANGENTS) != 0);
+    // (The file's TANGENT displacements are all zero, so here they cannot move anything; the
+    // synthetic strip's case above is the one that fails if they are not applied.)
+    for (const std::vector<float>& weights :
+         std::vector<std::vector<float>>{{0.0f, 0.0f}, {0.3f, 0.9f}, {1.0f, 0.5f}}) {
+        INFO("weights " << weights[0] << " " << weights[1]);
+        scene.draws[0].morph_weights = weights;
+        renderer.set_pose(scene);
+        renderer.render(view);
+        const std::vector<float> got = read_world_tangents(renderer);
+        size_t outside = 0, differing_posed = 0;
+        for (uint32_t v = 0; v < positions.size(); ++v) {
+            glm::dvec3 t(tangents[v]);
+            for (size_t k = 0; k < 2; ++k) t += double(weights[k]) * glm::dvec3(deltas[k][v]);
+            outside +=
+                !tangent_within_bound(&got[4 * v], glm::dvec4(world * t, tangents[v].w < 0.0 ? -1.0 : 1.0));
+            const glm::vec4 posed = clr::posed_tangent(mesh, scene.draws[0], v);
+            for (int c = 0; c < 4; ++c) differing_posed += !same_bits(got[4 * v + size_t(c)], posed[c]);
+        }
+        CHECK(outside == 0);
+        CHECK(differing_posed == 0);
+    }
+}
+
+namespace {
+
+// One counter-clockwise triangle about the origin, single-sided, whose node's scale steps from
+// (1, 1, 1) at t = 0 to (-1, 1, 1) at t = 1 (a STEP animation): mirrored from t = 1 on.
+clr::Scene mirroring_animation_scene() {
+    std::vector<uint8_t> bin;
+    append<float>(bin, {-0.5f, -0.5f, 0.0f, 0.5f, -0.5f, 0.0f, 0.0f, 0.5f, 0.0f});
+    append<float>(bin, {0, 0, 1, 0, 0, 1, 0, 0, 1});
+    append<uint16_t>(bin, {0, 1, 2, 0});
+    append<float>(bin, {0.0f, 1.0f});                           // key times, at 80
+    append<float>(bin, {1.0f, 1.0f, 1.0f, -1.0f, 1.0f, 1.0f});  // scales, at 88
+    const std::string json =
+        "{\"asset\":{\"version\":\"2.0\"},\"buffers\":[{\"byteLength\":" + std::to_string(bin.size()) +
+        ",\"uri\":\"data:application/octet-stream;base64," + base64(bin) +
+        "\"}],\"bufferViews\":[{\"buffer\":0,\"byteOffset\":0,\"byteLength\":" + std::to_string(bin.size()) +
+        "}],\"accessors\":[{\"bufferView\":0,\"componentType\":5126,\"count\":3,\"type\":\"VEC3\","
+        "\"min\":[-0.5,-0.5,0],\"max\":[0.5,0.5,0]},{\"bufferView\":0,\"byteOffset\":36,\"componentType\":"
+        "5126,"
+        "\"count\":3,\"type\":\"VEC3\"},{\"bufferView\":0,\"byteOffset\":72,\"componentType\":5123,"
+        "\"count\":3,\"type\":\"SCALAR\"},{\"bufferView\":0,\"byteOffset\":80,\"componentType\":5126,"
+        "\"count\":2,\"type\":\"SCALAR\",\"min\":[0],\"max\":[1]},{\"bufferView\":0,\"byteOffset\":88,"
+        "\"componentType\":5126,\"count\":2,\"type\":\"VEC3\"}],"
+        "\"materials\":[{\"pbrMetallicRoughness\":{\"roughnessFactor\":1.0}}],"
+        "\"meshes\":[{\"primitives\":[{\"attributes\":{\"POSITION\":0,\"NORMAL\":1},\"indices\":2,"
+        "\"material\":0}]}],\"nodes\":[{\"mesh\":0}],\"animations\":[{\"samplers\":[{\"input\":3,"
+        "\"output\":4,\"interpolation\":\"STEP\"}],\"channels\":[{\"sampler\":0,\"target\":{\"node\":0,"
+        "\"path\":\"scale\"}}]}],\"scenes\":[{\"nodes\":[0]}],\"scene\":0}";
+    clr::Scene scene = clr::load_gltf_from_memory(std::vector<unsigned char>(json.begin(), json.end()),
+                                                  "mirroring.gltf", ".");
+    // Zero normals: shading and the normal pass take the posed triangle's geometric normal, which
+    // the draw's mirroring flips back to the front face.
+    scene.meshes[0].normals.assign(3, glm::vec3(0.0f));
+    return scene;
+}
+
+}  // namespace
+
+TEST_CASE("mirroring follows the pose: culling, shading and the normal pass at two times",
+          "[skinning][animation][aov]") {
+    clr::Scene scene = mirroring_animation_scene();
+    REQUIRE(scene.animations.size() == 1);
+    REQUIRE(!scene.materials[0].double_sided);
+    const int size = 32;
+    clr::RenderSettings settings;
+    settings.width = settings.height = size;
+    const clr::View view = identity_view();
+    clr::pose_scene(scene, 0, 0.0f);
+    clr::Renderer renderer(test_device());
+    renderer.load(scene, settings);
+    const clr::SceneAovTables tables(scene);  // once per load, as a batch keeps them
+    // t = 0, t = 1 (mirrored), then t = 0 again: each re-posed on the one renderer.
+    for (const float time : {0.0f, 1.0f, 0.0f}) {
+        INFO("time " << time);
+        clr::pose_scene(scene, 0, time);
+        renderer.set_pose(scene);
+        renderer.render(view);
+        const bool mirrored = time == 1.0f;
+        CHECK(((renderer.draw_records()[0].flags & CLR_DRAW_MIRRORED) != 0) == mirrored);
+        CHECK((glm::determinant(glm::mat3(scene.draws[0].world)) < 0.0f) == mirrored);
+        // The single-sided triangle stays front-facing: drawn at the centre.
+        const std::vector<uint64_t> visibility = renderer.read_visibility();
+        CHECK(triangle_of(visibility[size_t(size / 2) * size + size / 2]) == 0u);
+        // Its posed corners wind clockwise when mirrored: the raw geometric normal points away.
+        const std::vector<float> world = renderer.read_world_positions();
+        const glm::vec3 p0(world[0], world[1], world[2]), p1(world[3], world[4], world[5]),
+            p2(world[6], world[7], world[8]);
+        CHECK(glm::cross(p1 - p0, p2 - p0).z * (mirrored ? -1.0f : 1.0f) > 0.0f);
+        // The normal pass (tables from the load) faces the viewer, as the shading does.
+        const clr::AovImages aovs = clr::read_aovs(renderer, view, tables, {clr::AovPass::Normal});
+        const size_t centre = size_t(size / 2) * size + size / 2;
+        CHECK(aovs.normal[3 * centre + 2] == Approx(1.0f));
+        // Shading against the oracle of the pose at that time.
+        const clr::ReferenceFrame ref = clr::reference_render(scene, view, settings);
+        const OracleComparison c = compare_with_oracle(renderer, ref, kSceneColorTolerance);
+        INFO(c.summary());
+        CHECK(c.covered > 0);
+        CHECK(c.id_mismatches == 0);
+        CHECK(c.color_mismatches == 0);
+    }
 }

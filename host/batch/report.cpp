@@ -49,6 +49,7 @@ Json frame_entry(const Job& job, const FrameResult& r) {
     entry["stages"] = stages;
     entry["frame_ms"] = round_ms(r.times.frame_ms);
     entry["readback_ms"] = round_ms(r.readback_ms);
+    entry["pose_ms"] = round_ms(r.pose_ms);
     entry["write_ms"] = round_ms(r.write_ms);
     entry["write_wait_ms"] = round_ms(r.write_wait_ms);
     entry["total_ms"] = round_ms(r.total_ms);

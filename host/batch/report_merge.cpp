@@ -125,7 +125,8 @@ MergedReport merge_reports(const Job& job, const std::vector<fs::path>& paths) {
             entry["report"] = paths[done->report].string();
             entry["rendered"] = rendered != nullptr;
             if (rendered) {
-                for (const char* key : {"stages", "frame_ms", "readback_ms", "write_ms", "total_ms"})
+                for (const char* key :
+                     {"stages", "frame_ms", "readback_ms", "pose_ms", "write_ms", "total_ms"})
                     if (rendered->entry->contains(key)) entry[key] = (*rendered->entry)[key];
                 if (rendered->entry->contains("total_ms") && (*rendered->entry)["total_ms"].is_number())
                     render_ms += (*rendered->entry)["total_ms"].get<double>();

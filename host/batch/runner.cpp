@@ -183,8 +183,10 @@ bool render_frame(const Job& job, size_t job_frame, Renderer& renderer, LoadedSc
     const int animation = task.animated ? spec.animation.index : kRestPose;
     const double time = task.animated ? task.time : 0.0;
     if (animation != loaded.animation || time != loaded.time) {
+        const auto pose_start = Clock::now();
         pose_scene(scene, animation, float(time));
         renderer.set_pose(scene);
+        r.pose_ms = ms_since(pose_start);
         loaded.animation = animation;
         loaded.time = time;
     }

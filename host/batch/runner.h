@@ -22,7 +22,8 @@ struct FrameResult {
     std::string error;  // why it failed
     FrameTimes times;   // device stages and the frame's wall time
     double readback_ms = 0.0;
-    double write_ms = 0.0;       // encoding and writing its files, on a writer thread
+    double pose_ms = 0.0;   // posing the scene at the frame's time and Renderer::set_pose (0: not re-posed)
+    double write_ms = 0.0;  // encoding and writing its files, on a writer thread
     double write_wait_ms = 0.0;  // how long the renderer waited for room in the writer queue
     double total_ms = 0.0;       // view, render, readback and handing it to a writer (or writing it)
     // The shading program the frame ran: "specialised", or "general" while its specialisation

@@ -59,6 +59,7 @@ ReferenceFrame reference_render(const Scene& scene, const View& view, const Rend
     // Skin and morph streams in the device's layout (clraster_types.h).
     ReferenceDeformation deformation;
     std::vector<uint32_t> mesh_skin_offset, mesh_morph_offset;
+    std::vector<bool> mesh_morph_tangents;
     std::vector<char> line_mask_discards;  // per material record: MASK with a factor below the cutoff
     for (const Mesh& mesh : scene.meshes) {
         mesh_vertex_offset.push_back(uint32_t(positions.size() / 3));
@@ -70,12 +71,19 @@ ReferenceFrame reference_render(const Scene& scene, const View& view, const Rend
                 deformation.skin_joints.push_back(mesh.joints[k / 4][v][int(k % 4)]);
                 deformation.skin_weights.push_back(mesh.weights[k / 4][v][int(k % 4)]);
             }
-        mesh_morph_offset.push_back(uint32_t(deformation.morph_deltas.size() / 6));
+        // POSITION, NORMAL and, where normal maps apply and the mesh has them, TANGENT
+        // displacements: the device's 6 or 9 floats per target and vertex.
+        mesh_morph_offset.push_back(uint32_t(deformation.morph_deltas.size()));
+        const bool tangent_deltas = any_normal_maps && has_tangent_deltas(mesh);
+        mesh_morph_tangents.push_back(tangent_deltas);
         for (const MorphTarget& target : mesh.morph_targets)
             for (size_t v = 0; v < mesh.positions.size(); ++v)
-                for (const std::vector<glm::vec3>* deltas : {&target.positions, &target.normals})
+                for (const std::vector<glm::vec3>* deltas :
+                     {&target.positions, &target.normals, &target.tangents}) {
+                    if (deltas == &target.tangents && !tangent_deltas) continue;
                     for (int c = 0; c < 3; ++c)
                         deformation.morph_deltas.push_back(deltas->empty() ? 0.0f : (*deltas)[v][c]);
+                }
         // The headlight reproduces CONVENTIONS.md, which ignores KHR_texture_transform.
         const bool untransformed =
             settings.light == LightMode::Headlight && !mesh.untransformed_texcoords.empty();
@@ -169,6 +177,7 @@ ReferenceFrame reference_render(const Scene& scene, const View& view, const Rend
         if (!mesh.morph_targets.empty()) {
             r.morph_targets = uint32_t(mesh.morph_targets.size());
             r.morph_offset = mesh_morph_offset[size_t(d.mesh)];
+            if (mesh_morph_tangents[size_t(d.mesh)]) r.flags |= CLR_DRAW_MORPH_TANGENTS;
             r.morph_weight_offset = uint32_t(deformation.morph_weights.size());
             for (size_t t = 0; t < mesh.morph_targets.size(); ++t)
                 deformation.morph_weights.push_back(morph_weight(mesh, d, t));
@@ -205,7 +214,8 @@ ReferenceFrame reference_render(const Scene& scene, const View& view, const Rend
     glm::mat4 view_proj = view.proj * view.view;
     shading.vertices =
         reference_vertex_transform(positions, normals, shading.draws, &view_proj[0][0], deformation);
-    if (any_normal_maps) shading.world_tangents = reference_transform_tangents(tangents, shading.draws);
+    if (any_normal_maps)
+        shading.world_tangents = reference_transform_tangents(tangents, shading.draws, deformation);
     frame.triangles = reference_setup_triangles(indices, shading.draws, setup_materials,
                                                 shading.vertices.clip, width, height);
     frame.lines = reference_setup_lines(indices, shading.draws, line_mask_discards, shading.vertices.clip,

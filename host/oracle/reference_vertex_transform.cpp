@@ -20,6 +20,19 @@ glm::vec3 load3(const std::vector<float>& a, size_t i) {
     return glm::vec3(a[3 * i], a[3 * i + 1], a[3 * i + 2]);
 }
 
+// The float offset of vertex i's displacements for target t of draw d, and their count (6, or 9
+// with TANGENT's).
+size_t delta_offset(const DrawRecord& d, uint32_t t, uint32_t i) {
+    const size_t stride = (d.flags & CLR_DRAW_MORPH_TANGENTS) ? 9 : 6;
+    return size_t(d.morph_offset) + stride * (size_t(t) * d.vertex_count + i);
+}
+
+SkinMatrix skin_of(const ReferenceDeformation& def, const DrawRecord& d, uint32_t i) {
+    const size_t first = size_t(d.skin_offset) + size_t(i) * d.skin_influences;
+    return blend_joint_matrices(&def.skin_joints[first], &def.skin_weights[first], d.skin_influences,
+                                &def.joint_matrices[16 * size_t(d.joint_offset)]);
+}
+
 // Vertex i of draw d in world space, and its world normal when `normal` is given.
 glm::vec3 posed_vertex(const VertexSource& in, const DrawRecord& d, uint32_t i, glm::vec3* normal) {
     const size_t src = size_t(d.src_vertex_offset) + i;
@@ -29,15 +42,12 @@ glm::vec3 posed_vertex(const VertexSource& in, const DrawRecord& d, uint32_t i, 
     for (uint32_t t = 0; t < d.morph_targets; ++t) {
         const float w = def.morph_weights[d.morph_weight_offset + t];
         if (w == 0.0f) continue;
-        const size_t delta = 2 * (size_t(d.morph_offset) + size_t(t) * d.vertex_count + i);
-        p = morph_add(p, w, load3(def.morph_deltas, delta));
-        n = morph_add(n, w, load3(def.morph_deltas, delta + 1));
+        const float* delta = &def.morph_deltas[delta_offset(d, t, i)];
+        p = morph_add(p, w, glm::vec3(delta[0], delta[1], delta[2]));
+        n = morph_add(n, w, glm::vec3(delta[3], delta[4], delta[5]));
     }
     if (d.skin_influences > 0) {
-        const size_t first = size_t(d.skin_offset) + size_t(i) * d.skin_influences;
-        const SkinMatrix m =
-            blend_joint_matrices(&def.skin_joints[first], &def.skin_weights[first], d.skin_influences,
-                                 &def.joint_matrices[16 * size_t(d.joint_offset)]);
+        const SkinMatrix m = skin_of(def, d, i);
         if (normal) *normal = skin_normal(m, n);
         return skin_point(m, p);
     }
@@ -88,19 +98,29 @@ ReferenceVertices reference_vertex_transform(const std::vector<float>& positions
 }
 
 std::vector<float> reference_transform_tangents(const std::vector<float>& tangents,
-                                                const std::vector<DrawRecord>& draws) {
+                                                const std::vector<DrawRecord>& draws,
+                                                const ReferenceDeformation& deformation) {
     size_t total = 0;
     for (const DrawRecord& d : draws)
         total = std::max<size_t>(total, size_t(d.dst_vertex_offset) + d.vertex_count);
     std::vector<float> out(4 * total, 0.0f);
+    const ReferenceDeformation& def = deformation;
     for (const DrawRecord& d : draws) {
-        const float* m = d.world;
         const bool mirrored = (d.flags & CLR_DRAW_MIRRORED) != 0;
+        const bool tangent_deltas = (d.flags & CLR_DRAW_MORPH_TANGENTS) != 0;
         for (uint32_t i = 0; i < d.vertex_count; ++i) {
             const size_t src = size_t(d.src_vertex_offset) + i, dst = size_t(d.dst_vertex_offset) + i;
-            const float tx = tangents[4 * src], ty = tangents[4 * src + 1], tz = tangents[4 * src + 2];
-            for (int r = 0; r < 3; ++r) out[4 * dst + r] = m[r] * tx + m[4 + r] * ty + m[8 + r] * tz;
-            out[4 * dst + 3] = mirrored ? -tangents[4 * src + 3] : tangents[4 * src + 3];
+            glm::vec4 t(tangents[4 * src], tangents[4 * src + 1], tangents[4 * src + 2],
+                        tangents[4 * src + 3]);
+            for (uint32_t target = 0; target < d.morph_targets && tangent_deltas; ++target) {
+                const float w = def.morph_weights[d.morph_weight_offset + target];
+                if (w == 0.0f) continue;
+                const float* delta = &def.morph_deltas[delta_offset(d, target, i) + 6];
+                t = glm::vec4(morph_add(glm::vec3(t), w, glm::vec3(delta[0], delta[1], delta[2])), t.w);
+            }
+            const glm::vec4 world = d.skin_influences > 0 ? skin_tangent(skin_of(def, d, i), t)
+                                                          : transform_tangent(d.world, t, mirrored);
+            for (int c = 0; c < 4; ++c) out[4 * dst + c] = world[c];
         }
     }
     return out;

@@ -29,9 +29,12 @@ ReferenceVertices reference_vertex_transform(const std::vector<float>& positions
                                              const std::vector<DrawRecord>& draws, const float view_proj[16],
                                              const ReferenceDeformation& deformation = {});
 
-// World-space tangents (4 per transformed vertex) from tangents (4 floats per source vertex):
-// mat3(world) * xyz in the stage's float order, w negated for mirroring draws.
+// World-space tangents (4 per transformed vertex) from tangents (4 floats per source vertex), in
+// the stage's float order: the TANGENT displacements of CLR_DRAW_MORPH_TANGENTS draws added to
+// xyz, then the skin's linear part (w negated where it mirrors) or mat3(world) (w negated for
+// mirroring draws).
 std::vector<float> reference_transform_tangents(const std::vector<float>& tangents,
-                                                const std::vector<DrawRecord>& draws);
+                                                const std::vector<DrawRecord>& draws,
+                                                const ReferenceDeformation& deformation = {});
 
 }  // namespace clr

@@ -54,9 +54,9 @@ glm::vec3 load3(const std::vector<float>& a, uint32_t vertex) {
 // The normal shade_fragment (kernels/surface.cl) lights the pixel with, in the same float steps:
 // perspective-correct barycentrics from clip-space (x, y, w), interpolated world normals, the
 // front face's geometric normal where they vanish, negated on a visible back face.
-glm::vec3 surface_normal(const TriSetup& s, const SceneAovTables::DrawInfo& draw, int px, int py, int width,
-                         int height, bool flat, const std::vector<float>& clip,
-                         const std::vector<float>& world_pos, const std::vector<float>& world_nrm) {
+glm::vec3 surface_normal(const TriSetup& s, bool mirrored, int px, int py, int width, int height, bool flat,
+                         const std::vector<float>& clip, const std::vector<float>& world_pos,
+                         const std::vector<float>& world_nrm) {
     const uint32_t v[3] = {s.vertex[0], s.vertex[1], s.vertex[2]};
     glm::vec3 n;
     if (flat) {
@@ -79,7 +79,7 @@ glm::vec3 surface_normal(const TriSetup& s, const SceneAovTables::DrawInfo& draw
         glm::vec3 p0 = load3(world_pos, v[0]);
         n = glm::cross(load3(world_pos, v[1]) - p0, load3(world_pos, v[2]) - p0);
         length = glm::length(n);
-        if (draw.mirrored) n = -n;
+        if (mirrored) n = -n;
     }
     n = length > 0.0f ? n / length : glm::vec3(0.0f, 0.0f, 1.0f);
     return (s.flags & CLR_TRI_BACKFACE) ? -n : n;
@@ -148,7 +148,6 @@ SceneAovTables::SceneAovTables(const Scene& scene) {
         info.first_triangle = first;
         info.triangle_count = uint32_t(mesh.indices.size() / 3);
         info.material = mesh.material >= 0 ? uint32_t(mesh.material) : kAovDefaultMaterial;
-        info.mirrored = glm::determinant(glm::mat3(d.world)) < 0.0f;
         draws_.push_back(info);
         first += info.triangle_count;
     }
@@ -209,8 +208,9 @@ AovImages read_aovs(Renderer& renderer, const View& view, const SceneAovTables& 
                 if (material) out.material[i] = tables.material_of_triangle(t);
                 if (normal) {
                     const TriSetup& s = setup[t];
-                    glm::vec3 n = surface_normal(s, tables.draws()[s.draw], px, py, w, h, flat, clip,
-                                                 world_pos, world_nrm);
+                    // The pose's handedness, as the device's records have it for this frame.
+                    const bool mirrored = (renderer.draw_records()[s.draw].flags & CLR_DRAW_MIRRORED) != 0;
+                    glm::vec3 n = surface_normal(s, mirrored, px, py, w, h, flat, clip, world_pos, world_nrm);
                     std::memcpy(&out.normal[i * 3], &n[0], 3 * sizeof(float));
                 }
             }

@@ -58,7 +58,8 @@ std::vector<AovPass> parse_aov_list(const std::string& list);
 double linear_depth_from_window(double z_window, const View& view);
 
 // What the passes need to know about the scene that the device does not keep: each uploaded
-// draw's triangle range, material and handedness, in the order Renderer::load lays them out.
+// draw's triangle range and material, in the order Renderer::load lays them out. (Handedness
+// follows the pose: the passes read it from Renderer::draw_records.)
 class SceneAovTables {
   public:
     explicit SceneAovTables(const Scene& scene);
@@ -66,7 +67,6 @@ class SceneAovTables {
     struct DrawInfo {
         uint32_t first_triangle = 0, triangle_count = 0;
         uint32_t material = kAovDefaultMaterial;  // glTF material index
-        bool mirrored = false;                    // det(mat3(world)) < 0
     };
     const std::vector<DrawInfo>& draws() const { return draws_; }
     uint32_t material_of_triangle(uint32_t triangle) const;

@@ -245,7 +245,6 @@ void Renderer::load(const Scene& scene, const RenderSettings& settings) {
     blend_draws_ = std::move(packed.blend_draws);
     set_scene_params(packed, features);
     features_ = features;
-    loaded_draws_ = uint32_t(packed.draws.size());
     const float inf = std::numeric_limits<float>::infinity();
     mesh_boxes_.assign(scene.meshes.size(), {glm::vec3(inf), glm::vec3(-inf)});
     for (size_t m = 0; m < scene.meshes.size(); ++m)
@@ -259,15 +258,16 @@ void Renderer::load(const Scene& scene, const RenderSettings& settings) {
     find_geometry_bounds(scene);
 }
 
-// Lights and the blend order come from the posed scene's records (pack_pose); the draw records
-// kept from the load get the new transforms, joint matrices and morph weights.
+// Only what a pose changes is packed and checked again (pack_pose): the draw records kept from
+// the load get the new transforms and mirroring, with the joint matrices, morph weights, lights
+// and BLEND centres; meshes, materials and streams stay as validated and uploaded.
 void Renderer::set_pose(const Scene& scene) {
-    validate_scene(scene);
-    PackedScene packed = pack_pose(scene, settings_, features_);
-    if (packed.draws.size() != loaded_draws_ || packed.draws.empty())
-        throw Error(scene.source + ": posed scene has " + std::to_string(packed.draws.size()) +
-                    " draws where the loaded one has " + std::to_string(loaded_draws_));
-    pose_draw_records(scene, draw_records_, joint_matrices_, morph_weights_);
+    const auto start = Clock::now();
+    if (scene.meshes.size() != mesh_boxes_.size())
+        throw Error(scene.source + ": posed scene has " + std::to_string(scene.meshes.size()) +
+                    " meshes where the loaded one has " + std::to_string(mesh_boxes_.size()));
+    pack_pose(scene, settings_, mesh_boxes_,
+              {draw_records_, joint_matrices_, morph_weights_, scene_lights_, blend_draws_});
     Pipeline& p = pipeline_;
     with_device_errors(p, "pose upload", [&] {
         // Blocking: the host vectors are rewritten by the next update.
@@ -280,10 +280,9 @@ void Renderer::set_pose(const Scene& scene) {
             p.queue.enqueueWriteBuffer(p.morph_weights, CL_TRUE, 0, morph_weights_.size() * sizeof(float),
                                        morph_weights_.data());
     });
-    scene_lights_ = std::move(packed.lights);
-    blend_draws_ = std::move(packed.blend_draws);
     linear_color_current_ = resolved_current_ = false;
     find_geometry_bounds(scene);
+    pose_ms_ = ms_since(start);
 }
 
 void Renderer::find_geometry_bounds(const Scene& scene) {

@@ -58,6 +58,10 @@ class Renderer {
     // program and every other buffer. Throws clr::Error when the scene's draws are not those of
     // the last load. The next render shows it.
     void set_pose(const Scene& scene);
+    double pose_ms() const { return pose_ms_; }  // the last set_pose: packing, checks and upload
+    // The draw records on the device now (the last load's, posed by the last set_pose): their
+    // flags say which draws the current pose mirrors.
+    const std::vector<DrawRecord>& draw_records() const { return draw_records_; }
 
     // Renders one frame from `view` into the device colour buffers and waits for it.
     FrameTimes render(const View& view);
@@ -115,10 +119,9 @@ class Renderer {
     std::vector<BlendDraw> blend_draws_;                 // alpha-BLEND draws, sorted per frame
     std::vector<uint32_t> frame_blend_list_;             // what the current frame's blend-list upload reads
     SceneFeatures features_;                             // of the last load, for set_pose
-    uint32_t loaded_draws_ = 0;                          // draw records of the last load
     std::vector<DrawRecord> draw_records_;               // as uploaded, for set_pose
     std::vector<float> joint_matrices_, morph_weights_;  // the pose uploaded last
-    double upload_ms_ = 0.0;
+    double upload_ms_ = 0.0, pose_ms_ = 0.0;
     std::vector<ProgramBuild> program_builds_;
     std::string specialised_options_;
     std::string vertex_options_;  // the vertex program's skin and morph options (vertex_program_options)

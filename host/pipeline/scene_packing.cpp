@@ -86,11 +86,14 @@ MaterialRecord material_record(const Material& material, const int slot_texture[
 struct MeshLayout {
     uint32_t vertex_offset = 0, index_offset = 0, material = 0;
     uint32_t skin_offset = 0, morph_offset = 0;
+    bool morph_tangents = false;  // its deltas carry TANGENT's: 9 floats per target and vertex
 };
 
 // Joint numbers and weights per vertex (JOINTS_0 then JOINTS_1), and each target's position and
-// normal displacements (zeros where the target has none), target-major.
-void append_deformation(const Mesh& mesh, MeshLayout& layout, PackedScene& out) {
+// normal displacements (zeros where the target has none), target-major; the tangent's too where
+// the mesh has TANGENT displacements and the scene normal maps (only those meshes pay for them).
+void append_deformation(const Mesh& mesh, const SceneFeatures& features, MeshLayout& layout,
+                        PackedScene& out) {
     const uint32_t influences = skin_influences(mesh);
     layout.skin_offset = uint32_t(out.skin_joints.size());
     for (size_t v = 0; v < mesh.positions.size() && influences > 0; ++v)
@@ -98,12 +101,16 @@ void append_deformation(const Mesh& mesh, MeshLayout& layout, PackedScene& out) 
             out.skin_joints.push_back(mesh.joints[k / 4][v][int(k % 4)]);
             out.skin_weights.push_back(mesh.weights[k / 4][v][int(k % 4)]);
         }
-    layout.morph_offset = uint32_t(out.morph_deltas.size() / 6);
+    layout.morph_offset = uint32_t(out.morph_deltas.size());
+    layout.morph_tangents = features.normal_maps && has_tangent_deltas(mesh);
     for (const MorphTarget& target : mesh.morph_targets)
         for (size_t v = 0; v < mesh.positions.size(); ++v) {
             const glm::vec3 dp = target.positions.empty() ? glm::vec3(0.0f) : target.positions[v];
             const glm::vec3 dn = target.normals.empty() ? glm::vec3(0.0f) : target.normals[v];
             out.morph_deltas.insert(out.morph_deltas.end(), {dp.x, dp.y, dp.z, dn.x, dn.y, dn.z});
+            if (!layout.morph_tangents) continue;
+            const glm::vec3 dt = target.tangents.empty() ? glm::vec3(0.0f) : target.tangents[v];
+            out.morph_deltas.insert(out.morph_deltas.end(), {dt.x, dt.y, dt.z});
         }
 }
 
@@ -132,7 +139,7 @@ std::vector<MeshLayout> pack_meshes(const Scene& scene, const RenderSettings& se
         const MeshUvSets uv = uv_sets(mesh, scene_lighting);
         if (with_vertices) {
             append_vertices(mesh, uv, features, out);
-            if (features.skinning || features.morphing) append_deformation(mesh, layout[m], out);
+            if (features.skinning || features.morphing) append_deformation(mesh, features, layout[m], out);
             out.indices.insert(out.indices.end(), mesh.indices.begin(), mesh.indices.end());
         }
 
@@ -163,6 +170,28 @@ std::vector<MeshLayout> pack_meshes(const Scene& scene, const RenderSettings& se
     return layout;
 }
 
+MeshBox mesh_box(const Mesh& mesh) {
+    glm::vec3 lo(std::numeric_limits<float>::max()), hi(-std::numeric_limits<float>::max());
+    for (const glm::vec3& v : mesh.positions) {
+        lo = glm::min(lo, v);
+        hi = glm::max(hi, v);
+    }
+    return {lo, hi};
+}
+
+// Where a BLEND draw sorts: its mesh box's centre placed by the draw's world, or for a skinned
+// draw, which its skin places, the centre of its posed vertices' box.
+glm::vec3 blend_centre(const Mesh& mesh, const Draw& d, bool skinned, const MeshBox& box) {
+    if (!skinned) return glm::vec3(d.world * glm::vec4((box.first + box.second) * 0.5f, 1.0f));
+    glm::vec3 lo(std::numeric_limits<float>::max()), hi(-lo);
+    for (uint32_t v = 0; v < uint32_t(mesh.positions.size()); ++v) {
+        const glm::vec3 p = posed_position(mesh, d, v);
+        lo = glm::min(lo, p);
+        hi = glm::max(hi, p);
+    }
+    return (lo + hi) * 0.5f;
+}
+
 // One draw record per node instance of a mesh with primitives, the BLEND draws' ranges, and the
 // line and point draws' table. Every topology shares the primitive numbering, in draw order.
 void pack_draws(const Scene& scene, const std::vector<MeshLayout>& layout, const SceneFeatures& features,
@@ -191,6 +220,7 @@ void pack_draws(const Scene& scene, const std::vector<MeshLayout>& layout, const
         if (features.morphing && !mesh.morph_targets.empty()) {
             r.morph_targets = uint32_t(mesh.morph_targets.size());
             r.morph_offset = layout[size_t(d.mesh)].morph_offset;
+            if (layout[size_t(d.mesh)].morph_tangents) r.flags |= CLR_DRAW_MORPH_TANGENTS;
             r.morph_weight_offset = uint32_t(out.morph_weights.size());
             out.morph_weights.resize(out.morph_weights.size() + mesh.morph_targets.size());
         }
@@ -200,22 +230,9 @@ void pack_draws(const Scene& scene, const std::vector<MeshLayout>& layout, const
             out.line_draws.push_back({uint32_t(out.draws.size()), out.line_total, 0u, 0u});
             out.line_total += r.triangle_count;
         } else if (features.blend && out.materials[r.material].alpha_mode == CLR_ALPHA_BLEND) {
-            glm::vec3 lo(std::numeric_limits<float>::max()), hi(-std::numeric_limits<float>::max());
-            for (const glm::vec3& v : mesh.positions) {
-                lo = glm::min(lo, v);
-                hi = glm::max(hi, v);
-            }
-            // A skinned draw's centre follows its skin: the posed centre of its first vertex's box.
-            glm::vec3 centre(d.world * glm::vec4((lo + hi) * 0.5f, 1.0f));
-            if (r.skin_influences > 0) {
-                glm::vec3 posed_lo(std::numeric_limits<float>::max()), posed_hi(-posed_lo);
-                for (uint32_t v = 0; v < r.vertex_count; ++v) {
-                    posed_lo = glm::min(posed_lo, posed_position(mesh, d, v));
-                    posed_hi = glm::max(posed_hi, posed_position(mesh, d, v));
-                }
-                centre = (posed_lo + posed_hi) * 0.5f;
-            }
-            out.blend_draws.push_back({out.triangle_total, r.triangle_count, centre});
+            out.blend_draws.push_back({out.triangle_total, r.triangle_count,
+                                       blend_centre(mesh, d, r.skin_influences > 0, mesh_box(mesh)),
+                                       uint32_t(&d - scene.draws.data())});
         }
         out.vertex_total += r.vertex_count;
         out.triangle_total += r.triangle_count;
@@ -223,7 +240,8 @@ void pack_draws(const Scene& scene, const std::vector<MeshLayout>& layout, const
     }
 }
 
-void pack_lights(const Scene& scene, const RenderSettings& settings, PackedScene& out) {
+void pack_lights(const Scene& scene, const RenderSettings& settings, std::vector<LightRecord>& lights) {
+    lights.clear();
     if (settings.light != LightMode::Scene) return;
     for (const Light& l : scene.lights) {
         LightRecord r{};
@@ -240,8 +258,41 @@ void pack_lights(const Scene& scene, const RenderSettings& settings, PackedScene
         r.cos_outer = std::cos(l.outer_cone);
         store3(r.attenuation,
                l.type == Light::Type::Directional ? glm::vec3(1.0f, 0.0f, 0.0f) : settings.attenuation);
-        out.lights.push_back(r);
+        lights.push_back(r);
     }
+}
+
+// Every skinned vertex's weighted joints lie in its draw's skin (checked once, at load: a pose
+// changes neither the meshes nor, as pose_draw_records checks, the number of joints).
+void check_skin_joints(const Scene& scene, const std::vector<DrawRecord>& draws) {
+    size_t record = 0;
+    for (size_t index = 0; index < scene.draws.size(); ++index) {
+        const Draw& d = scene.draws[index];
+        const Mesh& mesh = scene.meshes[size_t(d.mesh)];
+        if (mesh.indices.empty()) continue;
+        const DrawRecord& r = draws[record++];
+        const size_t joints = d.joint_matrices.size();
+        for (size_t v = 0; v < mesh.positions.size() && r.skin_influences > 0; ++v)
+            for (uint32_t k = 0; k < r.skin_influences; ++k) {
+                const uint32_t joint = mesh.joints[k / 4][v][int(k % 4)];
+                if (mesh.weights[k / 4][v][int(k % 4)] != 0.0f && joint >= joints)
+                    throw Error(scene.source + ": draw " + std::to_string(index) + " (mesh '" + mesh.name +
+                                "'): vertex " + std::to_string(v) + " weights joint " +
+                                std::to_string(joint) + " (JOINTS_" + std::to_string(k / 4) +
+                                "), beyond its skin's " + std::to_string(joints) + " joints");
+            }
+    }
+}
+
+bool finite(const glm::mat4& m) {
+    for (int c = 0; c < 4; ++c)
+        for (int r = 0; r < 4; ++r)
+            if (!std::isfinite(m[c][r])) return false;
+    return true;
+}
+
+bool finite(glm::vec3 v) {
+    return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
 }
 
 }  // namespace
@@ -264,61 +315,90 @@ PackedScene pack_scene(const Scene& scene, const RenderSettings& settings, const
     PackedScene out;
     const std::vector<MeshLayout> layout = pack_meshes(scene, settings, features, true, out);
     pack_draws(scene, layout, features, out);
+    check_skin_joints(scene, out.draws);
     pose_draw_records(scene, out.draws, out.joint_matrices, out.morph_weights);
-    pack_lights(scene, settings, out);
+    pack_lights(scene, settings, out.lights);
     return out;
 }
 
-PackedScene pack_pose(const Scene& scene, const RenderSettings& settings, const SceneFeatures& features) {
-    PackedScene out;
-    const std::vector<MeshLayout> layout = pack_meshes(scene, settings, features, false, out);
-    pack_draws(scene, layout, features, out);
-    pack_lights(scene, settings, out);
-    return out;
+void pack_pose(const Scene& scene, const RenderSettings& settings, const std::vector<MeshBox>& mesh_boxes,
+               PoseRecords pose) {
+    // Every check before anything is written: a refused pose leaves the last one whole.
+    for (size_t l = 0; l < scene.lights.size() && settings.light == LightMode::Scene; ++l)
+        if (!finite(scene.lights[l].position) || !finite(scene.lights[l].direction))
+            throw Error(scene.source + ": light " + std::to_string(l) +
+                        ": the pose gives it a NaN or infinite position or direction");
+    pose_draw_records(scene, pose.draws, pose.joint_matrices, pose.morph_weights);
+    pack_lights(scene, settings, pose.lights);
+    for (BlendDraw& b : pose.blend_draws) {
+        const Draw& d = scene.draws[b.draw];
+        const Mesh& mesh = scene.meshes[size_t(d.mesh)];
+        b.centre = blend_centre(mesh, d, draw_is_skinned(mesh, d), mesh_boxes[size_t(d.mesh)]);
+    }
 }
 
 void pose_draw_records(const Scene& scene, std::vector<DrawRecord>& draws, std::vector<float>& joint_matrices,
                        std::vector<float>& morph_weights) {
-    size_t record = 0;
-    for (size_t index = 0; index < scene.draws.size(); ++index) {
-        const Draw& d = scene.draws[index];
-        const Mesh& mesh = scene.meshes[size_t(d.mesh)];
-        if (mesh.indices.empty()) continue;
-        const std::string what =
-            scene.source + ": draw " + std::to_string(index) + " (mesh '" + mesh.name + "')";
-        if (record >= draws.size() || draws[record].vertex_count != mesh.positions.size())
-            throw Error(what + ": the posed scene's draws differ from the scene loaded");
-        DrawRecord& r = draws[record++];
-        copy_matrix(d.world, r.world);
-        const glm::mat3 linear(d.world);
-        const glm::mat3 normal_matrix = glm::transpose(glm::inverse(linear));
-        for (int c = 0; c < 3; ++c) store3(&r.normal_matrix[4 * c], normal_matrix[c]);
-        r.flags = (r.flags & ~CLR_DRAW_MIRRORED) | (glm::determinant(linear) < 0.0f ? CLR_DRAW_MIRRORED : 0u);
-        if (r.skin_influences > 0) {
-            // The matrices packed for it: up to the next skinned draw's, or the end.
-            size_t reserved_end = joint_matrices.size() / 16;
-            for (size_t next = record; next < draws.size(); ++next)
-                if (draws[next].skin_influences > 0) {
-                    reserved_end = draws[next].joint_offset;
-                    break;
-                }
+    // Two passes: the checks, then (nothing refused) the writes.
+    for (const bool write : {false, true}) {
+        size_t record = 0;
+        for (size_t index = 0; index < scene.draws.size(); ++index) {
+            const Draw& d = scene.draws[index];
+            if (d.mesh < 0 || size_t(d.mesh) >= scene.meshes.size())
+                throw Error(scene.source + ": draw " + std::to_string(index) + " refers to mesh " +
+                            std::to_string(d.mesh) + " of " + std::to_string(scene.meshes.size()));
+            const Mesh& mesh = scene.meshes[size_t(d.mesh)];
+            if (mesh.indices.empty()) continue;
+            auto what = [&] {
+                return scene.source + ": draw " + std::to_string(index) + " (mesh '" + mesh.name + "')";
+            };
+            if (record >= draws.size() || draws[record].vertex_count != mesh.positions.size())
+                throw Error(what() + ": the posed scene's draws differ from the scene loaded");
+            DrawRecord& r = draws[record++];
             const size_t joints = d.joint_matrices.size();
-            if (size_t(r.joint_offset) + joints != reserved_end)
-                throw Error(what + ": its skin has " + std::to_string(joints) + " joint matrices, not the " +
-                            std::to_string(reserved_end - r.joint_offset) + " of the scene loaded");
-            for (size_t v = 0; v < mesh.positions.size(); ++v)
-                for (uint32_t k = 0; k < r.skin_influences; ++k) {
-                    const uint32_t joint = mesh.joints[k / 4][v][int(k % 4)];
-                    if (mesh.weights[k / 4][v][int(k % 4)] != 0.0f && joint >= joints)
-                        throw Error(what + ": vertex " + std::to_string(v) + " weights joint " +
-                                    std::to_string(joint) + " (JOINTS_" + std::to_string(k / 4) +
-                                    "), beyond its skin's " + std::to_string(joints) + " joints");
+            if (!write) {
+                if (!finite(d.world))
+                    throw Error(what() + ": the pose gives it a NaN or infinite world matrix");
+                if (r.skin_influences > 0) {
+                    // The matrices packed for it: up to the next skinned draw's, or the end.
+                    size_t reserved_end = joint_matrices.size() / 16;
+                    for (size_t next = record; next < draws.size(); ++next)
+                        if (draws[next].skin_influences > 0) {
+                            reserved_end = draws[next].joint_offset;
+                            break;
+                        }
+                    if (size_t(r.joint_offset) + joints != reserved_end)
+                        throw Error(what() + ": its skin has " + std::to_string(joints) +
+                                    " joint matrices, not the " +
+                                    std::to_string(reserved_end - r.joint_offset) + " of the scene loaded");
+                    for (size_t j = 0; j < joints; ++j)
+                        if (!finite(d.joint_matrices[j]))
+                            throw Error(what() + ": the pose gives joint " + std::to_string(j) +
+                                        " a NaN or infinite matrix");
                 }
-            for (size_t j = 0; j < joints; ++j)
+                if (r.morph_targets > 0 && !d.morph_weights.empty() &&
+                    d.morph_weights.size() != r.morph_targets)
+                    throw Error(what() + ": " + std::to_string(d.morph_weights.size()) +
+                                " morph weights for " + std::to_string(r.morph_targets) + " morph targets");
+                for (uint32_t t = 0; t < r.morph_targets; ++t)
+                    if (!std::isfinite(morph_weight(mesh, d, t)))
+                        throw Error(what() + ": morph weight " + std::to_string(t) + " is NaN or infinite");
+                continue;
+            }
+            copy_matrix(d.world, r.world);
+            const glm::mat3 linear(d.world);
+            const glm::mat3 normal_matrix = glm::transpose(glm::inverse(linear));
+            for (int c = 0; c < 3; ++c) store3(&r.normal_matrix[4 * c], normal_matrix[c]);
+            r.flags =
+                (r.flags & ~CLR_DRAW_MIRRORED) | (glm::determinant(linear) < 0.0f ? CLR_DRAW_MIRRORED : 0u);
+            for (size_t j = 0; j < joints && r.skin_influences > 0; ++j)
                 copy_matrix(d.joint_matrices[j], &joint_matrices[16 * (r.joint_offset + j)]);
+            for (uint32_t t = 0; t < r.morph_targets; ++t)
+                morph_weights[r.morph_weight_offset + t] = morph_weight(mesh, d, t);
         }
-        for (uint32_t t = 0; t < r.morph_targets; ++t)
-            morph_weights[r.morph_weight_offset + t] = morph_weight(mesh, d, t);
+        if (record != draws.size())
+            throw Error(scene.source + ": the posed scene has " + std::to_string(record) +
+                        " draws where the loaded one has " + std::to_string(draws.size()));
     }
 }
 

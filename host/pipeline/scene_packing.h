@@ -17,11 +17,16 @@ namespace clr {
 struct RenderSettings;
 struct SceneFeatures;
 
-// An alpha-BLEND draw: its triangle range and world-space centre, sorted back to front per frame.
+// An alpha-BLEND draw: its triangle range and world-space centre, sorted back to front per frame;
+// `draw` is its index in Scene::draws (pack_pose places the centre again from it).
 struct BlendDraw {
     uint32_t first_triangle, triangle_count;
     glm::vec3 centre;
+    uint32_t draw;
 };
+
+// A mesh's object-space box (lowest, highest corner).
+using MeshBox = std::pair<glm::vec3, glm::vec3>;
 
 struct PackedScene {
     // Mesh vertex data laid end to end; draws refer to it by offsets. colors only when the
@@ -30,7 +35,8 @@ struct PackedScene {
     std::vector<float> positions, normals, colors, texcoords, tangents;
     std::vector<uint32_t> indices;
     // Skinned meshes' joint numbers and weights (DrawRecord::skin_influences per vertex) and
-    // morphed meshes' displacements (6 floats per target and vertex), laid end to end.
+    // morphed meshes' displacements (6 floats per target and vertex, 9 with TANGENT's:
+    // CLR_DRAW_MORPH_TANGENTS), laid end to end.
     std::vector<uint32_t> skin_joints;
     std::vector<float> skin_weights, morph_deltas;
     // The pose: joint matrices (16 floats each) and morph weights of every draw, per frame.
@@ -63,14 +69,28 @@ inline void store3(float* out, glm::vec3 v) {
 bool has_normal_map(const Mesh& mesh, const Material& material);
 
 PackedScene pack_scene(const Scene& scene, const RenderSettings& settings, const SceneFeatures& features);
-// What changes when the same scene is posed again (animation.h): draw records, lights and BLEND
-// draws, and the material records they refer to; no vertex streams or indices.
-PackedScene pack_pose(const Scene& scene, const RenderSettings& settings, const SceneFeatures& features);
+
+// The records a pose changes, as pack_scene made them (the renderer keeps them between poses).
+struct PoseRecords {
+    std::vector<DrawRecord>& draws;
+    std::vector<float>& joint_matrices;
+    std::vector<float>& morph_weights;
+    std::vector<LightRecord>& lights;
+    std::vector<BlendDraw>& blend_draws;
+};
+
+// `scene` posed again (animation.h; the same meshes and draws as when packed): the draws'
+// world, normal matrix and mirroring, the joint matrices, morph weights and lights, and the BLEND
+// draws' centres (mesh_boxes: each mesh's box, for unskinned ones). Nothing a pose cannot change
+// is packed or checked again: no vertex stream, index, material or mesh. Throws clr::Error like
+// pose_draw_records, and for a light the pose puts at a non-finite place.
+void pack_pose(const Scene& scene, const RenderSettings& settings, const std::vector<MeshBox>& mesh_boxes,
+               PoseRecords pose);
 
 // The parts of the draw records that follow the pose (world, normal matrix, mirroring) and the
-// pose buffers, for `scene` posed again (same meshes and draws as when packed, joint counts
-// included). Throws clr::Error naming the draw when the pose does not fit what was packed, or
-// when a skinned vertex weights a joint its draw's skin lacks.
+// pose buffers. Throws clr::Error naming the draw when the pose does not fit what was packed
+// (draws, vertex or joint counts, morph weight count) or gives it a NaN or infinite world or
+// joint matrix or morph weight. (Weighted joints beyond the skin are refused by pack_scene.)
 void pose_draw_records(const Scene& scene, std::vector<DrawRecord>& draws, std::vector<float>& joint_matrices,
                        std::vector<float>& morph_weights);
 

@@ -46,6 +46,20 @@ glm::vec3 skin_normal(const SkinMatrix& s, glm::vec3 n) {
     return det < 0.0f ? -wn : wn;
 }
 
+glm::vec4 skin_tangent(const SkinMatrix& s, glm::vec4 t) {
+    const float* m = s.m;
+    const glm::vec3 c0(m[0], m[1], m[2]), c1(m[3], m[4], m[5]), c2(m[6], m[7], m[8]);
+    const glm::vec3 a = cross_ordered(c1, c2);
+    const float det = c0.x * a.x + c0.y * a.y + c0.z * a.z;
+    return glm::vec4(m[0] * t.x + m[3] * t.y + m[6] * t.z, m[1] * t.x + m[4] * t.y + m[7] * t.z,
+                     m[2] * t.x + m[5] * t.y + m[8] * t.z, det < 0.0f ? -t.w : t.w);
+}
+
+glm::vec4 transform_tangent(const float m[16], glm::vec4 t, bool mirrored) {
+    return glm::vec4(m[0] * t.x + m[4] * t.y + m[8] * t.z, m[1] * t.x + m[5] * t.y + m[9] * t.z,
+                     m[2] * t.x + m[6] * t.y + m[10] * t.z, mirrored ? -t.w : t.w);
+}
+
 glm::vec3 transform_affine(const float m[16], glm::vec3 p) {
     return glm::vec3(m[0] * p.x + m[4] * p.y + m[8] * p.z + m[12],
                      m[1] * p.x + m[5] * p.y + m[9] * p.z + m[13],
@@ -66,6 +80,12 @@ bool draw_is_skinned(const Mesh& mesh, const Draw& draw) {
     return !draw.joint_matrices.empty() && skin_influences(mesh) > 0;
 }
 
+bool has_tangent_deltas(const Mesh& mesh) {
+    for (const MorphTarget& target : mesh.morph_targets)
+        if (!target.tangents.empty()) return true;
+    return false;
+}
+
 float morph_weight(const Mesh& mesh, const Draw& draw, size_t target) {
     const size_t targets = mesh.morph_targets.size();
     if (draw.morph_weights.size() == targets) return draw.morph_weights[target];
@@ -75,18 +95,24 @@ float morph_weight(const Mesh& mesh, const Draw& draw, size_t target) {
 
 namespace {
 
-// Morphed position and normal of vertex v, and its skin matrix when skinned (false: a weighted
-// joint beyond the draw's skin).
+// Morphed position, normal and (when `tangent` is given) tangent of vertex v, and its skin matrix
+// when skinned (false: a weighted joint beyond the draw's skin).
 bool morph_and_skin(const Mesh& mesh, const Draw& draw, uint32_t v, glm::vec3& p, glm::vec3& n,
-                    SkinMatrix* skin) {
+                    glm::vec4* tangent, SkinMatrix* skin) {
     p = mesh.positions[v];
     n = mesh.normals.size() > v ? mesh.normals[v] : glm::vec3(0.0f);
+    if (tangent) *tangent = mesh.tangents.size() > v ? mesh.tangents[v] : glm::vec4(1.0f, 0.0f, 0.0f, 1.0f);
+    const bool tangent_deltas = tangent && has_tangent_deltas(mesh);
     for (size_t t = 0; t < mesh.morph_targets.size(); ++t) {
         const float w = morph_weight(mesh, draw, t);
         if (w == 0.0f) continue;
         const MorphTarget& target = mesh.morph_targets[t];
         p = morph_add(p, w, target.positions.empty() ? glm::vec3(0.0f) : target.positions[v]);
         n = morph_add(n, w, target.normals.empty() ? glm::vec3(0.0f) : target.normals[v]);
+        if (tangent_deltas)
+            *tangent = glm::vec4(morph_add(glm::vec3(*tangent), w,
+                                           target.tangents.empty() ? glm::vec3(0.0f) : target.tangents[v]),
+                                 tangent->w);
     }
     if (!draw_is_skinned(mesh, draw)) return true;
     uint32_t joints[8];
@@ -106,7 +132,7 @@ bool morph_and_skin(const Mesh& mesh, const Draw& draw, uint32_t v, glm::vec3& p
 glm::vec3 posed_position(const Mesh& mesh, const Draw& draw, uint32_t v) {
     glm::vec3 p, n;
     SkinMatrix skin;
-    if (!morph_and_skin(mesh, draw, v, p, n, &skin)) return glm::vec3(NAN);
+    if (!morph_and_skin(mesh, draw, v, p, n, nullptr, &skin)) return glm::vec3(NAN);
     if (draw_is_skinned(mesh, draw)) return skin_point(skin, p);
     float world[16];
     std::memcpy(world, &draw.world[0][0], sizeof world);
@@ -123,13 +149,25 @@ glm::vec3 posed_normal(const Mesh& mesh, const Draw& draw, uint32_t v) {
     }
     glm::vec3 p, n;
     SkinMatrix skin;
-    if (!morph_and_skin(mesh, draw, v, p, n, &skin)) return glm::vec3(NAN);
+    if (!morph_and_skin(mesh, draw, v, p, n, nullptr, &skin)) return glm::vec3(NAN);
     if (skinned) return skin_normal(skin, n);
     const glm::mat3 normal_matrix = glm::transpose(glm::inverse(glm::mat3(draw.world)));
     float nm[12] = {};
     for (int c = 0; c < 3; ++c)
         for (int r = 0; r < 3; ++r) nm[4 * c + r] = normal_matrix[c][r];
     return transform_normal(nm, n);
+}
+
+glm::vec4 posed_tangent(const Mesh& mesh, const Draw& draw, uint32_t v) {
+    glm::vec3 p, n;
+    glm::vec4 t;
+    SkinMatrix skin;
+    if (!morph_and_skin(mesh, draw, v, p, n, &t, &skin)) return glm::vec4(NAN);
+    if (draw_is_skinned(mesh, draw)) return skin_tangent(skin, t);
+    float world[16];
+    std::memcpy(world, &draw.world[0][0], sizeof world);
+    // The mirroring test of the draw record (pose_draw_records).
+    return transform_tangent(world, t, glm::determinant(glm::mat3(draw.world)) < 0.0f);
 }
 
 }  // namespace clr

@@ -29,6 +29,11 @@ glm::vec3 skin_point(const SkinMatrix& s, glm::vec3 p);
 // The normal by the cofactor matrix of the linear part, negated where its determinant is negative
 // (the inverse-transpose's direction, defined for singular matrices too).
 glm::vec3 skin_normal(const SkinMatrix& s, glm::vec3 n);
+// The tangent (xyz, w = handedness) by the linear part itself, w negated where its determinant
+// (computed as skin_normal computes it) is negative.
+glm::vec4 skin_tangent(const SkinMatrix& s, glm::vec4 t);
+// mat3(world) * t.xyz for a column-major 4x4, rows summed left to right; w negated when mirrored.
+glm::vec4 transform_tangent(const float m[16], glm::vec4 t, bool mirrored);
 // m * (p, 1) for a column-major 4x4, rows summed left to right, xyz.
 glm::vec3 transform_affine(const float m[16], glm::vec3 p);
 // The normal matrix (3 columns of 4 floats, DrawRecord::normal_matrix) applied to n.
@@ -42,6 +47,9 @@ glm::vec3 cross_ordered(glm::vec3 a, glm::vec3 b);
 uint32_t skin_influences(const Mesh& mesh);
 // True when `draw` skins `mesh` (joint matrices given and the mesh has JOINTS_0).
 bool draw_is_skinned(const Mesh& mesh, const Draw& draw);
+// True when some morph target of `mesh` has TANGENT displacements (then every target adds one,
+// zeros where it has none, as the device's 9-float layout does).
+bool has_tangent_deltas(const Mesh& mesh);
 // The morph weights `draw` applies: its own, else the mesh's defaults, else 0 (one per target).
 float morph_weight(const Mesh& mesh, const Draw& draw, size_t target);
 
@@ -52,5 +60,9 @@ glm::vec3 posed_position(const Mesh& mesh, const Draw& draw, uint32_t v);
 // normal matrix (transpose(inverse(mat3(world)))); for a posed mesh with flat normals the face
 // normal of its posed triangle.
 glm::vec3 posed_normal(const Mesh& mesh, const Draw& draw, uint32_t v);
+// Its world tangent (xyz not normalised, w = handedness), as the stage computes it where normal
+// maps apply: TANGENT (or (1, 0, 0, 1) without) with the targets' TANGENT displacements, then
+// the skin's linear part or mat3(world), w negated where that matrix mirrors.
+glm::vec4 posed_tangent(const Mesh& mesh, const Draw& draw, uint32_t v);
 
 }  // namespace clr
