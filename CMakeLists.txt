@@ -98,7 +98,7 @@ target_compile_definitions(clraster_tests PRIVATE
   CLRASTER_SOURCE_DIR="${CMAKE_SOURCE_DIR}" CLRASTER_BINARY="$<TARGET_FILE:clraster>")
 add_dependencies(clraster_tests clraster)
 include(Catch)
-catch_discover_tests(clraster_tests PROPERTIES TIMEOUT 300)
+catch_discover_tests(clraster_tests PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
 
 # The Slurm tests: share arithmetic and merge-reports (slurm.units), and scripts/slurm-render on a
 # one-node cluster that the tests start and stop themselves (slurm.cluster, hidden from the
@@ -160,7 +160,8 @@ foreach(device ${CLRASTER_TEST_DEVICES})
     endif()
     add_test(NAME ${name} COMMAND clraster_tests "${device_test_spec}")
     set_tests_properties(${name} PROPERTIES
-      ENVIRONMENT "CLRASTER_TEST_DEVICE=${device};${pocl_devices}" LABELS "device;${label}" TIMEOUT 300)
+      ENVIRONMENT "CLRASTER_TEST_DEVICE=${device};${pocl_devices}" LABELS "device;${label}" TIMEOUT 300
+      SKIP_RETURN_CODE 77)
   endif()
 endforeach()
 add_subdirectory(bench)

@@ -29,10 +29,6 @@ using test_support::TempDir;
 
 namespace {
 
-bool shared_present() {
-    return fs::is_directory(test_support::shared_scene_path(""));
-}
-
 AnimationSampler sampler(AnimationSampler::Interpolation interpolation, std::vector<float> times,
                          std::vector<float> values, int components) {
     AnimationSampler s;
@@ -352,10 +348,7 @@ TEST_CASE("posing fills joint matrices and morph weights", "[animation]") {
 
 TEST_CASE("InterpolationTest: each cube is where the file's keys put it at chosen times",
           "[animation][shared]") {
-    if (!shared_present()) {
-        WARN("../shared/scenes not found; skipped");
-        return;
-    }
+    REQUIRE_SHARED_SCENES();
     const std::string path = test_support::shared_scene_path("InterpolationTest/InterpolationTest.gltf");
     REQUIRE(fs::exists(path));
     clr::Scene scene = clr::load_gltf(path);
@@ -397,10 +390,7 @@ TEST_CASE("InterpolationTest: each cube is where the file's keys put it at chose
 }
 
 TEST_CASE("InterpolationTest renders each translated cube where its keys put it", "[animation][shared]") {
-    if (!shared_present()) {
-        WARN("../shared/scenes not found; skipped");
-        return;
-    }
+    REQUIRE_SHARED_SCENES();
     const std::string path = test_support::shared_scene_path("InterpolationTest/InterpolationTest.gltf");
     clr::Scene scene = clr::load_gltf(path);
     const std::vector<FileKeys> keys = read_file_keys(path);
@@ -435,10 +425,7 @@ TEST_CASE("InterpolationTest renders each translated cube where its keys put it"
 }
 
 TEST_CASE("SimpleInstancing draws one mesh per instance: 1,500 triangles", "[animation][shared]") {
-    if (!shared_present()) {
-        WARN("../shared/scenes not found; skipped");
-        return;
-    }
+    REQUIRE_SHARED_SCENES();
     const std::string path = test_support::shared_scene_path("SimpleInstancing/SimpleInstancing.gltf");
     const clr::Scene scene = clr::load_gltf(path);
     CHECK(scene.triangle_count() == 1500);
@@ -493,10 +480,7 @@ TEST_CASE("SimpleInstancing draws one mesh per instance: 1,500 triangles", "[ani
 
 TEST_CASE("render --time poses the scene; a batch frame at that time is the same image",
           "[animation][shared]") {
-    if (!shared_present()) {
-        WARN("../shared/scenes not found; skipped");
-        return;
-    }
+    REQUIRE_SHARED_SCENES();
     TempDir dir;
     const std::string scene = test_support::shared_scene_path("BoxAnimated/BoxAnimated.gltf");
     REQUIRE(fs::exists(scene));
@@ -535,10 +519,7 @@ TEST_CASE("render --time poses the scene; a batch frame at that time is the same
 }
 
 TEST_CASE("animation options and jobs: one clear line per problem", "[animation][shared][errors]") {
-    if (!shared_present()) {
-        WARN("../shared/scenes not found; skipped");
-        return;
-    }
+    REQUIRE_SHARED_SCENES();
     TempDir dir;
     const std::string interpolation =
         test_support::shared_scene_path("InterpolationTest/InterpolationTest.gltf");
@@ -626,10 +607,7 @@ TEST_CASE("{time} has three decimals; info lists animations", "[animation][cli]"
     CHECK(clr::batch::format_time(0.0416666) == "0.042");
     CHECK(clr::batch::expand_output_pattern("a_{time}.png", "s", "c", 0, 0, "0.250") == "a_0.250.png");
     CHECK_THROWS_WITH(clr::batch::expand_output_pattern("a_{time}.png", "s", "c", 0, 0), Contains("{time}"));
-    if (!shared_present()) {
-        WARN("../shared/scenes not found; skipped");
-        return;
-    }
+    REQUIRE_SHARED_SCENES();
     const test_support::CliRun r = test_support::run_cli(
         "info " + quoted(test_support::shared_scene_path("InterpolationTest/InterpolationTest.gltf")));
     REQUIRE(r.status == 0);

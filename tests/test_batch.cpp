@@ -527,8 +527,7 @@ TEST_CASE("batch: on a terminal the progress is a bar with frames, fps and time 
                                 "' >/dev/null 2>&1";
     int raw = std::system(command.c_str());
     if (!WIFEXITED(raw) || WEXITSTATUS(raw) == 127 || !fs::exists(typescript)) {
-        WARN("script(1) is not available: the terminal progress bar is not tested");
-        return;
+        SKIP_TEST("script(1) is not available: the terminal progress bar is not tested");
     }
     CHECK(WEXITSTATUS(raw) == 0);
     const std::string drawn = test_support::read_file(typescript);

@@ -262,8 +262,7 @@ TEST_CASE("PoCL pthread and basic render bit-identical visibility and colours wi
     const clr::DeviceInfo* pthread = find_device(devices, "pthread");
     const clr::DeviceInfo* basic = find_device(devices, "basic");
     if (requested.find("basic") == std::string::npos || requested.find("pthread") == std::string::npos) {
-        WARN("POCL_DEVICES='" << requested << "': set POCL_DEVICES=\"basic pthread\" to compare the two");
-        return;
+        SKIP_TEST("POCL_DEVICES='" + requested + "': set POCL_DEVICES=\"basic pthread\" to compare the two");
     }
     REQUIRE(pthread != nullptr);
     REQUIRE(basic != nullptr);
@@ -335,8 +334,7 @@ TEST_CASE("check-devices: one-line errors for bad arguments", "[devices][cli]") 
 TEST_CASE("check-devices reports a device that cannot render as failed and exits 1", "[devices][cli]") {
     std::vector<clr::DeviceInfo> devices = clr::list_devices();
     if (!find_device(devices, "oclgrind") || !find_device(devices, "pthread")) {
-        WARN("needs the Oclgrind and PoCL pthread devices (the suite's Oclgrind entry has both)");
-        return;
+        SKIP_TEST("needs the Oclgrind and PoCL pthread devices (the suite's Oclgrind entry has both)");
     }
     // Oclgrind given 1 MiB of memory stands for a small device: a 480 x 360 visibility buffer (8
     // bytes a pixel, 1.4 MB) is refused there, and PoCL, listed after it, still renders.

@@ -451,10 +451,7 @@ TEST_CASE("lines and points: whole frames match the oracle on every coverage pat
 TEST_CASE("MeshPrimitiveModes draws its points and lines as the oracle does", "[lines][pipeline][shared]") {
     const std::string path =
         std::string(CLRASTER_SOURCE_DIR) + "/../shared/scenes/MeshPrimitiveModes/MeshPrimitiveModes.gltf";
-    if (!std::filesystem::exists(path)) {
-        WARN("shared scene " << path << " not found; skipped");
-        return;
-    }
+    if (!have_shared_scene("MeshPrimitiveModes/MeshPrimitiveModes.gltf")) return;
     // What the file asks for, from its JSON: primitives per mode from the index counts.
     nlohmann::json gltf = nlohmann::json::parse(std::ifstream(path));
     uint64_t want[7] = {0, 0, 0, 0, 0, 0, 0};  // per mode: points, segments or triangles

@@ -378,12 +378,6 @@ TEST_CASE("alpha BLEND composites back to front with scene lighting, and the hea
 
 namespace {
 
-bool have_shared_scene(const std::string& relative) {
-    if (std::filesystem::exists(shared_scene_path(relative))) return true;
-    WARN("shared scene " << shared_scene_path(relative) << " not found; skipped");
-    return false;
-}
-
 int material_index(const clr::Scene& scene, const std::string& name) {
     for (size_t i = 0; i < scene.materials.size(); ++i)
         if (scene.materials[i].name == name) return int(i);

@@ -169,14 +169,6 @@ void check_against_oracle(const clr::Scene& scene, const clr::View& view, const 
     }
 }
 
-// The shared scenes are absent on some machines: those cases are skipped with a warning, as the
-// other scene tests do.
-bool have_scene(const std::string& relative) {
-    if (std::filesystem::exists(shared_scene_path(relative))) return true;
-    WARN("shared scene " << shared_scene_path(relative) << " not found; skipped");
-    return false;
-}
-
 }  // namespace
 
 TEST_CASE("MikkTSpace: a quad's tangent follows +u, the handedness its UV orientation", "[normal-maps]") {
@@ -255,7 +247,7 @@ TEST_CASE("MikkTSpace: triangles without a UV mapping borrow a neighbour's tange
 TEST_CASE("Generated tangents agree with the TANGENT the sample files supply", "[normal-maps][scenes]") {
     for (const char* file :
          {"NormalTangentMirrorTest/NormalTangentMirrorTest.gltf", "WaterBottle/WaterBottle.gltf"}) {
-        if (!have_scene(file)) continue;
+        if (!have_shared_scene(file)) continue;
         const clr::Scene scene = clr::load_gltf(shared_scene_path(file));
         size_t corners = 0, agree = 0, mirrored = 0, mirrored_agree = 0;
         for (const clr::Mesh& mesh : scene.meshes) {
@@ -286,7 +278,7 @@ TEST_CASE("Loader: normal and occlusion textures, their scale and strength, TANG
     for (const char* file :
          {"NormalTangentMirrorTest/NormalTangentMirrorTest.gltf", "DamagedHelmet/DamagedHelmet.gltf",
           "NormalTangentTest/NormalTangentTest.gltf"}) {
-        if (!have_scene(file)) continue;
+        if (!have_shared_scene(file)) continue;
         const nlohmann::json json = nlohmann::json::parse(read_file(shared_scene_path(file)));
         const clr::Scene scene = clr::load_gltf(shared_scene_path(file));
         const nlohmann::json& m = json["materials"][0];
@@ -428,7 +420,7 @@ TEST_CASE("Normal-mapped scenes against the oracle at every shading width", "[no
     for (const char* file :
          {"NormalTangentTest/NormalTangentTest.gltf", "NormalTangentMirrorTest/NormalTangentMirrorTest.gltf",
           "DamagedHelmet/DamagedHelmet.gltf", "WaterBottle/WaterBottle.gltf"}) {
-        if (!have_scene(file)) continue;
+        if (!have_shared_scene(file)) continue;
         const clr::Scene scene = clr::load_gltf(shared_scene_path(file));
         clr::RenderSettings settings;
         settings.width = w;

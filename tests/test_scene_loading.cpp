@@ -30,10 +30,6 @@ namespace {
 const std::string kProjectScenes = CLRASTER_SOURCE_DIR "/scenes";
 const std::string kSharedScenes = CLRASTER_SOURCE_DIR "/../shared/scenes";
 
-bool shared_scenes_present() {
-    return fs::is_directory(kSharedScenes);
-}
-
 // A directory that is removed with everything in it when the test ends.
 void write_file(const std::string& path, const std::vector<uint8_t>& bytes) {
     std::ofstream out(path, std::ios::binary);
@@ -309,10 +305,7 @@ TEST_CASE("TextureCoordinateTest: five double-sided materials sharing one textur
 // ---- the shared scene collection -----------------------------------------------------------------
 
 TEST_CASE("every shared scene loads with the triangle count of INDEX.md", "[scene][gltf][shared]") {
-    if (!shared_scenes_present()) {
-        WARN("shared scenes not found at " << kSharedScenes << "; skipped");
-        return;
-    }
+    REQUIRE_SHARED_SCENES();
     struct Expected {
         const char* file;
         uint64_t triangles;
@@ -374,7 +367,7 @@ TEST_CASE("every shared scene loads with the triangle count of INDEX.md", "[scen
 }
 
 TEST_CASE("MetalRoughSpheresNoTextures: 1,040,409 triangles from shared accessors", "[scene][gltf][shared]") {
-    if (!shared_scenes_present()) return;
+    REQUIRE_SHARED_SCENES();
     const clr::Scene scene =
         clr::load_gltf(kSharedScenes + "/MetalRoughSpheresNoTextures/MetalRoughSpheresNoTextures.gltf");
     CHECK(scene.triangle_count() == 1040409);
@@ -385,7 +378,7 @@ TEST_CASE("MetalRoughSpheresNoTextures: 1,040,409 triangles from shared accessor
 }
 
 TEST_CASE("SimpleMeshes: two nodes draw one stored mesh", "[scene][gltf][shared]") {
-    if (!shared_scenes_present()) return;
+    REQUIRE_SHARED_SCENES();
     const clr::Scene scene = clr::load_gltf(kSharedScenes + "/SimpleMeshes/SimpleMeshes.gltf");
     REQUIRE(scene.meshes.size() == 1);
     REQUIRE(scene.draws.size() == 2);
@@ -402,7 +395,7 @@ TEST_CASE("SimpleMeshes: two nodes draw one stored mesh", "[scene][gltf][shared]
 }
 
 TEST_CASE("TextureTransformTest: instanced meshes are stored once", "[scene][gltf][shared]") {
-    if (!shared_scenes_present()) return;
+    REQUIRE_SHARED_SCENES();
     const clr::Scene scene =
         clr::load_gltf(kSharedScenes + "/TextureTransformTest/TextureTransformTest.gltf");
     CHECK(scene.triangle_count() == 24);
@@ -410,7 +403,7 @@ TEST_CASE("TextureTransformTest: instanced meshes are stored once", "[scene][glt
 }
 
 TEST_CASE("SimpleSparseAccessor: sparse values replace the base positions", "[scene][gltf][shared]") {
-    if (!shared_scenes_present()) return;
+    REQUIRE_SHARED_SCENES();
     const clr::Scene scene =
         clr::load_gltf(kSharedScenes + "/SimpleSparseAccessor/SimpleSparseAccessor.gltf");
     CHECK(scene.triangle_count() == 12);
@@ -429,7 +422,7 @@ TEST_CASE("SimpleSparseAccessor: sparse values replace the base positions", "[sc
 }
 
 TEST_CASE("BoxInterleaved has the geometry of Box", "[scene][gltf][shared]") {
-    if (!shared_scenes_present()) return;
+    REQUIRE_SHARED_SCENES();
     const clr::Scene box = clr::load_gltf(kSharedScenes + "/Box/Box.gltf");
     const clr::Scene interleaved = clr::load_gltf(kSharedScenes + "/BoxInterleaved/BoxInterleaved.gltf");
     REQUIRE(box.meshes.size() == 1);
@@ -440,7 +433,7 @@ TEST_CASE("BoxInterleaved has the geometry of Box", "[scene][gltf][shared]") {
 }
 
 TEST_CASE("Triangle without normals gets flat normals, de-indexed", "[scene][gltf][shared]") {
-    if (!shared_scenes_present()) return;
+    REQUIRE_SHARED_SCENES();
     for (const char* file :
          {"/Triangle/Triangle.gltf", "/TriangleWithoutIndices/TriangleWithoutIndices.gltf"}) {
         INFO(file);
@@ -458,13 +451,13 @@ TEST_CASE("Triangle without normals gets flat normals, de-indexed", "[scene][glt
 }
 
 TEST_CASE("MultipleScenes draws its default scene (1)", "[scene][gltf][shared]") {
-    if (!shared_scenes_present()) return;
+    REQUIRE_SHARED_SCENES();
     const clr::Scene scene = clr::load_gltf(kSharedScenes + "/MultipleScenes/MultipleScenes.gltf");
     CHECK(scene.triangle_count() == 2);  // scene 0 would be a single triangle
 }
 
 TEST_CASE("Cameras: perspective and orthographic glTF cameras", "[scene][camera][shared]") {
-    if (!shared_scenes_present()) return;
+    REQUIRE_SHARED_SCENES();
     const clr::Scene scene = clr::load_gltf(kSharedScenes + "/Cameras/Cameras.gltf");
     REQUIRE(scene.cameras.size() == 2);
     const clr::Camera& perspective = scene.cameras[0];

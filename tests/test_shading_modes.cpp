@@ -448,10 +448,7 @@ TEST_CASE("specialised and general kernels render identical images of the shared
                            "TextureLinearInterpolationTest/TextureLinearInterpolationTest.gltf"};
     const int w = 96, h = 72;
     for (const char* file : files) {
-        if (!std::filesystem::exists(shared_scene_path(file))) {
-            WARN(shared_scene_path(file) << " not found; skipped");
-            continue;
-        }
+        if (!have_shared_scene(file)) continue;
         const clr::Scene scene = clr::load_gltf(shared_scene_path(file));
         const clr::View view = clr::make_view(scene, clr::kAutoCamera, w, h);
         // Two settings per scene (each comparison loads the scene twice): the scene's own

@@ -135,10 +135,7 @@ TEST_CASE(
 
 TEST_CASE("shading widths: alpha blending over the SIMD-shaded opaque pass", "[shading-width][blend]") {
     const std::string file = shared_scene_path("AlphaBlendModeTest/AlphaBlendModeTest.gltf");
-    if (!std::filesystem::exists(file)) {
-        WARN("shared scene " << file << " not found; skipped");
-        return;
-    }
+    if (!have_shared_scene("AlphaBlendModeTest/AlphaBlendModeTest.gltf")) return;
     const int w = 91, h = 53;
     clr::Scene scene = clr::load_gltf(file);
     clr::View view = clr::make_view(scene, clr::kAutoCamera, w, h);

@@ -507,10 +507,6 @@ const char* const kSkinnedAndMorphedScenes[] = {
     "SimpleSkin",  "RiggedSimple",      "RiggedFigure",        "CesiumMan",
     "SimpleMorph", "AnimatedMorphCube", "MorphPrimitivesTest", "RecursiveSkeletons"};
 
-bool shared_scenes_here() {
-    return std::filesystem::is_directory(CLRASTER_SOURCE_DIR "/../shared/scenes");
-}
-
 std::string scene_file(const std::string& name) {
     return shared_scene_path(name + "/" + name + ".gltf");
 }
@@ -545,10 +541,7 @@ clr::Scene posed_for_test(clr::Scene scene) {
 
 TEST_CASE("loader: the Khronos skins' JOINTS_0/WEIGHTS_0 and morph targets are the files' own",
           "[skinning]") {
-    if (!shared_scenes_here()) {
-        WARN("../shared/scenes is not here; skipped");
-        return;
-    }
+    REQUIRE_SHARED_SCENES();
     for (const char* name : kSkinnedAndMorphedScenes) {
         INFO(name);
         const std::string file = scene_file(name);
@@ -612,10 +605,7 @@ TEST_CASE("loader: the Khronos skins' JOINTS_0/WEIGHTS_0 and morph targets are t
 
 TEST_CASE("the skinned and morphed Khronos scenes match the oracle, at rest and posed",
           "[skinning][oracle]") {
-    if (!shared_scenes_here()) {
-        WARN("../shared/scenes is not here; skipped");
-        return;
-    }
+    REQUIRE_SHARED_SCENES();
     // The simulator (device.oclgrind) runs the smallest skinned and morphed ones.
     const bool simulator = running_on_simulator();
     const int size = simulator ? 40 : 160;
@@ -649,10 +639,7 @@ TEST_CASE("the skinned and morphed Khronos scenes match the oracle, at rest and 
 }
 
 TEST_CASE("the skinned and morphed Khronos scenes match the oracle at animation times", "[skinning]") {
-    if (!shared_scenes_here()) {
-        WARN("../shared/scenes is not here; skipped");
-        return;
-    }
+    REQUIRE_SHARED_SCENES();
     const int size = 120;
     int animated = 0;
     for (const char* name : kSkinnedAndMorphedScenes) {

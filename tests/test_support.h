@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <catch2/catch.hpp>
 #include <cctype>
 #include <cmath>
 #include <cstdint>
@@ -318,9 +319,49 @@ inline void write_file(const std::filesystem::path& p, const std::string& text) 
     out << text;
 }
 
-// The shared glTF collection (../shared/scenes), absent on some machines: tests skip without it.
+// ---- skipped tests ------------------------------------------------------------------------------
+// Catch2 2.13 has no SKIP: a test case that cannot run here calls SKIP_TEST (or mark_skipped and
+// returns), and the runner (tests/main.cpp) exits with kSkipExitCode when every test case it ran
+// was skipped, which ctest's SKIP_RETURN_CODE shows as skipped rather than passed.
+constexpr int kSkipExitCode = 77;
+// Whether the running test case was skipped; the runner's listener resets it per test case.
+inline bool& current_test_skipped() {
+    static bool skipped = false;
+    return skipped;
+}
+inline void mark_skipped(const std::string& reason) {
+    current_test_skipped() = true;
+    WARN("skipped: " << reason);
+}
+#define SKIP_TEST(reason)                   \
+    do {                                    \
+        test_support::mark_skipped(reason); \
+        return;                             \
+    } while (0)
+
+// The shared glTF collection (../shared/scenes) is absent on some machines: tests that read it
+// skip without it. With it present, a scene the test names must exist: a missing one fails.
 inline std::string shared_scene_path(const std::string& relative) {
     return std::string(CLRASTER_SOURCE_DIR "/../shared/scenes/") + relative;
+}
+inline bool shared_scenes_present() {
+    return std::filesystem::is_directory(CLRASTER_SOURCE_DIR "/../shared/scenes");
+}
+#define REQUIRE_SHARED_SCENES()                                                              \
+    do {                                                                                     \
+        if (!test_support::shared_scenes_present()) SKIP_TEST("../shared/scenes not found"); \
+    } while (0)
+// For a test that loops over shared scenes or looks one up in a helper: false (and the test case
+// marked skipped) without the collection; false and a failed check when the collection is there
+// but the named scene is not.
+inline bool have_shared_scene(const std::string& relative) {
+    if (!shared_scenes_present()) {
+        mark_skipped("../shared/scenes not found");
+        return false;
+    }
+    const bool found = std::filesystem::exists(shared_scene_path(relative));
+    if (!found) FAIL_CHECK("shared scene " << shared_scene_path(relative) << " is missing");
+    return found;
 }
 
 inline double srgb_byte_to_linear(int byte) {
