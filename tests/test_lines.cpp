@@ -54,17 +54,7 @@ bool spec_diamond_exit(int64_t x0, int64_t y0, int64_t x1, int64_t y1, int64_t p
 }
 
 FrameParams line_frame(int width, int height, uint32_t vertices, uint32_t primitives) {
-    FrameParams f{};
-    f.width = width;
-    f.height = height;
-    f.vertex_count = vertices;
-    f.triangle_count = primitives;
-    f.draw_count = 1;
-    f.light_count = 1;
-    f.shading_mode = CLR_SHADING_PHONG;
-    f.filter_min = f.filter_mag = CLR_FILTER_FROM_SAMPLER;
-    f.scene_lighting = 1;
-    return f;
+    return clr::stage_frame_params(width, height, vertices, primitives, 1);
 }
 
 DrawRecord line_draw_record(uint32_t vertices, uint32_t primitives, bool points) {

@@ -16,24 +16,6 @@ bool same_bits(float a, float b) {
     return std::memcmp(&a, &b, 4) == 0;
 }
 
-// Frame parameters every stage reads, for a width x height viewport.
-FrameParams frame_params(int width, int height, uint32_t vertices, uint32_t triangles, uint32_t draws,
-                         uint32_t lights = 1) {
-    FrameParams f{};
-    f.width = width;
-    f.height = height;
-    f.vertex_count = vertices;
-    f.triangle_count = triangles;
-    f.draw_count = draws;
-    f.light_count = lights;
-    f.shading_mode = CLR_SHADING_PHONG;
-    f.specular = 1;
-    f.ambient = 0.1f;
-    f.filter_min = f.filter_mag = CLR_FILTER_FROM_SAMPLER;
-    f.scene_lighting = 1;
-    return f;
-}
-
 DrawRecord draw_record(uint32_t first_vertex, uint32_t vertices, uint32_t first_index,
                        uint32_t first_triangle, uint32_t triangles, uint32_t material) {
     DrawRecord d{};
@@ -139,7 +121,7 @@ TEST_CASE("vertex transform: clip, world positions and normals match the oracle 
     p.materials = run.input(std::vector<MaterialRecord>{material_record(false)});
     clr::allocate_frame_buffers(p, vertices, 1, 8, 8, 1, false);
     p.lights = run.input(std::vector<LightRecord>(1));
-    p.params = frame_params(8, 8, vertices, 0, draws);
+    p.params = clr::stage_frame_params(8, 8, vertices, 0, draws);
     std::memcpy(p.params.view_proj, &view_proj[0][0], sizeof p.params.view_proj);
     clr::write_frame_params(p);
     clr::enqueue_vertex_transform(p);
@@ -184,7 +166,7 @@ TEST_CASE("triangle setup: snapped edges, bounding boxes, culling and depth plan
     p.materials = run.input(materials);
     clr::allocate_frame_buffers(p, vertices, uint32_t(count), w, h, 1, false);
     p.queue.enqueueWriteBuffer(p.clip_pos, CL_TRUE, 0, clip.size() * 4, clip.data());
-    p.params = frame_params(w, h, vertices, uint32_t(count), 2);
+    p.params = clr::stage_frame_params(w, h, vertices, uint32_t(count), 2);
     clr::write_frame_params(p);
     clr::enqueue_setup_triangles(p);
     std::vector<TriSetup> got = run.read<TriSetup>(p.tri_setup, size_t(count));
@@ -339,7 +321,7 @@ TEST_CASE("coverage: the visibility buffer and coverage counts match the oracle 
         clr::allocate_frame_buffers(p, 3, uint32_t(setups.size()), w, h, 1, false);
         p.queue.enqueueWriteBuffer(p.tri_setup, CL_TRUE, 0, setups.size() * sizeof(TriSetup), setups.data());
         p.queue.enqueueWriteBuffer(p.tri_bounds, CL_TRUE, 0, bounds.size() * sizeof(cl_int4), bounds.data());
-        p.params = frame_params(w, h, 3, uint32_t(setups.size()), 1);
+        p.params = clr::stage_frame_params(w, h, 3, uint32_t(setups.size()), 1);
         clr::write_frame_params(p);
         int runs = 0;
         do {  // as Renderer::render: the binned path reruns once when its bins had to grow
@@ -384,7 +366,7 @@ TEST_CASE("triangle setup: triangles outside one frustum plane are trivially rej
     p.materials = run.input(std::vector<MaterialRecord>{material_record(true)});
     clr::allocate_frame_buffers(p, 6, 2, w, h, 1, false);
     p.queue.enqueueWriteBuffer(p.clip_pos, CL_TRUE, 0, clip.size() * 4, clip.data());
-    p.params = frame_params(w, h, 6, 2, 1);
+    p.params = clr::stage_frame_params(w, h, 6, 2, 1);
     clr::write_frame_params(p);
     clr::enqueue_setup_triangles(p);
     std::vector<TriSetup> got = run.read<TriSetup>(p.tri_setup, 2);
@@ -490,7 +472,7 @@ TEST_CASE("shading: linear colour matches the oracle's double-precision Blinn-Ph
     p.queue.enqueueWriteBuffer(p.world_nrm, CL_TRUE, 0, vertices * 12, state.vertices.normal.data());
     p.queue.enqueueWriteBuffer(p.tri_setup, CL_TRUE, 0, setups.size() * sizeof(TriSetup), setups.data());
     p.queue.enqueueWriteBuffer(p.visibility, CL_TRUE, 0, keys.size() * 8, keys.data());
-    p.params = frame_params(w, h, vertices, uint32_t(tris.size()), 4, 3);
+    p.params = clr::stage_frame_params(w, h, vertices, uint32_t(tris.size()), 4, 3);
     std::memcpy(p.params.view_proj, &view_proj[0][0], sizeof p.params.view_proj);
     std::memcpy(p.params.eye, &eye, 12);
     float bg = float(clr::reference_background());

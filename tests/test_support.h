@@ -25,6 +25,7 @@
 #include "pipeline/opencl_device.h"
 #include "pipeline/pipeline.h"
 #include "pipeline/renderer.h"
+#include "pipeline/stage_inputs.h"
 #include "scene/camera.h"
 #include "scene/scene.h"
 
@@ -162,19 +163,13 @@ struct StageRunner {
         clr::build_kernels(p, options);
     }
 
-    // A read-only buffer holding `data` (padded: OpenCL buffers are at least 16 bytes).
     template <typename T>
     cl::Buffer input(const std::vector<T>& data, const char* what = "test input") {
-        std::vector<uint8_t> bytes(std::max<size_t>(16, data.size() * sizeof(T)), 0);
-        if (!data.empty()) std::memcpy(bytes.data(), data.data(), data.size() * sizeof(T));
-        return clr::make_buffer(p, CL_MEM_READ_ONLY, bytes.size(), what, bytes.data());
+        return clr::stage_input(p, data, what);
     }
-
     template <typename T>
     std::vector<T> read(const cl::Buffer& buffer, size_t count) {
-        std::vector<T> out(count);
-        if (count) p.queue.enqueueReadBuffer(buffer, CL_TRUE, 0, count * sizeof(T), out.data());
-        return out;
+        return clr::read_stage_output<T>(p, buffer, count);
     }
 };
 

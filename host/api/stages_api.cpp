@@ -7,6 +7,7 @@
 #include "pipeline/pipeline.h"
 #include "pipeline/renderer.h"
 #include "pipeline/scene_packing.h"
+#include "pipeline/stage_inputs.h"
 
 namespace clraster {
 
@@ -16,34 +17,18 @@ struct StageRunner::Impl {
     Device device;
     clr::Pipeline p;
 
-    // A read-only buffer holding `data` (OpenCL buffers are at least 16 bytes).
     template <typename T>
     cl::Buffer input(const std::vector<T>& data, const char* what) {
-        std::vector<uint8_t> bytes(std::max<size_t>(16, data.size() * sizeof(T)), 0);
-        if (!data.empty()) std::memcpy(bytes.data(), data.data(), data.size() * sizeof(T));
-        return clr::make_buffer(p, CL_MEM_READ_ONLY, bytes.size(), what, bytes.data());
+        return clr::stage_input(p, data, what);
     }
     template <typename T>
     std::vector<T> read(const cl::Buffer& buffer, size_t count) {
-        std::vector<T> out(count);
-        if (count) p.queue.enqueueReadBuffer(buffer, CL_TRUE, 0, count * sizeof(T), out.data());
-        return out;
+        return clr::read_stage_output<T>(p, buffer, count);
     }
     // What every stage reads: a width x height viewport, Phong, one light, runtime settings.
     void set_frame(int width, int height, uint32_t vertices, uint32_t triangles, uint32_t draws,
                    const float* view_proj = nullptr) {
-        FrameParams f{};
-        f.width = width;
-        f.height = height;
-        f.vertex_count = vertices;
-        f.triangle_count = triangles;
-        f.draw_count = draws;
-        f.light_count = 1;
-        f.shading_mode = CLR_SHADING_PHONG;
-        f.specular = 1;
-        f.ambient = 0.1f;
-        f.filter_min = f.filter_mag = CLR_FILTER_FROM_SAMPLER;
-        f.scene_lighting = 1;
+        FrameParams f = clr::stage_frame_params(width, height, vertices, triangles, draws);
         if (view_proj) std::memcpy(f.view_proj, view_proj, sizeof f.view_proj);
         p.params = f;
         clr::write_frame_params(p);
