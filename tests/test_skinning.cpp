@@ -973,10 +973,7 @@ TEST_CASE(
     "AnimatedMorphCube's TANGENT displacements: the world tangent is TANGENT + sum w_i delta_i from "
     "the file",
     "[skinning][normal-maps]") {
-    if (!shared_scenes_here()) {
-        WARN("../shared/scenes is not here; skipped");
-        return;
-    }
+    REQUIRE_SHARED_SCENES();
     const std::string file = scene_file("AnimatedMorphCube");
     REQUIRE(std::filesystem::exists(file));
     clr::Scene scene = clr::load_gltf(file);
