@@ -64,14 +64,25 @@ add_custom_command(
   COMMENT "Embedding OpenCL kernels" VERBATIM)
 
 file(GLOB LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/*/*.cpp)
-list(FILTER LIB_SOURCES EXCLUDE REGEX "/host/(cli|api)/")
+list(FILTER LIB_SOURCES EXCLUDE REGEX "/host/(cli|api)/|/host/output/oiio_plugin.cpp$")
 add_library(clraster_lib STATIC ${LIB_SOURCES} ${EMBEDDED_KERNELS})
 # Position-independent: linked into libclraster.so and the Python module as well as the CLI.
 set_target_properties(clraster_lib PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_include_directories(clraster_lib PUBLIC ${CMAKE_SOURCE_DIR}/host ${CMAKE_SOURCE_DIR}/kernels)
 target_compile_definitions(clraster_lib PUBLIC CLRASTER_VERSION="${PROJECT_VERSION}")
-target_link_libraries(clraster_lib PUBLIC OpenCL::OpenCL glm::glm TinyGLTF::TinyGLTF PkgConfig::OIIO
-                      PkgConfig::SPNG Threads::Threads nlohmann_json::nlohmann_json)
+target_link_libraries(clraster_lib PUBLIC OpenCL::OpenCL glm::glm TinyGLTF::TinyGLTF PkgConfig::SPNG
+                      Threads::Threads nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
+# OpenImageIO (every output format but PNG) is a plugin the library opens on first use: linked in,
+# its few hundred shared libraries would slow the start of every process. It sits beside the
+# binaries in the build tree; the library also looks where the build put it.
+add_library(clraster_oiio MODULE ${CMAKE_SOURCE_DIR}/host/output/oiio_plugin.cpp)
+target_include_directories(clraster_oiio PRIVATE ${CMAKE_SOURCE_DIR}/host)
+target_link_libraries(clraster_oiio PRIVATE PkgConfig::OIIO)
+set_target_properties(clraster_oiio PROPERTIES OUTPUT_NAME clraster-oiio PREFIX lib
+                      LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+set_source_files_properties(${CMAKE_SOURCE_DIR}/host/output/image_output.cpp PROPERTIES
+                            COMPILE_DEFINITIONS CLRASTER_OIIO_PLUGIN_DIR="${CMAKE_BINARY_DIR}")
+add_dependencies(clraster_lib clraster_oiio)
 if(TARGET OpenCL::HeadersCpp)
   target_link_libraries(clraster_lib PUBLIC OpenCL::HeadersCpp)
 endif()
@@ -93,7 +104,7 @@ enable_testing()
 find_package(Catch2 REQUIRED)
 file(GLOB TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/*.cpp)
 add_executable(clraster_tests ${TEST_SOURCES})
-target_link_libraries(clraster_tests PRIVATE clraster_cli Catch2::Catch2)
+target_link_libraries(clraster_tests PRIVATE clraster_cli Catch2::Catch2 PkgConfig::OIIO)
 target_compile_definitions(clraster_tests PRIVATE
   CLRASTER_SOURCE_DIR="${CMAKE_SOURCE_DIR}" CLRASTER_BINARY="$<TARGET_FILE:clraster>")
 add_dependencies(clraster_tests clraster)

@@ -150,6 +150,43 @@ TEST_CASE("batch output: png_compression and exr_compression from the job reach 
     }
 }
 
+TEST_CASE("batch output: frames read back while the next renders give the blocking readback's images",
+          "[batch][output][readback]") {
+    TempDir dir;
+    const std::string box = std::string(CLRASTER_SOURCE_DIR) + "/scenes/Box/Box.gltf";
+    // Two scenes at two sizes (the second colour buffer follows the size), frames of each differing.
+    auto job_text = [&](const std::string& folder) {
+        return "{\"defaults\": {\"output\": \"" + folder + "/{scene}_{frame:03}.png\"},\n \"renders\": [" +
+               "{\"scene\": \"" + kDuck + "\", \"width\": 96, \"height\": 64, \"camera\": {\"orbit\": " +
+               "{\"frames\": 6}}},\n  {\"scene\": \"" + box + "\", \"width\": 64, \"height\": 48, " +
+               "\"camera\": {\"orbit\": {\"frames\": 4, \"elevation_degrees\": 30}}}]}\n";
+    };
+    const clr::batch::Job overlapped =
+        clr::batch::parse_job(job_text("out"), (dir / "job.json").string(), dir.path.string());
+    const clr::batch::Job blocking =
+        clr::batch::parse_job(job_text("ref"), (dir / "ref.json").string(), dir.path.string());
+    Recorder overlapped_recorder, blocking_recorder;
+    clr::batch::RunOptions options;
+    const clr::batch::RunSummary summary = clr::batch::run_job(overlapped, options, overlapped_recorder);
+    options.overlap_readback = false;
+    const clr::batch::RunSummary reference = clr::batch::run_job(blocking, options, blocking_recorder);
+    REQUIRE(summary.rendered == 10);
+    REQUIRE(reference.rendered == 10);
+    CHECK(overlapped_recorder.done.size() == 10);  // every frame reported once
+    for (const auto& r : summary.results) {
+        CHECK(r.status == clr::batch::FrameStatus::Ok);
+        CHECK(r.write_ms > 0.0);
+    }
+    for (size_t i = 0; i < overlapped.frames.size(); ++i) {
+        INFO(overlapped.frames[i].output);
+        const std::vector<uint8_t> got = pixels_of(overlapped.frames[i].output);
+        CHECK(got == pixels_of(blocking.frames[i].output));
+        // Each frame differs from the one before it, so a read of the other buffer would show.
+        if (i > 0 && overlapped.frames[i].render == overlapped.frames[i - 1].render)
+            CHECK(got != pixels_of(overlapped.frames[i - 1].output));
+    }
+}
+
 TEST_CASE("batch output: killed with SIGKILL mid-job, --resume gives the uninterrupted run's images",
           "[batch][output]") {
     TempDir dir;
@@ -157,8 +194,10 @@ TEST_CASE("batch output: killed with SIGKILL mid-job, --resume gives the uninter
     std::ofstream(dir / "job.json") << orbit_job(frames, 320, 240);
     std::ofstream(dir / "reference.json")
         << orbit_job(frames, 320, 240).replace(orbit_job(frames, 320, 240).find("out/"), 4, "ref/");
+    // The reference reads every frame back before the next renders; the killed and resumed runs
+    // overlap the two.
     const test_support::CliRun reference =
-        test_support::run_cli("batch '" + (dir / "reference.json").string() + "' --quiet");
+        test_support::run_cli("batch '" + (dir / "reference.json").string() + "' --quiet --sync-readback");
     REQUIRE(reference.status == 0);
 
     const pid_t child = fork();

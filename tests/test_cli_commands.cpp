@@ -250,3 +250,41 @@ TEST_CASE("cache info, clear and warm against a fresh cache directory", "[cli][c
     CHECK_THAT(bad.err, Catch::Contains("no_such.gltf"));
     CHECK(entries() == 0);  // nothing compiled before the scene failed
 }
+
+TEST_CASE("after the set-up's cache warm, a textured scene with scene lights compiles nothing",
+          "[cli][cache]") {
+    const fs::path shared = fs::path(CLRASTER_SOURCE_DIR) / ".." / "shared" / "scenes";
+    if (!fs::is_directory(shared)) {
+        WARN("skipped: no ../shared/scenes here");
+        return;
+    }
+    // scripts/setup's list: every bundled scene (scenes/*/*.gltf), into the default cache.
+    std::string warm = "cache warm";
+    for (const auto& folder : fs::directory_iterator(fs::path(CLRASTER_SOURCE_DIR) / "scenes"))
+        if (folder.is_directory())
+            for (const auto& file : fs::directory_iterator(folder.path()))
+                if (file.path().extension() == ".gltf") warm += " " + quoted(file.path().string());
+    CliRun warmed = run_cli(warm);
+    INFO(warmed.out << warmed.err);
+    REQUIRE(warmed.status == 0);
+    TempDir out;
+    // Features no bundled scene has: normal maps, emissive and occlusion textures; point lights.
+    for (const char* scene : {"WaterBottle/WaterBottle.gltf", "LightsPunctualLamp/LightsPunctualLamp.gltf"}) {
+        const fs::path path = shared / scene;
+        INFO(path.string());
+        REQUIRE(fs::exists(path));
+        CliRun render =
+            run_cli("render " + quoted(path.string()) + " --light scene --width 160 --height 120 -o " +
+                    quoted((out.path / "frame.png").string()) + " --stats json");
+        INFO(render.err);
+        REQUIRE(render.status == 0);
+        const Json stats = Json::parse(render.out);
+        CHECK(stats.at("program_from_cache").get<bool>());
+        const Json& programs = stats.at("programs");
+        for (const char* group : {"vertex", "setup", "coverage", "shading", "output"}) {
+            INFO(group);
+            REQUIRE(programs.contains(group));
+            CHECK(programs.at(group).at("source").get<std::string>() == "cached");
+        }
+    }
+}

@@ -11,6 +11,7 @@
 #include "batch/program_warmer.h"
 #include "output/aov.h"
 #include "output/frame_writer.h"
+#include "output/image_output.h"
 #include "pipeline/opencl_device.h"
 #include "pipeline/program_cache.h"
 #include "pipeline/renderer.h"
@@ -171,10 +172,35 @@ ImageWriteOptions image_options_for(const RenderSpec& spec, const RunOptions& op
     return image;
 }
 
-// Renders and reads back one frame, and hands its images to a writer. Returns whether the frame
-// is finished (nothing to write) rather than queued.
+// A frame whose colour is still on its way back from the device (overlapped readback): its
+// images go to a writer once the read completes, after the next frame is queued.
+struct PendingReadback {
+    size_t job_frame = 0;
+    FrameImages images;
+    cl::Event read;
+};
+
+// Hands a read-back frame to a writer (creating its directory). Returns whether the frame is
+// finished (nothing to write) rather than queued.
+bool hand_to_writer(const Job& job, size_t job_frame, FrameImages images, const FrameSink& sink,
+                    FrameResult& r) {
+    if (!sink.writer) return true;
+    const FrameTask& task = job.frames[job_frame];
+    const fs::path dir = fs::path(task.output).parent_path();
+    std::error_code ec;
+    if (!dir.empty()) fs::create_directories(dir, ec);
+    if (ec) throw Error(task.output + ": cannot create directory '" + dir.string() + "': " + ec.message());
+    r.write_wait_ms = sink.writer->submit(job_frame, std::move(images),
+                                          image_options_for(job.renders[size_t(task.render)], sink.options));
+    return false;
+}
+
+// Renders one frame, then either reads it back and hands its images to a writer (returning
+// whether the frame is finished rather than queued), or, for an 8-bit colour-only frame when
+// readback overlaps, only starts its read into `started` (and returns false).
 bool render_frame(const Job& job, size_t job_frame, Renderer& renderer, LoadedScene& loaded,
-                  const SceneAovTables& tables, const FrameSink& sink, FrameResult& r) {
+                  const SceneAovTables& tables, const FrameSink& sink, FrameResult& r,
+                  std::optional<PendingReadback>& started) {
     const FrameTask& task = job.frames[job_frame];
     const RenderSpec& spec = job.renders[size_t(task.render)];
     Scene& scene = loaded.scene;
@@ -193,16 +219,22 @@ bool render_frame(const Job& job, size_t job_frame, Renderer& renderer, LoadedSc
     r.times = renderer.render(view);
     r.program = renderer.general_program() ? "general" : "specialised";
     const auto readback_start = Clock::now();
+    if (sink.options.overlap_readback && spec.aovs.empty() &&
+        encoding_for_path(task.output) == ImageEncoding::Srgb8) {
+        started.emplace();
+        started->job_frame = job_frame;
+        FrameImages& images = started->images;
+        images.output = task.output;
+        images.width = renderer.output_width();
+        images.height = renderer.output_height();
+        images.far_plane = view.zfar;
+        started->read = renderer.start_read_rgba8(images.rgba8);
+        r.readback_ms = ms_since(readback_start);
+        return false;
+    }
     FrameImages images = read_frame_images(renderer, view, tables, spec.aovs, task.output);
     r.readback_ms = ms_since(readback_start);
-    if (!sink.writer) return true;
-    const fs::path dir = fs::path(task.output).parent_path();
-    std::error_code ec;
-    if (!dir.empty()) fs::create_directories(dir, ec);
-    if (ec) throw Error(task.output + ": cannot create directory '" + dir.string() + "': " + ec.message());
-    r.write_wait_ms =
-        sink.writer->submit(job_frame, std::move(images), image_options_for(spec, sink.options));
-    return false;
+    return hand_to_writer(job, job_frame, std::move(images), sink, r);
 }
 
 // The group's specialisation, once the warmer has it ready: every later frame of the group runs it.
@@ -215,30 +247,65 @@ struct WarmState {
 void render_group(const Job& job, const Group& group, const std::string& group_error, Renderer& renderer,
                   LoadedScene& loaded, const std::optional<SceneAovTables>& tables, const DeviceInfo& device,
                   const FrameSink& sink, const WarmState& warm, RunSummary& summary, Observer& observer) {
-    for (size_t i : group.frames) {
-        FrameResult& r = result_of(summary, i);
-        const auto start = Clock::now();
-        bool finished = true;
-        try {
-            if (!group_error.empty()) throw Error(group_error);
-            if (warm.warmer && renderer.general_program() && warm.warmer->ready(warm.task))
-                renderer.use_ready_specialisation();
-            finished = render_frame(job, i, renderer, loaded, *tables, sink, r);
-            r.status = FrameStatus::Ok;
-        } catch (const cl::Error& e) {
-            r.status = FrameStatus::Failed;
-            r.error = describe_cl_error(e, device);
-        } catch (const std::exception& e) {
-            r.status = FrameStatus::Failed;
-            r.error = e.what();
-        }
-        r.total_ms = ms_since(start);
+    // A frame's end: counted and reported now when nothing is left to write, else when its
+    // writer is done.
+    auto frame_end = [&](FrameResult& r, bool finished) {
         if (finished || r.status == FrameStatus::Failed) {
             ++(r.status == FrameStatus::Failed ? summary.failed : summary.rendered);
             observer.frame_done(r);
         }
+    };
+    auto failed = [&](FrameResult& r, std::string error) {
+        r.status = FrameStatus::Failed;
+        r.error = std::move(error);
+    };
+    // The frame before, whose read ran while this one rendered: waited for, then written.
+    std::optional<PendingReadback> pending;
+    auto finish_pending = [&] {
+        if (!pending) return;
+        FrameResult& r = result_of(summary, pending->job_frame);
+        const auto start = Clock::now();
+        bool finished = true;
+        try {
+            pending->read.wait();
+            r.readback_ms += ms_since(start);
+            finished = hand_to_writer(job, pending->job_frame, std::move(pending->images), sink, r);
+        } catch (const cl::Error& e) {
+            failed(r, "readback: " + describe_cl_error(e, device));
+        } catch (const std::exception& e) {
+            failed(r, e.what());
+        }
+        pending.reset();
+        r.total_ms += ms_since(start);
+        frame_end(r, finished);
+    };
+    for (size_t i : group.frames) {
+        FrameResult& r = result_of(summary, i);
+        const auto start = Clock::now();
+        bool finished = true;
+        std::optional<PendingReadback> started;
+        try {
+            if (!group_error.empty()) throw Error(group_error);
+            if (warm.warmer && renderer.general_program() && warm.warmer->ready(warm.task))
+                renderer.use_ready_specialisation();
+            finished = render_frame(job, i, renderer, loaded, *tables, sink, r, started);
+            r.status = FrameStatus::Ok;
+        } catch (const cl::Error& e) {
+            failed(r, describe_cl_error(e, device));
+        } catch (const std::exception& e) {
+            failed(r, e.what());
+        }
+        r.total_ms = ms_since(start);
+        // This frame's kernels have run: the previous frame's read ran beside them.
+        finish_pending();
+        if (started && r.status != FrameStatus::Failed)
+            pending = std::move(started);
+        else
+            frame_end(r, finished);
         if (sink.writer) frames_written(sink.writer->take_done(), summary, observer);
     }
+    finish_pending();
+    if (sink.writer) frames_written(sink.writer->take_done(), summary, observer);
 }
 
 }  // namespace

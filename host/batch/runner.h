@@ -55,6 +55,9 @@ struct RunOptions {
     // with the cached general program (needs the disk cache; off: each load compiles what it
     // needs first).
     bool warm_programs = true;
+    // Read each 8-bit colour-only frame back while the next one renders (two colour buffers on
+    // the device); off: every frame is read back before the next is queued. The same images.
+    bool overlap_readback = true;
 };
 
 // What the runner reports while it works (the CLI draws its progress from this).

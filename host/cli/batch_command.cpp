@@ -56,7 +56,7 @@ const char* kBatchHelp =
 struct BatchArgs {
     std::string job;
     TextOption shard, shard_order, report, device, png_compression, exr_compression, writers;
-    bool resume = false, quiet = false, no_output = false;
+    bool resume = false, quiet = false, no_output = false, sync_readback = false;
 };
 
 std::string clock_text(double seconds) {
@@ -222,6 +222,7 @@ int run_batch(const BatchArgs& args) {
     batch::RunOptions options;
     options.resume = args.resume;
     options.write_outputs = !args.no_output;
+    options.overlap_readback = !args.sync_readback;
     if (args.shard.given())
         options.shard = args.shard.text == "slurm" ? batch::shard_from_slurm_environment()
                                                    : batch::parse_shard(args.shard.text);
@@ -301,6 +302,9 @@ CommandRun define_batch(CLI::App& command) {
                     "OpenCL device: index or part of its name (see 'clraster devices')");
     command.add_flag("--no-output", args->no_output,
                      "render and read back every frame but write no file (measures the render alone)");
+    command.add_flag("--sync-readback", args->sync_readback,
+                     "read each frame back before the next is queued, instead of while it renders (the "
+                     "same images; for comparison)");
     add_text_option(
         command, args->writers, "--writers", "N",
         "threads encoding and writing images beside the renderer (default: chosen from the cores)");

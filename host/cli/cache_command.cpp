@@ -3,6 +3,8 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <glm/glm.hpp>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -23,6 +25,13 @@ namespace {
 
 // The size warm renders at: small, since only the programs matter.
 constexpr int kWarmSize = 64;
+// PoCL compiles each kernel again for every work-group size (and for a zero or non-zero launch
+// offset) at its first launch, and the pixel kernels' groups follow the width of what they
+// shade. So each warm also renders at the most common output size, once with the scene filling
+// the frame and then ever farther away, its shaded rectangle halving in width each time, so that
+// every group width a render of that size can launch is compiled.
+constexpr int kWarmFullWidth = 1920, kWarmFullHeight = 1080;
+constexpr float kWarmDistances[] = {0.6f, 1.5f, 3.0f, 6.0f, 12.0f, 24.0f, 48.0f, 96.0f};
 // What stands for every scene when warming the general program: it is built the same for all.
 constexpr const char* kGeneralProgramScene = "sphere:8";
 
@@ -61,21 +70,51 @@ int run_clear() {
     return 0;
 }
 
-// Loads `scene` with `settings` and renders one frame, so the program and the device compiler's
-// per-size kernels are both cached; prints which program it was and whether it was compiled.
+// Views of the scene's world box from ever farther away (kWarmDistances, in box diagonals).
+std::vector<clr::View> warm_views(const clr::Scene& scene, int width, int height) {
+    glm::vec3 lo(std::numeric_limits<float>::max()), hi(-std::numeric_limits<float>::max());
+    for (const clr::Draw& d : scene.draws)
+        for (const glm::vec3& v : scene.meshes[size_t(d.mesh)].positions) {
+            const glm::vec3 p = glm::vec3(d.world * glm::vec4(v, 1.0f));
+            lo = glm::min(lo, p);
+            hi = glm::max(hi, p);
+        }
+    std::vector<clr::View> views;
+    if (!(lo.x <= hi.x)) return views;
+    const glm::vec3 centre = 0.5f * (lo + hi);
+    const float size = std::max(glm::length(hi - lo), 1e-3f);
+    for (float distance : kWarmDistances)
+        views.push_back(
+            clr::make_look_at_view(centre + glm::normalize(glm::vec3(0.3f, 0.4f, 1.0f)) * size * distance,
+                                   centre, glm::vec3(0.0f, 1.0f, 0.0f), 0.8f, width, height));
+    return views;
+}
+
+// Loads `scene` with `settings` and renders a frame at the warm size, then the frames of
+// warm_views at the full size, so the program and the device compiler's per-size kernels are
+// all cached; prints which program it was and whether it was compiled.
 void warm_one(clr::Renderer& renderer, const clr::Scene& scene, const std::string& label,
               const clr::RenderSettings& settings) {
     renderer.load(scene, settings);
     renderer.render(clr::make_view(scene, clr::kAutoCamera, settings.width, settings.height));
+    const std::vector<clr::ProgramBuild> builds = renderer.program_builds();
+    const double compile_ms = renderer.compile_ms();
+    const bool general = renderer.general_program(), from_cache = renderer.program_from_cache();
+    clr::RenderSettings full = settings;
+    full.width = kWarmFullWidth;
+    full.height = kWarmFullHeight;
+    renderer.load(scene, full);
+    renderer.render(clr::make_view(scene, clr::kAutoCamera, full.width, full.height));
+    for (const clr::View& view : warm_views(scene, full.width, full.height)) renderer.render(view);
     std::string compiled;
-    for (const clr::ProgramBuild& b : renderer.program_builds())
+    for (const clr::ProgramBuild& b : builds)
         if (b.source == clr::ProgramSource::Compiled)
             compiled += std::string(compiled.empty() ? "" : ",") + clr::program_group_name(b.group);
     std::printf(
         "%-28s %-10s %-12s %-9s %9.1f ms  %s\n", label.c_str(),
         settings.general_kernels ? "any" : clr::find_setting_option("light")->format(settings).c_str(),
-        renderer.general_program() ? "general" : "specialised",
-        renderer.program_from_cache() ? "cached" : "compiled", renderer.compile_ms(), compiled.c_str());
+        general ? "general" : "specialised", from_cache ? "cached" : "compiled", compile_ms,
+        compiled.c_str());
 }
 
 int run_warm(const WarmArgs& args) {
@@ -145,9 +184,10 @@ CommandRun define_cache(CLI::App& command) {
                      "OpenCL device: index or part of its name (see 'clraster devices')")
         ->type_name("D");
     warm->footer(
-        "Each scene is loaded at 64x64 with default settings and one frame is rendered, so both\n"
-        "clraster's cache and the OpenCL compiler's own hold what a render of it needs. Without SCENE,\n"
-        "only the general program (--kernels general, the same for every scene).");
+        "Each scene is loaded with default settings and rendered at 64x64, then at 1920x1080 filling\n"
+        "the frame and from ever farther away, so both clraster's cache and the OpenCL compiler's own\n"
+        "(per kernel and work-group size) hold what a render of it needs. Without SCENE, only the\n"
+        "general program (--kernels general, the same for every scene).");
     return [info, clear, warm, args]() -> int {
         if (info->parsed()) return run_info();
         if (clear->parsed()) return run_clear();

@@ -1,5 +1,6 @@
 // render_command.cpp: clraster render SCENE -o OUT.
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <iostream>
 #include <map>
@@ -50,7 +51,28 @@ struct RenderArgs {
     PoseOptions pose;
 };
 
+// Wall time of each phase of one render, in order, for --stats: where a first run's time goes.
+class PhaseClock {
+  public:
+    void end(const char* phase) {
+        const auto now = std::chrono::steady_clock::now();
+        phases_.push_back({phase, std::chrono::duration<double, std::milli>(now - last_).count()});
+        last_ = now;
+    }
+    // Splits `ms` of the phase just ended off into a phase of its own, placed before it.
+    void split_last(const char* phase, double ms) {
+        phases_.back().second -= ms;
+        phases_.insert(phases_.end() - 1, {phase, ms});
+    }
+    const std::vector<std::pair<const char*, double>>& phases() const { return phases_; }
+
+  private:
+    std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
+    std::vector<std::pair<const char*, double>> phases_;
+};
+
 int run_render(const RenderArgs& args) {
+    PhaseClock clock;
     const std::string output = checked_output_path(args.output.text, "render");
     std::vector<clr::AovPass> aovs;
     if (args.aov.given()) {
@@ -77,19 +99,25 @@ int run_render(const RenderArgs& args) {
     if (args.exr_compression.given())
         write_options.exr_compression = exr_compression(args.exr_compression.text);
 
+    clock.end("arguments");
     clr::Scene scene = load_scene(args.scene, args.synthetic, settings.width, settings.height);
     print_warnings(scene);
     apply_pose_options(args.pose, scene);
     clr::View view = clr::batch::make_frame_view(scene, camera, 0, settings.width, settings.height);
+    clock.end("scene load");
     clr::DeviceInfo device = clr::select_device(args.device);
     clr::Renderer renderer(device);
+    clock.end("device");
     // One render should not wait for a compile the cached general program makes unnecessary,
     // unless --kernels chose the program.
     if (!args.settings.values.at("kernels").given())
         renderer.set_program_policy(clr::ProgramPolicy::PreferCached);
     renderer.load(scene, settings);
+    clock.end("upload");
+    clock.split_last("programs", renderer.compile_ms());
 
     renderer.render(view);  // warm-up: first launches pay PoCL's per-size specialisation
+    clock.end("first frame");
     std::vector<double> frame_ms;
     std::map<std::string, std::vector<double>> stage_ms;
     std::vector<std::string> stage_order;
@@ -111,11 +139,15 @@ int run_render(const RenderArgs& args) {
         }
     }
 
+    if (!frame_ms.empty()) clock.end("timed frames");
+
     const int w = settings.width, h = settings.height;
     // Colour and passes; readback_ms covers both.
-    const double readback_ms =
-        clr::write_frame_outputs(renderer, view, clr::SceneAovTables(scene), aovs, output, write_options)
-            .readback_ms;
+    const clr::OutputTimes output_times =
+        clr::write_frame_outputs(renderer, view, clr::SceneAovTables(scene), aovs, output, write_options);
+    const double readback_ms = output_times.readback_ms;
+    clock.end("write");
+    clock.split_last("readback", readback_ms);
     if (stats_json) {
         using clr::json::Json;
         Json j = Json::object();
@@ -136,6 +168,9 @@ int run_render(const RenderArgs& args) {
         j["programs"] = programs;
         j["upload_ms"] = renderer.upload_ms();
         j["readback_ms"] = readback_ms;
+        Json phases = Json::object();
+        for (const auto& [phase, ms] : clock.phases()) phases[phase] = ms;
+        j["phases_ms"] = phases;
         Json stages = Json::object();
         for (const std::string& s : stage_order) stages[s] = median(stage_ms[s]);
         j["stages"] = stages;
@@ -176,6 +211,8 @@ int run_render(const RenderArgs& args) {
         std::printf("frame        %.3f ms median, %.3f ms min over %zu frames\n", median(frame_ms),
                     *std::min_element(frame_ms.begin(), frame_ms.end()), frame_ms.size());
         std::printf("readback     %.2f ms\n", readback_ms);
+        std::printf("phases       wall time since the command started\n");
+        for (const auto& [phase, ms] : clock.phases()) std::printf("  %-18s %9.2f ms\n", phase, ms);
     }
     return 0;
 }

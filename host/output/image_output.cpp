@@ -1,14 +1,17 @@
-// image_output.cpp: OpenImageIO output with write-then-rename.
+// image_output.cpp: image files with write-then-rename: PNG through libspng, the other formats
+// through the OpenImageIO plugin (oiio_plugin.h), opened on first use.
 #include "output/image_output.h"
 
-#include <OpenImageIO/imageio.h>
+#include <dlfcn.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <filesystem>
+#include <mutex>
 
 #include "common/atomic_file.h"
 #include "common/error.h"
+#include "output/oiio_plugin.h"
 #include "output/png_encoder.h"
 
 namespace clr {
@@ -48,65 +51,119 @@ const std::vector<std::string>& exr_compressions() {
     return names;
 }
 
-// Writes `pixels` (laid out as buffer_type says) under `spec` to a temporary file beside `path`
-// and renames it into place.
-static void write_with_spec(const std::string& path, OIIO::ImageSpec spec, OIIO::TypeDesc buffer_type,
-                            const void* pixels, const ImageWriteOptions& options) {
+namespace {
+
+constexpr const char* kOiioPluginName = "libclraster-oiio.so";
+
+// The plugin's entry point, opened once: beside the binary holding this code (the CLI, a test or
+// bench program, libclraster.so), else where the build put it. Throws clr::Error naming the
+// places tried.
+ClrasterOiioWrite oiio_writer() {
+    static std::once_flag once;
+    static ClrasterOiioWrite write = nullptr;
+    static std::string failure;
+    std::call_once(once, [] {
+        std::vector<fs::path> places;
+        Dl_info self{};
+        if (dladdr(reinterpret_cast<void*>(&encoding_for_path), &self) && self.dli_fname)
+            places.push_back(fs::path(self.dli_fname).parent_path() / kOiioPluginName);
+#ifdef CLRASTER_OIIO_PLUGIN_DIR
+        places.push_back(fs::path(CLRASTER_OIIO_PLUGIN_DIR) / kOiioPluginName);
+#endif
+        std::string tried;
+        for (const fs::path& place : places) {
+            void* plugin = dlopen(place.c_str(), RTLD_NOW | RTLD_LOCAL);
+            if (plugin) {
+                write = reinterpret_cast<ClrasterOiioWrite>(dlsym(plugin, "clraster_oiio_write"));
+                if (write) return;
+            }
+            const char* why = dlerror();
+            tried += (tried.empty() ? "" : "; ") + place.string() + (why ? std::string(": ") + why : "");
+        }
+        failure = std::string("the OpenImageIO plugin ") + kOiioPluginName + " could not be opened (" +
+                  (tried.empty() ? "nowhere to look" : tried) + ")";
+    });
+    if (!write) throw Error(failure);
+    return write;
+}
+
+// Writes the image to a temporary file beside its path and renames it into place.
+void write_with_plugin(const std::string& path, OiioImage image, const ImageWriteOptions& options) {
     check_output_path(path);
-    if (extension_of(path) == ".exr") spec.attribute("compression", options.exr_compression);
+    image.exr_compression = options.exr_compression.c_str();
+    ClrasterOiioWrite write;
+    try {
+        write = oiio_writer();
+    } catch (const Error& e) {
+        throw Error(path + ": " + e.what());
+    }
     write_atomically(path, [&](const fs::path& tmp) {
-        auto out = OIIO::ImageOutput::create(tmp.string());
-        if (!out) throw Error(path + ": cannot create an image writer: " + OIIO::geterror());
-        bool ok = out->open(tmp.string(), spec) && out->write_image(buffer_type, pixels) && out->close();
-        if (!ok) throw Error(path + ": writing failed: " + out->geterror());
+        const std::string tmp_path = tmp.string();
+        image.path = tmp_path.c_str();
+        char error[512] = "";
+        if (write(&image, error, sizeof error) != 0) throw Error(path + ": " + error);
     });
 }
 
-static void write_image(const std::string& path, int width, int height, int channels, OIIO::TypeDesc type,
-                        const void* pixels, const ImageWriteOptions& options) {
+void write_image(const std::string& path, int width, int height, int channels, int type, const void* pixels,
+                 const ImageWriteOptions& options) {
     // Colour images are 8-bit sRGB; 16-bit and float images are data passes or linear light.
-    const bool srgb = type == OIIO::TypeDesc::UINT8;
-    if (extension_of(path) == ".png" && type != OIIO::TypeDesc::FLOAT) {
+    const bool srgb = type == kOiioUint8;
+    if (extension_of(path) == ".png" && type != kOiioFloat) {
         check_output_path(path);
         write_png(path, width, height, channels, srgb ? 8 : 16, pixels, options.png_compression, srgb);
         return;
     }
-    OIIO::ImageSpec spec(width, height, channels, type);
-    if (srgb) spec.attribute("oiio:ColorSpace", "sRGB");
-    write_with_spec(path, spec, type, pixels, options);
+    OiioImage image{};
+    image.width = width;
+    image.height = height;
+    image.channels = channels;
+    image.type = type;
+    image.alpha_channel = -1;
+    image.srgb = srgb ? 1 : 0;
+    image.pixels = pixels;
+    write_with_plugin(path, image, options);
 }
+
+}  // namespace
 
 void write_image_channels(const std::string& path, int width, int height,
                           const std::vector<ImageChannel>& channels, const ImageWriteOptions& options) {
     const size_t pixels = size_t(width) * size_t(height), n = channels.size();
-    OIIO::ImageSpec spec(width, height, int(n), OIIO::TypeDesc::FLOAT);
-    spec.channelnames.clear();
-    spec.channelformats.clear();
-    spec.alpha_channel = -1;
+    std::vector<const char*> names;
+    std::vector<unsigned char> is_uint;
+    OiioImage image{};
+    image.alpha_channel = -1;
     std::vector<uint32_t> interleaved(pixels * n);
     for (size_t c = 0; c < n; ++c) {
-        spec.channelnames.push_back(channels[c].name);
-        spec.channelformats.push_back(channels[c].is_uint ? OIIO::TypeDesc::UINT : OIIO::TypeDesc::FLOAT);
-        if (channels[c].name == "A") spec.alpha_channel = int(c);
+        names.push_back(channels[c].name.c_str());
+        is_uint.push_back(channels[c].is_uint ? 1 : 0);
+        if (channels[c].name == "A") image.alpha_channel = int(c);
         for (size_t i = 0; i < pixels; ++i) interleaved[i * n + c] = channels[c].bits[i];
     }
-    // TypeUnknown: the buffer holds each channel in its own format (all 4 bytes wide here).
-    write_with_spec(path, spec, OIIO::TypeUnknown, interleaved.data(), options);
+    image.width = width;
+    image.height = height;
+    image.channels = int(n);
+    image.type = kOiioPerChannel32;
+    image.channel_names = names.data();
+    image.channel_is_uint = is_uint.data();
+    image.pixels = interleaved.data();
+    write_with_plugin(path, image, options);
 }
 
 void write_image_u8(const std::string& path, int width, int height, int channels, const uint8_t* pixels,
                     const ImageWriteOptions& options) {
-    write_image(path, width, height, channels, OIIO::TypeDesc::UINT8, pixels, options);
+    write_image(path, width, height, channels, kOiioUint8, pixels, options);
 }
 
 void write_image_u16(const std::string& path, int width, int height, int channels, const uint16_t* pixels,
                      const ImageWriteOptions& options) {
-    write_image(path, width, height, channels, OIIO::TypeDesc::UINT16, pixels, options);
+    write_image(path, width, height, channels, kOiioUint16, pixels, options);
 }
 
 void write_image_float(const std::string& path, int width, int height, int channels, const float* pixels,
                        const ImageWriteOptions& options) {
-    write_image(path, width, height, channels, OIIO::TypeDesc::FLOAT, pixels, options);
+    write_image(path, width, height, channels, kOiioFloat, pixels, options);
 }
 
 }  // namespace clr

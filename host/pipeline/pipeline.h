@@ -198,6 +198,9 @@ void prepare_binned_coverage(Pipeline& p);
 std::vector<cl::Event> enqueue_binned_coverage(Pipeline& p);
 bool binned_coverage_complete(Pipeline& p);
 std::vector<cl::Event> enqueue_shade_pixels(Pipeline& p);  // shade into `color`, then blend (if any)
+// Linear colour into `color` for the pixels of p.shaded only (frames without blending that shaded
+// only that rectangle): the rest of `color` is left as it was; its pixels are the background.
+std::vector<cl::Event> enqueue_shade_pixels_shaded_rect(Pipeline& p);
 // Shade and encode into `rgba8` in one pass (frames without blending).
 std::vector<cl::Event> enqueue_shade_pixels_srgb8(Pipeline& p);
 std::vector<cl::Event> enqueue_encode_srgb8(Pipeline& p);

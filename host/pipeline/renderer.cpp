@@ -587,24 +587,78 @@ std::vector<uint8_t> Renderer::read_rgba8() {
     return read_buffer<uint8_t>(pipeline_, pipeline_.rgba8, pipeline_.output_pixel_count() * 4);
 }
 
+cl::Event Renderer::start_read_rgba8(std::vector<uint8_t>& out) {
+    Pipeline& p = pipeline_;
+    const size_t bytes = p.output_pixel_count() * 4;
+    out.resize(bytes);
+    cl::Event read;
+    with_device_errors(p, "readback", [&] {
+        if (!readback_queue_()) readback_queue_ = cl::CommandQueue(p.context, p.device.device);
+        // After everything queued so far (the frame), but not in the frame queue's order: the next
+        // frame's kernels need not wait for the copy.
+        cl::Event frame_done;
+        p.queue.enqueueMarkerWithWaitList(nullptr, &frame_done);
+        p.queue.flush();
+        const std::vector<cl::Event> after{frame_done};
+        readback_queue_.enqueueReadBuffer(p.rgba8, CL_FALSE, 0, bytes, out.data(), &after, &read);
+        readback_queue_.flush();
+        if (rgba8_read_()) rgba8_read_.wait();  // it read the buffer the next frame writes
+        if (!spare_rgba8_() || spare_rgba8_.getInfo<CL_MEM_SIZE>() != p.rgba8.getInfo<CL_MEM_SIZE>())
+            spare_rgba8_ = make_buffer(p, CL_MEM_WRITE_ONLY, bytes, "8-bit colour buffer");
+        std::swap(p.rgba8, spare_rgba8_);
+    });
+    rgba8_read_ = read;
+    return read;
+}
+
 std::vector<float> Renderer::read_color_linear() {
-    if (pipeline_.samples_per_axis > 1) {
+    Pipeline& p = pipeline_;
+    if (p.samples_per_axis > 1) {
         // The samples' linear colour is current after every frame; the filter runs on demand.
         if (!resolved_current_) {
-            with_device_errors(pipeline_, "render", [&] { enqueue_resolve_samples(pipeline_); });
+            with_device_errors(p, "render", [&] { enqueue_resolve_samples(p); });
             resolved_current_ = true;
         }
-        std::vector<float> window =
-            read_buffer<float>(pipeline_, pipeline_.resolved, pipeline_.output_pixel_count() * 4);
+        std::vector<float> window = read_buffer<float>(p, p.resolved, p.output_pixel_count() * 4);
         return flip_rows(window, settings_.width, settings_.height, 4);
     }
+    const int width = p.params.width, height = p.params.height;
+    // A frame whose linear colour render() did not keep, and which shaded only the rectangle its
+    // geometry can reach, is shaded again there only: outside it every pixel is the background
+    // (what shade_pixels writes where no triangle is), so neither the kernels nor the transfer
+    // touch it.
+    Pipeline::PixelRect rect{0, 0, width - 1, height - 1};
+    if (!linear_color_current_ && !p.shade_whole_frame) rect = p.shaded;
     if (!linear_color_current_) {
         // The same kernels on the same visibility buffer: the colours the 8-bit frame encoded.
-        with_device_errors(pipeline_, "render", [&] { enqueue_shade_pixels(pipeline_); });
-        linear_color_current_ = true;
+        with_device_errors(p, "render", [&] {
+            if (p.shade_whole_frame)
+                enqueue_shade_pixels(p);
+            else
+                enqueue_shade_pixels_shaded_rect(p);
+        });
+        linear_color_current_ = p.shade_whole_frame;
     }
-    std::vector<float> window = read_buffer<float>(pipeline_, pipeline_.color, pipeline_.pixel_count() * 4);
-    return flip_rows(window, pipeline_.params.width, pipeline_.params.height, 4);
+    const float background = background_linear();
+    std::vector<float> image(size_t(width) * size_t(height) * 4);
+    for (size_t i = 0; i < image.size(); i += 4) {
+        image[i] = image[i + 1] = image[i + 2] = background;
+        image[i + 3] = 1.0f;
+    }
+    if (rect.x1 < rect.x0 || rect.y1 < rect.y0) return image;
+    // Rows y0..y1 are contiguous in the window-ordered buffer: one transfer, then each row's
+    // rectangle to its image row (top first).
+    const size_t row_floats = size_t(width) * 4, rows = size_t(rect.y1 - rect.y0 + 1);
+    std::vector<float> window(rows * row_floats);
+    with_device_errors(p, "readback", [&] {
+        p.queue.enqueueReadBuffer(p.color, CL_TRUE, size_t(rect.y0) * row_floats * sizeof(float),
+                                  window.size() * sizeof(float), window.data());
+    });
+    const size_t x0 = size_t(rect.x0) * 4, span = size_t(rect.x1 - rect.x0 + 1) * 4;
+    for (size_t r = 0; r < rows; ++r)
+        std::copy_n(window.begin() + r * row_floats + x0, span,
+                    image.begin() + size_t(height - 1 - (rect.y0 + int(r))) * row_floats + x0);
+    return image;
 }
 
 std::vector<uint64_t> Renderer::read_visibility() {

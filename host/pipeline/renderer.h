@@ -72,6 +72,12 @@ class Renderer {
     std::vector<TriSetup> read_tri_setup();
     std::vector<int32_t> read_tri_bounds();            // min_x, min_y, max_x, max_y per triangle
     std::vector<WindowVertex> read_window_vertices();  // project_vertices' output, per vertex
+    // read_rgba8's image, read without waiting: starts copying the last frame's 8-bit colour into
+    // `out` (resized to it; untouched until the returned event completes) on a queue of its own,
+    // and gives the next frames a second colour buffer, so the copy runs while they render. The
+    // frame is handed over: read_rgba8 after it reads the other buffer. Waits for the previous
+    // such read first, since the next frame writes the buffer it read.
+    cl::Event start_read_rgba8(std::vector<uint8_t>& out);
 
     Pipeline& pipeline() { return pipeline_; }
     const DeviceInfo& device() const { return pipeline_.device; }
@@ -126,6 +132,11 @@ class Renderer {
     bool general_program_ = false;
     bool linear_color_current_ = false;  // `color` holds the last frame's linear colour
     bool resolved_current_ = false;      // `resolved` holds it filtered (samples > 1)
+    // Overlapped readback (start_read_rgba8): its queue, the colour buffer the frames alternate
+    // with, and the read of the last frame handed over.
+    cl::CommandQueue readback_queue_;
+    cl::Buffer spare_rgba8_;
+    cl::Event rgba8_read_;
     // World-space box around every triangle of the scene, when the vertex stage places vertices by
     // draw matrices alone (no skins, no morph targets, triangles only): frames shade only the
     // pixels it projects to.

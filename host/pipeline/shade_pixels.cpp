@@ -28,6 +28,19 @@ std::vector<cl::Event> enqueue_shade_pixels(Pipeline& p) {
     return events;
 }
 
+// Runs of p.shading_lanes pixels aligned as in a whole-frame launch, so every pixel is shaded by
+// the same lanes either way (the same floats).
+std::vector<cl::Event> enqueue_shade_pixels_shaded_rect(Pipeline& p) {
+    ensure_color_buffer(p);
+    cl::Kernel& k = p.shading_lanes > 1 ? p.shade_spans : p.shade_pixels;
+    set_args(k, set_surface_args(p, k), p.visibility, p.color);
+    const Pipeline::PixelRect& r = p.shaded;
+    if (r.x1 < r.x0 || r.y1 < r.y0) return {};
+    const size_t lanes = size_t(std::max(p.shading_lanes, 1)), first_run = size_t(r.x0) / lanes;
+    const size_t runs = size_t(r.x1) / lanes + 1 - first_run;
+    return {launch_pixels(p, k, runs, size_t(r.y1 - r.y0 + 1), first_run, size_t(r.y0))};
+}
+
 std::vector<cl::Event> enqueue_shade_pixels_srgb8(Pipeline& p) {
     cl::Kernel& k = p.shading_lanes > 1 ? p.shade_spans_srgb8 : p.shade_pixels_srgb8;
     set_args(k, set_surface_args(p, k), p.visibility, p.srgb8_thresholds, p.srgb8_first_code, p.rgba8);
