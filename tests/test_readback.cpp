@@ -24,19 +24,25 @@ clr::RenderSettings settings_of(int w, int h) {
     return settings;
 }
 
-// Views circling the scene's auto camera target at `n` angles (the shaded rectangle moves).
+// Views circling the centre of the scene's world box from the auto camera's distance, farther
+// away on odd frames (the shaded rectangle moves and changes size).
 std::vector<clr::View> orbit_views(const clr::Scene& scene, int n, int w, int h) {
-    const clr::View first = clr::make_view(scene, clr::kAutoCamera, w, h);
-    const glm::vec3 target = first.eye + first.forward * 1.0f;
+    glm::vec3 lo(1e30f), hi(-1e30f);
+    for (const clr::Draw& d : scene.draws)
+        for (const glm::vec3& v : scene.meshes[size_t(d.mesh)].positions) {
+            const glm::vec3 p = glm::vec3(d.world * glm::vec4(v, 1.0f));
+            lo = glm::min(lo, p);
+            hi = glm::max(hi, p);
+        }
+    const glm::vec3 target = 0.5f * (lo + hi);
+    const glm::vec3 offset = clr::make_view(scene, clr::kAutoCamera, w, h).eye - target;
     std::vector<clr::View> views;
     for (int i = 0; i < n; ++i) {
         const float a = 6.2831853f * float(i) / float(n);
-        const glm::vec3 offset = first.eye - target;
-        const glm::vec3 eye = target + glm::vec3(std::cos(a) * offset.x - std::sin(a) * offset.z, offset.y,
-                                                 std::sin(a) * offset.x + std::cos(a) * offset.z);
-        // Farther away on odd frames, so the rectangle changes size too.
-        const glm::vec3 moved = target + (eye - target) * (i % 2 ? 2.5f : 1.0f);
-        views.push_back(clr::make_look_at_view(moved, target, glm::vec3(0.0f, 1.0f, 0.0f), 0.8f, w, h));
+        const glm::vec3 eye(std::cos(a) * offset.x - std::sin(a) * offset.z, offset.y,
+                            std::sin(a) * offset.x + std::cos(a) * offset.z);
+        views.push_back(clr::make_look_at_view(target + eye * (i % 2 ? 2.5f : 1.0f), target,
+                                               glm::vec3(0.0f, 1.0f, 0.0f), 0.8f, w, h));
     }
     return views;
 }

@@ -1,5 +1,6 @@
 // cache_command.cpp: clraster cache info|clear|warm: the on-disk cache of compiled programs
 // (host/pipeline/program_cache.h).
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>

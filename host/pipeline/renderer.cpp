@@ -639,25 +639,38 @@ std::vector<float> Renderer::read_color_linear() {
         });
         linear_color_current_ = p.shade_whole_frame;
     }
+    // Only the rectangle comes back (one rectangular read), each of its rows to its image row (top
+    // first); every other pixel is the background, written once.
     const float background = background_linear();
-    std::vector<float> image(size_t(width) * size_t(height) * 4);
-    for (size_t i = 0; i < image.size(); i += 4) {
-        image[i] = image[i + 1] = image[i + 2] = background;
-        image[i + 3] = 1.0f;
+    const float background_pixel[4] = {background, background, background, 1.0f};
+    const bool empty = rect.x1 < rect.x0 || rect.y1 < rect.y0;
+    const size_t row_floats = size_t(width) * 4;
+    const size_t rect_width = empty ? 0 : size_t(rect.x1 - rect.x0 + 1),
+                 rect_rows = empty ? 0 : size_t(rect.y1 - rect.y0 + 1);
+    std::vector<float> inside(rect_width * rect_rows * 4);
+    if (!empty)
+        with_device_errors(p, "readback", [&] {
+            const size_t pixel = 4 * sizeof(float);
+            p.queue.enqueueReadBufferRect(p.color, CL_TRUE, {size_t(rect.x0) * pixel, size_t(rect.y0), 0},
+                                          {0, 0, 0}, {rect_width * pixel, rect_rows, 1},
+                                          row_floats * sizeof(float), 0, rect_width * pixel, 0,
+                                          inside.data());
+        });
+    std::vector<float> image(row_floats * size_t(height));
+    auto fill_background = [&](size_t from, size_t to) {  // floats [from, to) of the image
+        for (size_t i = from; i < to; i += 4) std::copy_n(background_pixel, 4, image.begin() + i);
+    };
+    for (int y = 0; y < height; ++y) {  // window row y is image row height - 1 - y
+        const size_t row = size_t(height - 1 - y) * row_floats;
+        if (empty || y < rect.y0 || y > rect.y1) {
+            fill_background(row, row + row_floats);
+            continue;
+        }
+        const size_t x0 = size_t(rect.x0) * 4, span = rect_width * 4;
+        fill_background(row, row + x0);
+        std::copy_n(inside.begin() + size_t(y - rect.y0) * span, span, image.begin() + row + x0);
+        fill_background(row + x0 + span, row + row_floats);
     }
-    if (rect.x1 < rect.x0 || rect.y1 < rect.y0) return image;
-    // Rows y0..y1 are contiguous in the window-ordered buffer: one transfer, then each row's
-    // rectangle to its image row (top first).
-    const size_t row_floats = size_t(width) * 4, rows = size_t(rect.y1 - rect.y0 + 1);
-    std::vector<float> window(rows * row_floats);
-    with_device_errors(p, "readback", [&] {
-        p.queue.enqueueReadBuffer(p.color, CL_TRUE, size_t(rect.y0) * row_floats * sizeof(float),
-                                  window.size() * sizeof(float), window.data());
-    });
-    const size_t x0 = size_t(rect.x0) * 4, span = size_t(rect.x1 - rect.x0 + 1) * 4;
-    for (size_t r = 0; r < rows; ++r)
-        std::copy_n(window.begin() + r * row_floats + x0, span,
-                    image.begin() + size_t(height - 1 - (rect.y0 + int(r))) * row_floats + x0);
     return image;
 }
 
