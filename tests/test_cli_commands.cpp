@@ -253,11 +253,7 @@ TEST_CASE("cache info, clear and warm against a fresh cache directory", "[cli][c
 
 TEST_CASE("after the set-up's cache warm, a textured scene with scene lights compiles nothing",
           "[cli][cache]") {
-    const fs::path shared = fs::path(CLRASTER_SOURCE_DIR) / ".." / "shared" / "scenes";
-    if (!fs::is_directory(shared)) {
-        WARN("skipped: no ../shared/scenes here");
-        return;
-    }
+    REQUIRE_SHARED_SCENES();
     // scripts/setup's list: every bundled scene (scenes/*/*.gltf), into the default cache.
     std::string warm = "cache warm";
     for (const auto& folder : fs::directory_iterator(fs::path(CLRASTER_SOURCE_DIR) / "scenes"))
@@ -270,9 +266,9 @@ TEST_CASE("after the set-up's cache warm, a textured scene with scene lights com
     TempDir out;
     // Features no bundled scene has: normal maps, emissive and occlusion textures; point lights.
     for (const char* scene : {"WaterBottle/WaterBottle.gltf", "LightsPunctualLamp/LightsPunctualLamp.gltf"}) {
-        const fs::path path = shared / scene;
+        const fs::path path = test_support::shared_scene_path(scene);
         INFO(path.string());
-        REQUIRE(fs::exists(path));
+        REQUIRE(test_support::have_shared_scene(scene));
         CliRun render =
             run_cli("render " + quoted(path.string()) + " --light scene --width 160 --height 120 -o " +
                     quoted((out.path / "frame.png").string()) + " --stats json");
