@@ -154,12 +154,13 @@ TEST_CASE("batch output: frames read back while the next renders give the blocki
           "[batch][output][readback]") {
     TempDir dir;
     const std::string box = std::string(CLRASTER_SOURCE_DIR) + "/scenes/Box/Box.gltf";
-    // Two scenes at two sizes (the second colour buffer follows the size), frames of each differing.
+    // Two scenes at two sizes (the second colour buffer follows the size), frames of each differing
+    // (five turns of the cube: a quarter turn would look the same).
     auto job_text = [&](const std::string& folder) {
         return "{\"defaults\": {\"output\": \"" + folder + "/{scene}_{frame:03}.png\"},\n \"renders\": [" +
                "{\"scene\": \"" + kDuck + "\", \"width\": 96, \"height\": 64, \"camera\": {\"orbit\": " +
                "{\"frames\": 6}}},\n  {\"scene\": \"" + box + "\", \"width\": 64, \"height\": 48, " +
-               "\"camera\": {\"orbit\": {\"frames\": 4, \"elevation_degrees\": 30}}}]}\n";
+               "\"camera\": {\"orbit\": {\"frames\": 5, \"elevation_degrees\": 30}}}]}\n";
     };
     const clr::batch::Job overlapped =
         clr::batch::parse_job(job_text("out"), (dir / "job.json").string(), dir.path.string());
@@ -170,9 +171,9 @@ TEST_CASE("batch output: frames read back while the next renders give the blocki
     const clr::batch::RunSummary summary = clr::batch::run_job(overlapped, options, overlapped_recorder);
     options.overlap_readback = false;
     const clr::batch::RunSummary reference = clr::batch::run_job(blocking, options, blocking_recorder);
-    REQUIRE(summary.rendered == 10);
-    REQUIRE(reference.rendered == 10);
-    CHECK(overlapped_recorder.done.size() == 10);  // every frame reported once
+    REQUIRE(summary.rendered == 11);
+    REQUIRE(reference.rendered == 11);
+    CHECK(overlapped_recorder.done.size() == 11);  // every frame reported once
     for (const auto& r : summary.results) {
         CHECK(r.status == clr::batch::FrameStatus::Ok);
         CHECK(r.write_ms > 0.0);
