@@ -50,8 +50,9 @@
  *                                 and point slots)   R rasterize_*, shade_pixels   T counts every
  *                                 primitive: the primitive ids of triangles, segments and points
  *                                 in draw order
- *   tri_attrib  TriAttributes[T]  W setup_attributes, setup_lines   R shade_pixels, blend_pixels, rasterize_* (alpha
- *                                 test)   barycentric planes; not written for culled triangles
+ *   tri_attrib  TriAttributes[T]  W setup_triangle_groups or setup_attributes, setup_lines   R shade_pixels,
+ *                                 blend_pixels, rasterize_* (alpha test)   barycentric planes; not
+ *                                 written for culled triangles, nor the padding
  *   tri_bounds  int4[T]           W setup_triangles*   R count_bins, scatter_bins   pixel box
  *                                 (min_x, min_y, max_x, max_y) of what the opaque pass draws,
  *                                 empty (1, 1, 0, 0) for culled and blended triangles

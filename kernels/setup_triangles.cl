@@ -13,11 +13,16 @@
 float clip_plane_distance(float4 c, int plane, float hw, float hh) {
     const float g = CLR_GUARD_BAND_CLIP;
     switch (plane) {
-        case 0: return c.z + c.w;
-        case 1: return c.x * hw + c.w * (hw + g);
-        case 2: return c.w * (g - hw) - c.x * hw;
-        case 3: return c.y * hh + c.w * (hh + g);
-        default: return c.w * (g - hh) - c.y * hh;
+        case 0:
+            return c.z + c.w;
+        case 1:
+            return c.x * hw + c.w * (hw + g);
+        case 2:
+            return c.w * (g - hw) - c.x * hw;
+        case 3:
+            return c.y * hh + c.w * (hh + g);
+        default:
+            return c.w * (g - hh) - c.y * hh;
     }
 }
 
@@ -32,8 +37,12 @@ bool clip_vertex_less(float4 a, float4 b) {
  * two triangles sharing the edge get bit-identical points, so clipping opens no crack. */
 float4 clip_intersection(float4 a, float da, float4 b, float db) {
     if (clip_vertex_less(b, a)) {
-        float4 tv = a; a = b; b = tv;
-        float td = da; da = db; db = td;
+        float4 tv = a;
+        a = b;
+        b = tv;
+        float td = da;
+        da = db;
+        db = td;
     }
     float t = da / (da - db);
     return a + t * (b - a);
@@ -132,8 +141,10 @@ uint material_alpha_flags(__global const MaterialRecord* material, __constant Fr
 #ifdef CLR_USE_VERTEX_COLORS
         varies |= VERTEX_COLORS(frame);
 #endif
-        if (varies) alpha_flags = CLR_TRI_ALPHA_TEST;
-        else *discarded = material->base_color[3] < material->alpha_cutoff;
+        if (varies)
+            alpha_flags = CLR_TRI_ALPHA_TEST;
+        else
+            *discarded = material->base_color[3] < material->alpha_cutoff;
     }
 #if defined(CLR_BLEND) || defined(CLR_GENERAL)
     if (material->alpha_mode == CLR_ALPHA_BLEND && SCENE_LIGHTING(frame)) alpha_flags = CLR_TRI_BLEND;
@@ -149,8 +160,13 @@ TriSetup culled_tri_setup(void) {
         s.edge_b[e] = 0;
         s.edge_c[e] = 0;
     }
-    s.min_x = 1; s.max_x = 0; s.min_y = 1; s.max_y = 0;
-    s.z_ref = 1.0f; s.z_dx = 0.0f; s.z_dy = 0.0f;
+    s.min_x = 1;
+    s.max_x = 0;
+    s.min_y = 1;
+    s.max_y = 0;
+    s.z_ref = 1.0f;
+    s.z_dx = 0.0f;
+    s.z_dy = 0.0f;
     s.flags = CLR_TRI_CULLED;
     return s;
 }
@@ -169,7 +185,8 @@ TriSetup setup_triangle(uint t, __global const uint* indices, __global const Dra
     uint first = draw->src_index_offset + 3 * (t - draw->dst_triangle_offset);
     uint local_index[3] = {indices[first], indices[first + 1], indices[first + 2]};
     s.draw = d;
-    for (int i = 0; i < 3; ++i) s.vertex[i] = draw->dst_vertex_offset + min(local_index[i], draw->vertex_count - 1);
+    for (int i = 0; i < 3; ++i)
+        s.vertex[i] = draw->dst_vertex_offset + min(local_index[i], draw->vertex_count - 1);
     if (local_index[0] >= draw->vertex_count || local_index[1] >= draw->vertex_count ||
         local_index[2] >= draw->vertex_count) {
         return s; /* the host validates indices; never read out of bounds regardless */
@@ -226,7 +243,9 @@ TriSetup setup_triangle(uint t, __global const uint* indices, __global const Dra
             label[m - 1] = label[i];
             continue;
         }
-        X[m] = Xp[i]; Y[m] = Yp[i]; Z[m] = Zp[i];
+        X[m] = Xp[i];
+        Y[m] = Yp[i];
+        Z[m] = Zp[i];
         label[m++] = label[i];
     }
     if (m > 1 && X[m - 1] == X[0] && Y[m - 1] == Y[0]) --m;
@@ -267,22 +286,32 @@ TriSetup setup_triangle(uint t, __global const uint* indices, __global const Dra
     /* Pixels whose centres (256 px + 128) lie inside the snapped bounding box. */
     long lo_x = X[0], hi_x = X[0], lo_y = Y[0], hi_y = Y[0];
     for (int i = 1; i < m; ++i) {
-        lo_x = min(lo_x, X[i]); hi_x = max(hi_x, X[i]);
-        lo_y = min(lo_y, Y[i]); hi_y = max(hi_y, Y[i]);
+        lo_x = min(lo_x, X[i]);
+        hi_x = max(hi_x, X[i]);
+        lo_y = min(lo_y, Y[i]);
+        hi_y = max(hi_y, Y[i]);
     }
     long px0 = -((128 - lo_x) >> 8), px1 = (hi_x - 128) >> 8;
     long py0 = -((128 - lo_y) >> 8), py1 = (hi_y - 128) >> 8;
-    px0 = max(px0, 0L); py0 = max(py0, 0L);
-    px1 = min(px1, (long)frame->width - 1); py1 = min(py1, (long)frame->height - 1);
+    px0 = max(px0, 0L);
+    py0 = max(py0, 0L);
+    px1 = min(px1, (long)frame->width - 1);
+    py1 = min(py1, (long)frame->height - 1);
     if (px0 > px1 || py0 > py1) return s;
-    s.min_x = (int)px0; s.max_x = (int)px1; s.min_y = (int)py0; s.max_y = (int)py1;
+    s.min_x = (int)px0;
+    s.max_x = (int)px1;
+    s.min_y = (int)py0;
+    s.max_y = (int)py1;
 
     /* Depth plane through the best-conditioned fan triangle of the polygon. */
     int j = 1;
     long best = 0;
     for (int i = 1; i + 1 < m; ++i) {
         long a = (X[i] - X[0]) * (Y[i + 1] - Y[0]) - (X[i + 1] - X[0]) * (Y[i] - Y[0]);
-        if (abs(a) > best) { best = abs(a); j = i; }
+        if (abs(a) > best) {
+            best = abs(a);
+            j = i;
+        }
     }
     long ax = X[j] - X[0], ay = Y[j] - Y[0], bx = X[j + 1] - X[0], by = Y[j + 1] - Y[0];
     float det = (float)(ax * by - bx * ay);
@@ -302,6 +331,25 @@ void store_triangle_setup(uint t, TriSetup s, __global TriSetup* tri_setup, __gl
     /* The binned path's compact view (16 bytes, not 112): the box of what the opaque pass draws. */
     tri_bounds[t] = (s.flags & (CLR_TRI_CULLED | CLR_TRI_BLEND)) ? (int4)(1, 1, 0, 0)
                                                                  : (int4)(s.min_x, s.min_y, s.max_x, s.max_y);
+}
+
+/* The barycentric planes of a drawn triangle (setup_attributes.cl, later in the setup program). */
+void store_triangle_attributes(uint t, uint v0, uint v1, uint v2, int ox, int oy,
+                               __global const float* clip_pos, __constant FrameParams* frame,
+                               __global TriAttributes* tri_attrib);
+
+/* setup_triangle's record and bounds for triangle t, and its barycentric planes when it is drawn:
+ * what setup_triangle_groups writes for a triangle it leaves to the scalar function. */
+void set_up_triangle_with_attributes(uint t, __global const uint* indices, __global const DrawRecord* draws,
+                                     __global const MaterialRecord* materials, __global const float* clip_pos,
+                                     __global const WindowVertex* window_pos, __constant FrameParams* frame,
+                                     __global TriSetup* tri_setup, __global int4* tri_bounds,
+                                     __global TriAttributes* tri_attrib) {
+    TriSetup s = setup_triangle(t, indices, draws, materials, clip_pos, window_pos, frame);
+    store_triangle_setup(t, s, tri_setup, tri_bounds);
+    if (!(s.flags & CLR_TRI_CULLED))
+        store_triangle_attributes(t, s.vertex[0], s.vertex[1], s.vertex[2], s.min_x, s.min_y, clip_pos, frame,
+                                  tri_attrib);
 }
 
 __kernel void setup_triangles(__global const uint* indices, __global const DrawRecord* draws,
@@ -355,9 +403,20 @@ typedef long8 longS;
 #endif
 #define SETUP_LANES CLR_SETUP_LANES
 
-/* A lane mask (-1 true, 0 false) as a bit of a code word. */
+/* A lane mask (-1 true, 0 false) as a bit of a code word. Never bit 0: LLVM folds the mask
+ * (a sign-extended vector of i1) anded with 1 into a zero-extension of that i1 vector, and
+ * Oclgrind 21.10 zero-extends a vector of i1 to 0xFF per true lane, not 1 (all eight low bits of
+ * the outcode set). Bit 0 comes from outcode_pair_bits. */
 uintS mask_bit(intS mask, uint bit) {
-    return as_uintS(mask) & bit;
+    return select((uintS)(0u), (uintS)(bit), mask);
+}
+
+/* The outcode bits of two opposite frustum planes, both possible when w < 0: four cases chosen by
+ * selects, so no lane's value is a bare zero-extended mask (see mask_bit). */
+uintS outcode_pair_bits(intS below, intS above, uint below_bit) {
+    uint above_bit = below_bit << 1;
+    return select(select((uintS)(0u), (uintS)(above_bit), above),
+                  select((uintS)(below_bit), (uintS)(below_bit | above_bit), above), below);
 }
 
 /* The x, y, z, w components of SETUP_LANES consecutive clip-space vertices from `base`. */
@@ -391,8 +450,8 @@ __kernel void project_vertex_groups(__global const float* clip_pos, __constant F
     const float hw = 0.5f * (float)frame->width, hh = 0.5f * (float)frame->height;
     const float g = CLR_GUARD_BAND_CLIP;
     intS finite = isfinite(x) & isfinite(y) & isfinite(z) & isfinite(w);
-    uintS codes = mask_bit(x < -w, 1u) | mask_bit(x > w, 2u) | mask_bit(y < -w, 4u) | mask_bit(y > w, 8u) |
-                  mask_bit(z < -w, 16u) | mask_bit(z > w, 32u);
+    uintS codes = outcode_pair_bits(x<-w, x> w, 1u) | outcode_pair_bits(y<-w, y> w, 4u) |
+                  outcode_pair_bits(z<-w, z> w, 16u);
     /* clip_plane_distance's five planes, lane-wise. */
     codes |= mask_bit(z + w < 0.0f, CLR_VERTEX_CLIP_NEAR);
     codes |= mask_bit(x * hw + w * (hw + g) < 0.0f, CLR_VERTEX_CLIP_NEAR << 1);
@@ -422,7 +481,8 @@ __kernel void project_vertex_groups(__global const float* clip_pos, __constant F
 __kernel void setup_triangle_groups(__global const uint* indices, __global const DrawRecord* draws,
                                     __global const MaterialRecord* materials, __global const float* clip_pos,
                                     __global const WindowVertex* window_pos, __constant FrameParams* frame,
-                                    __global TriSetup* tri_setup, __global int4* tri_bounds) {
+                                    __global TriSetup* tri_setup, __global int4* tri_bounds,
+                                    __global TriAttributes* tri_attrib) {
     uint first = get_global_id(0) * SETUP_LANES, count = frame->triangle_count;
     if (first >= count) return;
     uint d = find_draw_by_triangle(draws, frame->draw_count, first);
@@ -430,8 +490,8 @@ __kernel void setup_triangle_groups(__global const uint* indices, __global const
     if (count - first < SETUP_LANES || (draw->flags & (CLR_DRAW_LINES | CLR_DRAW_POINTS)) ||
         first + SETUP_LANES > draw->dst_triangle_offset + draw->triangle_count) {
         for (uint t = first; t < min(first + SETUP_LANES, count); ++t)
-            store_triangle_setup(t, setup_triangle(t, indices, draws, materials, clip_pos, window_pos, frame),
-                                 tri_setup, tri_bounds);
+            set_up_triangle_with_attributes(t, indices, draws, materials, clip_pos, window_pos, frame,
+                                            tri_setup, tri_bounds, tri_attrib);
         return;
     }
 
@@ -482,7 +542,19 @@ __kernel void setup_triangle_groups(__global const uint* indices, __global const
     uint alpha_flags = material_alpha_flags(material, frame, &discarded);
     if (discarded) culled = (intS)(-1);
 
-    /* Edges (i, i + 1) of the counter-clockwise order, the top-left rule folded into c. */
+    /* Pixels whose centres lie inside the snapped bounding box (|X|, |Y| <= 2^29: ints suffice). */
+    const intS zero = (intS)(0), last_x = (intS)(frame->width - 1), last_y = (intS)(frame->height - 1);
+    intS px0 = max(-((128 - min(min(X0, X1), X2)) >> 8), zero),
+         px1 = min((max(max(X0, X1), X2) - 128) >> 8, last_x);
+    intS py0 = max(-((128 - min(min(Y0, Y1), Y2)) >> 8), zero),
+         py1 = min((max(max(Y0, Y1), Y2) - 128) >> 8, last_y);
+    /* setup_triangle has written the edges when it finds the box empty. */
+    const intS with_edges = ~culled;
+    const longS with_edges_long = convert_longS(with_edges);
+    culled |= (px0 > px1) | (py0 > py1);
+
+    /* Edges (i, i + 1) of the counter-clockwise order, the top-left rule folded into c; zero where
+     * culled_tri_setup's are left. */
     long edge_c[3][SETUP_LANES];
     int edge_a[3][SETUP_LANES], edge_b[3][SETUP_LANES];
     for (int e = 0; e < 3; ++e) {
@@ -493,20 +565,10 @@ __kernel void setup_triangle_groups(__global const uint* indices, __global const
         intS top_left = (dy < 0) | ((dy == 0) & (dx < 0));
         longS c = convert_longS(dx) * convert_longS(128 - Yp) - convert_longS(dy) * convert_longS(128 - Xp) -
                   convert_longS(select((intS)(1), (intS)(0), top_left));
-        vstoreS(-dy, 0, edge_a[e]);
-        vstoreS(dx, 0, edge_b[e]);
-        vstoreS(c, 0, edge_c[e]);
+        vstoreS(-dy & with_edges, 0, edge_a[e]);
+        vstoreS(dx & with_edges, 0, edge_b[e]);
+        vstoreS(c & with_edges_long, 0, edge_c[e]);
     }
-
-    /* Pixels whose centres lie inside the snapped bounding box (|X|, |Y| <= 2^29: ints suffice). */
-    const intS zero = (intS)(0), last_x = (intS)(frame->width - 1), last_y = (intS)(frame->height - 1);
-    intS px0 = max(-((128 - min(min(X0, X1), X2)) >> 8), zero),
-         px1 = min((max(max(X0, X1), X2) - 128) >> 8, last_x);
-    intS py0 = max(-((128 - min(min(Y0, Y1), Y2)) >> 8), zero),
-         py1 = min((max(max(Y0, Y1), Y2) - 128) >> 8, last_y);
-    /* setup_triangle has written the edges when it finds the box empty. */
-    intS with_edges = ~culled;
-    culled |= (px0 > px1) | (py0 > py1);
 
     /* Depth plane through the triangle. */
     longS ax = lx1 - lx0, ay = ly1 - ly0, bx = lx2 - lx0, by = ly2 - ly0;
@@ -515,51 +577,52 @@ __kernel void setup_triangle_groups(__global const uint* indices, __global const
     floatS gx = (dz1 * convert_floatS(by) - dz2 * convert_floatS(ay)) / det;
     floatS gy = (dz2 * convert_floatS(ax) - dz1 * convert_floatS(bx)) / det;
     floatS ox = convert_floatS(px0 * 256 + 128 - X0), oy = convert_floatS(py0 * 256 + 128 - Y0);
-    float z_ref[SETUP_LANES], z_dx[SETUP_LANES], z_dy[SETUP_LANES];
-    vstoreS(Z0 + (gx * ox + gy * oy), 0, z_ref);
-    vstoreS(gx * 256.0f, 0, z_dx);
-    vstoreS(gy * 256.0f, 0, z_dy);
-    int box[4][SETUP_LANES], lane_culled[SETUP_LANES], lane_edges[SETUP_LANES], lane_clipped[SETUP_LANES];
+    /* Per lane, TriSetup's words from min_x on (culled_tri_setup's where nothing is drawn), the
+     * binned path's bounds, and whether to write barycentric planes or leave the lane to
+     * setup_triangle. */
+    int box[7][SETUP_LANES], bounds[4][SETUP_LANES], lane_drawn[SETUP_LANES], lane_clipped[SETUP_LANES];
     uint flags[SETUP_LANES];
-    vstoreS(px0, 0, box[0]);
-    vstoreS(py0, 0, box[1]);
-    vstoreS(px1, 0, box[2]);
-    vstoreS(py1, 0, box[3]);
-    vstoreS(culled, 0, lane_culled);
-    vstoreS(with_edges, 0, lane_edges);
+    vstoreS(select(px0, (intS)(1), culled), 0, box[0]);
+    vstoreS(select(py0, (intS)(1), culled), 0, box[1]);
+    vstoreS(select(px1, zero, culled), 0, box[2]);
+    vstoreS(select(py1, zero, culled), 0, box[3]);
+    vstoreS(select(as_intS(Z0 + (gx * ox + gy * oy)), as_intS((floatS)(1.0f)), culled), 0, box[4]);
+    vstoreS(select(as_intS(gx * 256.0f), zero, culled), 0, box[5]);
+    vstoreS(select(as_intS(gy * 256.0f), zero, culled), 0, box[6]);
+    const uintS lane_flags =
+        select((uintS)(CLR_TRI_CULLED), select((uintS)(CLR_TRI_BACKFACE), (uintS)(0), front) | alpha_flags,
+               ~culled) |
+        select((uintS)(0), (uintS)(CLR_TRI_NONFINITE), nonfinite);
+    vstoreS(lane_flags, 0, flags);
+    /* store_triangle_setup's compact view: empty for culled and blended triangles. */
+    const intS no_bounds = culled | ((as_intS(lane_flags) & (int)CLR_TRI_BLEND) != 0);
+    vstoreS(select(px0, (intS)(1), no_bounds), 0, bounds[0]);
+    vstoreS(select(py0, (intS)(1), no_bounds), 0, bounds[1]);
+    vstoreS(select(px1, zero, no_bounds), 0, bounds[2]);
+    vstoreS(select(py1, zero, no_bounds), 0, bounds[3]);
+    vstoreS(~culled, 0, lane_drawn);
     vstoreS(clipped, 0, lane_clipped);
-    vstoreS(select((uintS)(CLR_TRI_CULLED),
-                   select((uintS)(CLR_TRI_BACKFACE), (uintS)(0), front) | alpha_flags, ~culled) |
-                select((uintS)(0), (uintS)(CLR_TRI_NONFINITE), nonfinite),
-            0, flags);
 
     for (int i = 0; i < SETUP_LANES; ++i) {
         uint t = first + i;
         if (lane_clipped[i]) {
-            store_triangle_setup(t, setup_triangle(t, indices, draws, materials, clip_pos, window_pos, frame),
-                                 tri_setup, tri_bounds);
+            set_up_triangle_with_attributes(t, indices, draws, materials, clip_pos, window_pos, frame,
+                                            tri_setup, tri_bounds, tri_attrib);
             continue;
         }
-        TriSetup s;
-        bool drawn = !lane_culled[i], edges = lane_edges[i];
-        for (int e = 0; e < 3; ++e) {
-            s.edge_c[e] = edges ? edge_c[e][i] : 0;
-            s.edge_a[e] = edges ? edge_a[e][i] : 0;
-            s.edge_b[e] = edges ? edge_b[e][i] : 0;
-        }
-        s.edge_c[3] = 0;
-        s.edge_a[3] = 0;
-        s.edge_b[3] = 0;
-        s.min_x = drawn ? box[0][i] : 1;
-        s.min_y = drawn ? box[1][i] : 1;
-        s.max_x = drawn ? box[2][i] : 0;
-        s.max_y = drawn ? box[3][i] : 0;
-        s.z_ref = drawn ? z_ref[i] : 1.0f;
-        s.z_dx = drawn ? z_dx[i] : 0.0f;
-        s.z_dy = drawn ? z_dy[i] : 0.0f;
-        for (int k = 0; k < 3; ++k) s.vertex[k] = vertex[k][i];
-        s.draw = d;
-        s.flags = flags[i];
-        store_triangle_setup(t, s, tri_setup, tri_bounds);
+        /* TriSetup in four vector stores: edge_c, edge_a and edge_b, min_x to vertex[0], the rest. */
+        __global int* record = (__global int*)(tri_setup + t);
+        vstore4((long4)(edge_c[0][i], edge_c[1][i], edge_c[2][i], 0), 0, (__global long*)record);
+        vstore8(
+            (int8)(edge_a[0][i], edge_a[1][i], edge_a[2][i], 0, edge_b[0][i], edge_b[1][i], edge_b[2][i], 0),
+            1, record);
+        vstore8((int8)(box[0][i], box[1][i], box[2][i], box[3][i], box[4][i], box[5][i], box[6][i],
+                       (int)vertex[0][i]),
+                2, record);
+        vstore4((int4)((int)vertex[1][i], (int)vertex[2][i], (int)d, (int)flags[i]), 6, record);
+        tri_bounds[t] = (int4)(bounds[0][i], bounds[1][i], bounds[2][i], bounds[3][i]);
+        if (lane_drawn[i])
+            store_triangle_attributes(t, vertex[0][i], vertex[1][i], vertex[2][i], box[0][i], box[1][i],
+                                      clip_pos, frame, tri_attrib);
     }
 }

@@ -1,11 +1,14 @@
 // Triangle setup at SIMD width (project_vertex_groups and setup_triangle_groups in
 // kernels/setup_triangles.cl) against one vertex and one triangle per work-item: at every setup
-// width the window vertices, the TriSetup records, the binned path's triangle bounds and the
+// width the window vertices (outcodes included: w < 0 puts a vertex beyond both planes of a pair),
+// the TriSetup records, the binned path's triangle bounds, the drawn triangles' barycentric planes
+// (written by setup_triangle_groups itself, by setup_attributes after the scalar kernel) and the
 // visibility buffer must be bit-identical. The scalar path is the one the oracle tests check; here
 // the hard cases (near-plane and guard-band clipping, w <= 0, NaN and Inf, zero area, back faces,
 // mirrored draws, alpha MASK and BLEND, groups spanning draws, counts that are no multiple of the
 // width) and every scene are set up at each width.
 #include <catch2/catch.hpp>
+#include <cstddef>
 #include <cstring>
 #include <glm/gtc/matrix_transform.hpp>
 #include <random>
@@ -25,6 +28,7 @@ struct SetupResult {
     std::vector<TriSetup> setup;
     std::vector<int32_t> bounds;
     std::vector<uint64_t> visibility;
+    std::vector<TriAttributes> attributes;
 };
 
 SetupResult set_up_at_width(const clr::Scene& scene, const clr::View& view, clr::RenderSettings settings,
@@ -35,7 +39,7 @@ SetupResult set_up_at_width(const clr::Scene& scene, const clr::View& view, clr:
     renderer.render(view);
     REQUIRE(renderer.pipeline().setup_lanes == setup_width);
     return {renderer.read_window_vertices(), renderer.read_tri_setup(), renderer.read_tri_bounds(),
-            renderer.read_visibility()};
+            renderer.read_visibility(), renderer.read_tri_attributes()};
 }
 
 template <typename T>
@@ -54,6 +58,17 @@ std::string first_difference(const std::vector<TriSetup>& a, const std::vector<T
                    std::to_string(b[t].edge_c[0]) + ", z_ref " + std::to_string(a[t].z_ref) + " / " +
                    std::to_string(b[t].z_ref);
     return a.size() == b.size() ? "none" : "sizes differ";
+}
+
+// How many triangles with barycentric planes (drawn ones: setup writes no others) have planes
+// that differ in any written word (the padding is never written).
+size_t attribute_differences(const std::vector<TriSetup>& setup, const std::vector<TriAttributes>& a,
+                             const std::vector<TriAttributes>& b) {
+    size_t differ = 0;
+    for (size_t t = 0; t < setup.size(); ++t)
+        if (!(setup[t].flags & CLR_TRI_CULLED) || (setup[t].flags & CLR_TRI_LINE))
+            differ += std::memcmp(&a[t], &b[t], offsetof(TriAttributes, pad0)) != 0;
+    return differ;
 }
 
 // Sets the scene up at every width and compares with width 1; returns width 1's records.
@@ -78,6 +93,7 @@ std::vector<TriSetup> check_setup_widths(const clr::Scene& scene, const clr::Vie
         CHECK(same_bytes(wide.setup, scalar.setup));
         CHECK(same_bytes(wide.bounds, scalar.bounds));
         CHECK(wide.visibility == scalar.visibility);
+        CHECK(attribute_differences(scalar.setup, scalar.attributes, wide.attributes) == 0);
     }
     return scalar.setup;
 }
@@ -157,11 +173,10 @@ clr::Mesh hard_mesh(std::mt19937& rng, size_t triangles) {
 
 }  // namespace
 
-// Not tagged [pipeline]: on the Oclgrind simulator the window outcodes of project_vertex_groups
-// differ from project_vertices' for a few vertices of this scene (under investigation); PoCL's
-// devices agree bit for bit.
-TEST_CASE("setup widths: hard cases give bit-identical window vertices, records, bounds and visibility",
-          "[setup-width][hard]") {
+// Tagged [pipeline], so it runs on every device, the Oclgrind simulator included (smaller there).
+TEST_CASE(
+    "setup widths: hard cases give bit-identical window vertices, records, bounds, planes and visibility",
+    "[setup-width][hard][pipeline]") {
     const bool simulator = running_on_simulator();
     const int w = simulator ? 61 : 203, h = simulator ? 43 : 117;  // no multiple of 8 or 16
     std::mt19937 rng(9001);

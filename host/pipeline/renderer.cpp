@@ -194,11 +194,8 @@ int shading_lanes_for(int shading_width, const DeviceInfo& device) {
 int setup_lanes_for(int setup_width, const DeviceInfo& device) {
     if (setup_width != 0) return setup_width;
     if (!(device.type & CL_DEVICE_TYPE_CPU)) return 1;  // GPUs: one vertex or triangle per work-item
-    // The vector kernels pay where the compiler keeps explicit vectors as vectors (PoCL's CPU
-    // devices, where they are tested bit for bit against the scalar ones). Other CPU runtimes get
-    // the scalar kernels every device runs: Oclgrind's results from project_vertex_groups differ
-    // from project_vertices' (docs/ARCHITECTURE.md, stage 2).
-    if (device.platform_name != "Portable Computing Language") return 1;
+    // CPU devices: the vector kernels, tested bit for bit against the scalar ones on PoCL and
+    // Oclgrind.
     return device.device.getInfo<CL_DEVICE_NATIVE_VECTOR_WIDTH_FLOAT>() >= 16 ? 16 : 8;
 }
 
@@ -618,6 +615,10 @@ std::vector<uint32_t> Renderer::read_coverage_counts() {
 
 std::vector<TriSetup> Renderer::read_tri_setup() {
     return read_buffer<TriSetup>(pipeline_, pipeline_.tri_setup, pipeline_.params.triangle_count);
+}
+
+std::vector<TriAttributes> Renderer::read_tri_attributes() {
+    return read_buffer<TriAttributes>(pipeline_, pipeline_.tri_attrib, pipeline_.params.triangle_count);
 }
 
 std::vector<int32_t> Renderer::read_tri_bounds() {

@@ -70,6 +70,7 @@ class Renderer {
     std::vector<uint64_t> read_visibility();       // keys, window rows (row 0 = bottom)
     std::vector<uint32_t> read_coverage_counts();  // runs count_coverage; window rows
     std::vector<TriSetup> read_tri_setup();
+    std::vector<TriAttributes> read_tri_attributes();  // barycentric planes; written for drawn triangles
     std::vector<int32_t> read_tri_bounds();            // min_x, min_y, max_x, max_y per triangle
     std::vector<WindowVertex> read_window_vertices();  // project_vertices' output, per vertex
 

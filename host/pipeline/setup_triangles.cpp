@@ -1,6 +1,7 @@
 // setup_triangles.cpp: launches kernels/setup_triangles.cl: project_vertices, one work-item per
 // transformed vertex, then setup_triangles, one per triangle; or, with setup lanes 8 or 16 (CPU
-// devices), project_vertex_groups and setup_triangle_groups, that many per work-item.
+// devices), project_vertex_groups and setup_triangle_groups, that many per work-item, which also
+// write the drawn triangles' barycentric planes (setup_attributes.cl) while they hold the vertices.
 #include "pipeline/pipeline.h"
 
 namespace clr {
@@ -16,6 +17,7 @@ std::vector<cl::Event> enqueue_setup_triangles(Pipeline& p) {
     cl::Kernel& k = groups ? p.setup_triangle_groups : p.setup_triangles;
     set_args(k, 0, p.indices, p.draws, p.materials, p.clip_pos, p.window_pos, p.frame, p.tri_setup,
              p.tri_bounds);
+    if (groups) set_args(k, 8, p.tri_attrib);  // the groups write the barycentric planes too
     events.push_back(launch_1d(p, k, (p.params.triangle_count + lanes - 1) / lanes, groups));
     return events;
 }
