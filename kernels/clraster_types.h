@@ -49,7 +49,9 @@
  *   tri_setup   TriSetup[T]       W setup_triangles (or setup_triangle_groups), setup_lines (line
  *                                 and point slots)   R rasterize_*, shade_pixels   T counts every
  *                                 primitive: the primitive ids of triangles, segments and points
- *                                 in draw order
+ *                                 in draw order. Of a culled triangle setup_triangle_groups writes
+ *                                 only vertex, draw and flags (kernels read nothing else of it);
+ *                                 the host completes such records when it reads them back
  *   tri_attrib  TriAttributes[T]  W setup_triangle_groups or setup_attributes, setup_lines   R shade_pixels,
  *                                 blend_pixels, rasterize_* (alpha test)   barycentric planes; not
  *                                 written for culled triangles, nor the padding

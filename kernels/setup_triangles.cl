@@ -368,7 +368,8 @@ __kernel void setup_triangles(__global const uint* indices, __global const DrawR
  * runs the kernels above one item at a time in scalar code, while explicit vectors reach LLVM as
  * vectors. Every lane evaluates project_vertex's and setup_triangle's operations on the same
  * values (exact integers after snapping; the same uncontracted, correctly rounded float
- * operations), so window_pos, tri_setup and tri_bounds are bit-identical to the scalar kernels'.
+ * operations), so window_pos, tri_setup and tri_bounds are bit-identical to the scalar kernels'
+ * (a culled record holds only vertex, draw and flags; host/pipeline/setup_records.h).
  * Lanes that need clipping, groups that span two draws or lie in a line or point draw, and the
  * last, partial group take the scalar functions. */
 #ifndef CLR_SETUP_LANES
@@ -548,13 +549,9 @@ __kernel void setup_triangle_groups(__global const uint* indices, __global const
          px1 = min((max(max(X0, X1), X2) - 128) >> 8, last_x);
     intS py0 = max(-((128 - min(min(Y0, Y1), Y2)) >> 8), zero),
          py1 = min((max(max(Y0, Y1), Y2) - 128) >> 8, last_y);
-    /* setup_triangle has written the edges when it finds the box empty. */
-    const intS with_edges = ~culled;
-    const longS with_edges_long = convert_longS(with_edges);
     culled |= (px0 > px1) | (py0 > py1);
 
-    /* Edges (i, i + 1) of the counter-clockwise order, the top-left rule folded into c; zero where
-     * culled_tri_setup's are left. */
+    /* Edges (i, i + 1) of the counter-clockwise order, the top-left rule folded into c. */
     long edge_c[3][SETUP_LANES];
     int edge_a[3][SETUP_LANES], edge_b[3][SETUP_LANES];
     for (int e = 0; e < 3; ++e) {
@@ -565,9 +562,9 @@ __kernel void setup_triangle_groups(__global const uint* indices, __global const
         intS top_left = (dy < 0) | ((dy == 0) & (dx < 0));
         longS c = convert_longS(dx) * convert_longS(128 - Yp) - convert_longS(dy) * convert_longS(128 - Xp) -
                   convert_longS(select((intS)(1), (intS)(0), top_left));
-        vstoreS(-dy & with_edges, 0, edge_a[e]);
-        vstoreS(dx & with_edges, 0, edge_b[e]);
-        vstoreS(c & with_edges_long, 0, edge_c[e]);
+        vstoreS(-dy, 0, edge_a[e]);
+        vstoreS(dx, 0, edge_b[e]);
+        vstoreS(c, 0, edge_c[e]);
     }
 
     /* Depth plane through the triangle. */
@@ -577,29 +574,28 @@ __kernel void setup_triangle_groups(__global const uint* indices, __global const
     floatS gx = (dz1 * convert_floatS(by) - dz2 * convert_floatS(ay)) / det;
     floatS gy = (dz2 * convert_floatS(ax) - dz1 * convert_floatS(bx)) / det;
     floatS ox = convert_floatS(px0 * 256 + 128 - X0), oy = convert_floatS(py0 * 256 + 128 - Y0);
-    /* Per lane, TriSetup's words from min_x on (culled_tri_setup's where nothing is drawn), the
-     * binned path's bounds, and whether to write barycentric planes or leave the lane to
-     * setup_triangle. */
+    /* Per lane: TriSetup's words from min_x to z_dy, the binned path's bounds, whether it is drawn
+     * or left to setup_triangle. */
     int box[7][SETUP_LANES], bounds[4][SETUP_LANES], lane_drawn[SETUP_LANES], lane_clipped[SETUP_LANES];
     uint flags[SETUP_LANES];
-    vstoreS(select(px0, (intS)(1), culled), 0, box[0]);
-    vstoreS(select(py0, (intS)(1), culled), 0, box[1]);
-    vstoreS(select(px1, zero, culled), 0, box[2]);
-    vstoreS(select(py1, zero, culled), 0, box[3]);
-    vstoreS(select(as_intS(Z0 + (gx * ox + gy * oy)), as_intS((floatS)(1.0f)), culled), 0, box[4]);
-    vstoreS(select(as_intS(gx * 256.0f), zero, culled), 0, box[5]);
-    vstoreS(select(as_intS(gy * 256.0f), zero, culled), 0, box[6]);
+    vstoreS(px0, 0, box[0]);
+    vstoreS(py0, 0, box[1]);
+    vstoreS(px1, 0, box[2]);
+    vstoreS(py1, 0, box[3]);
+    vstoreS(as_intS(Z0 + (gx * ox + gy * oy)), 0, box[4]);
+    vstoreS(as_intS(gx * 256.0f), 0, box[5]);
+    vstoreS(as_intS(gy * 256.0f), 0, box[6]);
     const uintS lane_flags =
         select((uintS)(CLR_TRI_CULLED), select((uintS)(CLR_TRI_BACKFACE), (uintS)(0), front) | alpha_flags,
                ~culled) |
         select((uintS)(0), (uintS)(CLR_TRI_NONFINITE), nonfinite);
     vstoreS(lane_flags, 0, flags);
-    /* store_triangle_setup's compact view: empty for culled and blended triangles. */
-    const intS no_bounds = culled | ((as_intS(lane_flags) & (int)CLR_TRI_BLEND) != 0);
-    vstoreS(select(px0, (intS)(1), no_bounds), 0, bounds[0]);
-    vstoreS(select(py0, (intS)(1), no_bounds), 0, bounds[1]);
-    vstoreS(select(px1, zero, no_bounds), 0, bounds[2]);
-    vstoreS(select(py1, zero, no_bounds), 0, bounds[3]);
+    /* store_triangle_setup's compact view of a drawn triangle: empty when blended. */
+    const intS blended = (as_intS(lane_flags) & (int)CLR_TRI_BLEND) != 0;
+    vstoreS(select(px0, (intS)(1), blended), 0, bounds[0]);
+    vstoreS(select(py0, (intS)(1), blended), 0, bounds[1]);
+    vstoreS(select(px1, zero, blended), 0, bounds[2]);
+    vstoreS(select(py1, zero, blended), 0, bounds[3]);
     vstoreS(~culled, 0, lane_drawn);
     vstoreS(clipped, 0, lane_clipped);
 
@@ -610,8 +606,18 @@ __kernel void setup_triangle_groups(__global const uint* indices, __global const
                                             tri_setup, tri_bounds, tri_attrib);
             continue;
         }
-        /* TriSetup in four vector stores: edge_c, edge_a and edge_b, min_x to vertex[0], the rest. */
+        /* A culled record gets only what its readers look at: the flags (and the empty bounds),
+         * with the vertices and the draw; the host fills in the rest when it reads records back
+         * (setup_records.h). Most of a closed mesh is culled: its back half, and at a fine
+         * tessellation the many triangles snapped to zero area or covering no pixel centre. */
         __global int* record = (__global int*)(tri_setup + t);
+        if (!lane_drawn[i]) {
+            record[23] = (int)vertex[0][i];
+            vstore4((int4)((int)vertex[1][i], (int)vertex[2][i], (int)d, (int)flags[i]), 6, record);
+            tri_bounds[t] = (int4)(1, 1, 0, 0);
+            continue;
+        }
+        /* TriSetup in four vector stores: edge_c, edge_a and edge_b, min_x to vertex[0], the rest. */
         vstore4((long4)(edge_c[0][i], edge_c[1][i], edge_c[2][i], 0), 0, (__global long*)record);
         vstore8(
             (int8)(edge_a[0][i], edge_a[1][i], edge_a[2][i], 0, edge_b[0][i], edge_b[1][i], edge_b[2][i], 0),
@@ -621,8 +627,7 @@ __kernel void setup_triangle_groups(__global const uint* indices, __global const
                 2, record);
         vstore4((int4)((int)vertex[1][i], (int)vertex[2][i], (int)d, (int)flags[i]), 6, record);
         tri_bounds[t] = (int4)(bounds[0][i], bounds[1][i], bounds[2][i], bounds[3][i]);
-        if (lane_drawn[i])
-            store_triangle_attributes(t, vertex[0][i], vertex[1][i], vertex[2][i], box[0][i], box[1][i],
-                                      clip_pos, frame, tri_attrib);
+        store_triangle_attributes(t, vertex[0][i], vertex[1][i], vertex[2][i], box[0][i], box[1][i], clip_pos,
+                                  frame, tri_attrib);
     }
 }

@@ -7,6 +7,7 @@
 #include "pipeline/pipeline.h"
 #include "pipeline/renderer.h"
 #include "pipeline/scene_packing.h"
+#include "pipeline/setup_records.h"
 
 namespace clraster {
 
@@ -197,6 +198,7 @@ std::vector<TriangleSetup> StageRunner::setup_triangles(const std::vector<float>
         impl_->set_frame(width, height, uint32_t(vertices), uint32_t(triangles), uint32_t(records.size()));
         clr::enqueue_setup_triangles(p);
         std::vector<TriSetup> setups = impl_->read<TriSetup>(p.tri_setup, triangles);
+        clr::canonicalize_culled_records(setups);
         std::vector<TriangleSetup> out(setups.size());
         std::memcpy(out.data(), setups.data(), setups.size() * sizeof(TriSetup));
         return out;

@@ -3,6 +3,7 @@
 // devices), project_vertex_groups and setup_triangle_groups, that many per work-item, which also
 // write the drawn triangles' barycentric planes (setup_attributes.cl) while they hold the vertices.
 #include "pipeline/pipeline.h"
+#include "pipeline/setup_records.h"
 
 namespace clr {
 
@@ -20,6 +21,24 @@ std::vector<cl::Event> enqueue_setup_triangles(Pipeline& p) {
     if (groups) set_args(k, 8, p.tri_attrib);  // the groups write the barycentric planes too
     events.push_back(launch_1d(p, k, (p.params.triangle_count + lanes - 1) / lanes, groups));
     return events;
+}
+
+void canonicalize_culled_records(std::vector<TriSetup>& records) {
+    for (TriSetup& s : records) {
+        if (!(s.flags & CLR_TRI_CULLED) || (s.flags & CLR_TRI_LINE)) continue;
+        for (int e = 0; e < 4; ++e) {
+            s.edge_c[e] = 0;
+            s.edge_a[e] = 0;
+            s.edge_b[e] = 0;
+        }
+        s.min_x = 1;
+        s.min_y = 1;
+        s.max_x = 0;
+        s.max_y = 0;
+        s.z_ref = 1.0f;
+        s.z_dx = 0.0f;
+        s.z_dy = 0.0f;
+    }
 }
 
 }  // namespace clr

@@ -1,0 +1,17 @@
+// setup_records.h: what host code reading TriSetup records back needs. setup_triangle_groups
+// writes of a culled triangle's record only what its readers look at (vertex, draw, flags; the
+// binned path reads its empty tri_bounds entry), so the rest of the slot may hold an earlier
+// frame's values; records read back are given culled_tri_setup's fields (setup_triangles.cl).
+#pragma once
+
+#include <vector>
+
+#include "clraster_types.h"
+
+namespace clr {
+
+// Zero edges, an empty box and depth 1 in every culled triangle record (line and point slots,
+// written whole by setup_lines, are left as they are).
+void canonicalize_culled_records(std::vector<TriSetup>& records);
+
+}  // namespace clr
