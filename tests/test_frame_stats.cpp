@@ -30,12 +30,15 @@ std::vector<std::pair<std::string, std::set<std::string>>> expected_kernels(
     }
     std::set<std::string> shade = {shading_lanes == 1 ? "shade_pixels_srgb8" : "shade_spans_srgb8"};
     if (!shade_whole_frame) shade.insert("fill_background_srgb8");
-    return {{"vertex_transform", {"vertex_transform"}},
-            {"setup_triangles",
-             {setup_lanes == 1 ? "project_vertices" : "project_vertex_groups",
-              setup_lanes == 1 ? "setup_triangles" : "setup_triangle_groups", "setup_attributes"}},
-            {"rasterize", rasterize},
-            {"shade_pixels", shade}};
+    return {
+        {"vertex_transform", {"vertex_transform"}},
+        // The vector setup writes the barycentric planes itself; the scalar one leaves them to
+        // setup_attributes.
+        {"setup_triangles",
+         setup_lanes == 1 ? std::set<std::string>{"project_vertices", "setup_triangles", "setup_attributes"}
+                          : std::set<std::string>{"project_vertex_groups", "setup_triangle_groups"}},
+        {"rasterize", rasterize},
+        {"shade_pixels", shade}};
 }
 
 }  // namespace

@@ -527,9 +527,11 @@ FrameTimes Renderer::render(const View& view) {
             stages.clear();
             p.launched_kernels.clear();
             stages.emplace_back("vertex_transform", enqueue_vertex_transform(p));
-            // Setup: edges and depth planes, then the barycentric planes shading reads.
+            // Setup: edges and depth planes, then the barycentric planes shading reads (which
+            // setup_triangle_groups writes itself).
             std::vector<cl::Event> setup = enqueue_setup_triangles(p),
-                                   attributes = enqueue_setup_attributes(p);
+                                   attributes = p.setup_lanes > 1 ? std::vector<cl::Event>{}
+                                                                  : enqueue_setup_attributes(p);
             setup.insert(setup.end(), attributes.begin(), attributes.end());
             stages.emplace_back("setup_triangles", setup);
             if (p.line_count > 0) stages.emplace_back("setup_lines", enqueue_setup_lines(p));
