@@ -12,6 +12,7 @@
 #include "common/srgb.h"
 #include "pipeline/program_cache.h"
 #include "pipeline/scene_packing.h"
+#include "pipeline/setup_records.h"
 #include "pipeline/specialization.h"
 #include "scene/posed_geometry.h"
 #include "scene/textures.h"
@@ -194,11 +195,8 @@ int shading_lanes_for(int shading_width, const DeviceInfo& device) {
 int setup_lanes_for(int setup_width, const DeviceInfo& device) {
     if (setup_width != 0) return setup_width;
     if (!(device.type & CL_DEVICE_TYPE_CPU)) return 1;  // GPUs: one vertex or triangle per work-item
-    // The vector kernels pay where the compiler keeps explicit vectors as vectors (PoCL's CPU
-    // devices, where they are tested bit for bit against the scalar ones). Other CPU runtimes get
-    // the scalar kernels every device runs: Oclgrind's results from project_vertex_groups differ
-    // from project_vertices' (docs/ARCHITECTURE.md, stage 2).
-    if (device.platform_name != "Portable Computing Language") return 1;
+    // CPU devices: the vector kernels, tested bit for bit against the scalar ones on PoCL and
+    // Oclgrind.
     return device.device.getInfo<CL_DEVICE_NATIVE_VECTOR_WIDTH_FLOAT>() >= 16 ? 16 : 8;
 }
 
@@ -528,9 +526,11 @@ FrameTimes Renderer::render(const View& view) {
             stages.clear();
             p.launched_kernels.clear();
             stages.emplace_back("vertex_transform", enqueue_vertex_transform(p));
-            // Setup: edges and depth planes, then the barycentric planes shading reads.
+            // Setup: edges and depth planes, then the barycentric planes shading reads (which
+            // setup_triangle_groups writes itself).
             std::vector<cl::Event> setup = enqueue_setup_triangles(p),
-                                   attributes = enqueue_setup_attributes(p);
+                                   attributes = p.setup_lanes > 1 ? std::vector<cl::Event>{}
+                                                                  : enqueue_setup_attributes(p);
             setup.insert(setup.end(), attributes.begin(), attributes.end());
             stages.emplace_back("setup_triangles", setup);
             if (p.line_count > 0) stages.emplace_back("setup_lines", enqueue_setup_lines(p));
@@ -683,7 +683,14 @@ std::vector<uint32_t> Renderer::read_coverage_counts() {
 }
 
 std::vector<TriSetup> Renderer::read_tri_setup() {
-    return read_buffer<TriSetup>(pipeline_, pipeline_.tri_setup, pipeline_.params.triangle_count);
+    std::vector<TriSetup> records =
+        read_buffer<TriSetup>(pipeline_, pipeline_.tri_setup, pipeline_.params.triangle_count);
+    canonicalize_culled_records(records);
+    return records;
+}
+
+std::vector<TriAttributes> Renderer::read_tri_attributes() {
+    return read_buffer<TriAttributes>(pipeline_, pipeline_.tri_attrib, pipeline_.params.triangle_count);
 }
 
 std::vector<int32_t> Renderer::read_tri_bounds() {

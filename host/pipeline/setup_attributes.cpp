@@ -1,5 +1,6 @@
 // setup_attributes.cpp: launches kernels/setup_attributes.cl, one work-item per triangle, after
-// triangle setup: the barycentric planes that shading and blending evaluate per pixel.
+// triangle setup: the barycentric planes that shading and blending evaluate per pixel. After
+// setup_triangle_groups (setup lanes > 1), which writes them itself, the renderer launches nothing.
 #include "pipeline/pipeline.h"
 
 namespace clr {
