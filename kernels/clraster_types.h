@@ -56,12 +56,14 @@
  *                                 (min_x, min_y, max_x, max_y) of what the opaque pass draws,
  *                                 empty (1, 1, 0, 0) for culled and blended triangles
  *   visibility  ulong[P]          W rasterize_* (atomic min)  R shade_pixels   cleared to CLR_EMPTY_KEY
- *                                 (rasterize_tiles writes every pixel once instead: no clear)
+ *                                 (rasterize_tiles writes every pixel of its grid once instead: no
+ *                                 clear; clear_keys_outside_grid keeps the rest empty)
  * Lines and points (kernels/rasterize_lines.cl; S = segments and points, only when the scene has any):
  *   line_draws  LineDraw[DL]      host upload      R setup_lines   the draws of lines and points
  *   line_setup  LineSetup[S]      W setup_lines        R rasterize_lines*   snapped, clipped ends, depth
  * The binned coverage path (kernels/rasterize_binned.cl; N = tiles, C = bin_grid->chunks):
- *   bin_grid    BinGrid[1]        host per size    R count_bins, scan_*, scatter_bins, rasterize_tiles
+ *   bin_grid    BinGrid[1]        host per size/rectangle  R count_bins, scan_*, scatter_bins,
+ *                                 rasterize_tiles, clear_keys_outside_grid
  *   bin_counts  uint[N * C]       W count_bins (which clears it), scan_bin_chunks, scatter_bins
  *                                 R scan_bin_chunks, scatter_bins   per (chunk, tile), chunk-major
  *   tile_totals uint[N]           W scan_bin_chunks    R scan_tiles
@@ -127,11 +129,12 @@ typedef float clr_f32;
 
 /* How triangles are binned this frame (host/pipeline/rasterize_binned.cpp). */
 typedef struct {
-    clr_u32 tiles_x, tiles_y; /* ceil(width / CLR_TILE_SIZE), ceil(height / CLR_TILE_SIZE) */
-    clr_u32 chunks;           /* triangle chunks, one work-item each in count_bins/scatter_bins */
-    clr_u32 chunk_triangles;  /* triangles per chunk (the last may have fewer) */
-    clr_u32 capacity;         /* entries the bins buffer holds */
-    clr_u32 pad0, pad1, pad2;
+    clr_u32 tiles_x, tiles_y;   /* the grid's tiles: those of the shaded rectangle, or all */
+    clr_u32 chunks;             /* triangle chunks, one work-item column in count_bins/scatter_bins */
+    clr_u32 chunk_triangles;    /* triangles per chunk (the last may have fewer) */
+    clr_u32 capacity;           /* entries the bins buffer holds */
+    clr_u32 origin_x, origin_y; /* the screen tile of the grid's first tile (tile x, tile y) */
+    clr_u32 bands;              /* parts of the grid's tile rows, one work-item row each */
 } BinGrid;
 
 /* DrawRecord.flags */

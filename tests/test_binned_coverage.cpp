@@ -118,18 +118,38 @@ TEST_CASE("binned coverage: hard triangles give the atomic paths' visibility", "
     }
 }
 
-TEST_CASE("binned coverage: bins list, in ascending order, every triangle covering a pixel of the tile",
-          "[binned][pipeline]") {
-    const int w = 317, h = 213;
-    clr::Scene scene = clr::make_synthetic_scene("sphere:3000", w, h);
+namespace {
+
+struct BinCheck {
+    size_t listed = 0, small_triangles = 0, missing = 0, unordered = 0, outside_box = 0, outside_grid = 0;
+    BinGrid grid{};
+    bool whole_frame = true;
+};
+
+// Renders `spec` binned and compares every tile's bin with the triangles that cover a pixel of
+// the tile, found by the edge functions pixel by pixel on the host.
+BinCheck check_bins(const char* spec, int w, int h) {
+    clr::Scene scene = clr::make_synthetic_scene(spec, w, h);
     clr::View view = clr::make_view(scene, clr::kAutoCamera, w, h);
     clr::RenderSettings settings;
     settings.coverage = clr::CoverageChoice::Binned;
     std::unique_ptr<clr::Renderer> r = rendered_frame(scene, view, w, h, settings);
     clr::Pipeline& p = r->pipeline();
-    const BinGrid g = p.bin_grid_params;
-    CHECK(g.tiles_x == uint32_t((w + 7) / 8));
-    CHECK(g.tiles_y == uint32_t((h + 7) / 8));
+    BinCheck c;
+    const BinGrid g = c.grid = p.bin_grid_params;
+    c.whole_frame = p.shade_whole_frame;
+    // The grid: every tile of the frame, or those of the shaded rectangle.
+    if (p.shade_whole_frame) {
+        CHECK(g.origin_x == 0);
+        CHECK(g.origin_y == 0);
+        CHECK(g.tiles_x == uint32_t((w + 7) / 8));
+        CHECK(g.tiles_y == uint32_t((h + 7) / 8));
+    } else {
+        CHECK(g.origin_x == uint32_t(p.shaded.x0 / 8));
+        CHECK(g.origin_y == uint32_t(p.shaded.y0 / 8));
+        CHECK(g.tiles_x == uint32_t(p.shaded.x1 / 8 + 1) - g.origin_x);
+        CHECK(g.tiles_y == uint32_t(p.shaded.y1 / 8 + 1) - g.origin_y);
+    }
     const size_t tiles = size_t(g.tiles_x) * g.tiles_y;
     std::vector<uint32_t> offsets(tiles + 1);
     p.queue.enqueueReadBuffer(p.tile_offsets, CL_TRUE, 0, offsets.size() * 4, offsets.data());
@@ -141,14 +161,14 @@ TEST_CASE("binned coverage: bins list, in ascending order, every triangle coveri
     // Which triangles cover a pixel of each tile, from the coverage-count-free reference test.
     std::vector<TriSetup> setups = r->read_tri_setup();
     std::vector<std::set<uint32_t>> must(tiles);
-    size_t small_triangles = 0;
+    const int ox = int(g.origin_x), oy = int(g.origin_y);
     for (uint32_t t = 0; t < setups.size(); ++t) {
         const TriSetup& s = setups[t];
         if (s.flags & (CLR_TRI_CULLED | CLR_TRI_BLEND)) continue;
         // With 64-bit atomics, triangles of at most CLR_SMALL_TRIANGLE^2 pixels skip the bins.
         const bool small = s.max_x - s.min_x < CLR_SMALL_TRIANGLE && s.max_y - s.min_y < CLR_SMALL_TRIANGLE;
         if (small && p.device.int64_atomics) {
-            ++small_triangles;
+            ++c.small_triangles;
             continue;
         }
         for (int py = s.min_y; py <= s.max_y; ++py)
@@ -157,30 +177,62 @@ TEST_CASE("binned coverage: bins list, in ascending order, every triangle coveri
                 for (int e = 0; e < 4; ++e)
                     inside &=
                         s.edge_c[e] + 256 * (int64_t(s.edge_a[e]) * px + int64_t(s.edge_b[e]) * py) >= 0;
-                if (inside) must[size_t(py / 8) * g.tiles_x + size_t(px / 8)].insert(t);
+                if (!inside) continue;
+                const int tx = px / 8 - ox, ty = py / 8 - oy;
+                if (tx < 0 || ty < 0 || tx >= int(g.tiles_x) || ty >= int(g.tiles_y)) {
+                    ++c.outside_grid;
+                    continue;
+                }
+                must[size_t(ty) * g.tiles_x + size_t(tx)].insert(t);
             }
     }
-    size_t missing = 0, unordered = 0, listed = 0, outside_box = 0;
     for (size_t tile = 0; tile < tiles; ++tile) {
         std::set<uint32_t> have;
         for (uint32_t i = offsets[tile]; i < offsets[tile + 1]; ++i) {
             uint32_t t = bins[i];
-            if (i > offsets[tile] && bins[i - 1] >= t) ++unordered;
+            if (i > offsets[tile] && bins[i - 1] >= t) ++c.unordered;
             have.insert(t);
             const TriSetup& s = setups[t];
-            int tx = int(tile % g.tiles_x), ty = int(tile / g.tiles_x);
-            outside_box +=
+            int tx = ox + int(tile % g.tiles_x), ty = oy + int(tile / g.tiles_x);
+            c.outside_box +=
                 s.max_x < tx * 8 || s.min_x > tx * 8 + 7 || s.max_y < ty * 8 || s.min_y > ty * 8 + 7;
         }
-        for (uint32_t t : must[tile]) missing += !have.count(t);
-        listed += must[tile].size();
+        for (uint32_t t : must[tile]) c.missing += !have.count(t);
+        c.listed += must[tile].size();
     }
-    INFO(listed << " (triangle, tile) pairs listed, " << small_triangles << " small triangles");
-    CHECK(listed > 500);
-    if (p.device.int64_atomics) CHECK(small_triangles > 100);  // the other kind is exercised too
-    CHECK(missing == 0);
-    CHECK(unordered == 0);
-    CHECK(outside_box == 0);
+    return c;
+}
+
+}  // namespace
+
+TEST_CASE("binned coverage: bins list, in ascending order, every triangle covering a pixel of the tile",
+          "[binned][pipeline]") {
+    const int w = 317, h = 213;
+    {
+        // A dense sphere: most triangles in one tile or small; the grid is the sphere's rectangle.
+        BinCheck c = check_bins("sphere:3000", w, h);
+        INFO(c.listed << " (triangle, tile) pairs listed, " << c.small_triangles << " small triangles");
+        CHECK_FALSE(c.whole_frame);
+        CHECK(c.grid.tiles_x < uint32_t((w + 7) / 8));
+        CHECK(c.listed > 500);
+        if (test_device().int64_atomics) CHECK(c.small_triangles > 100);  // the other kind is exercised too
+        CHECK(c.missing == 0);
+        CHECK(c.unordered == 0);
+        CHECK(c.outside_box == 0);
+        CHECK(c.outside_grid == 0);
+    }
+    {
+        // 32 triangles over every tile: each chunk's rows split into bands, each row's tiles found
+        // in closed form.
+        BinCheck c = check_bins("quads:16", w, h);
+        INFO(c.listed << " (triangle, tile) pairs listed");
+        CHECK(c.grid.bands > 1);
+        CHECK(c.listed > 32 * 500);
+        CHECK(c.missing == 0);
+        CHECK(c.unordered == 0);
+        CHECK(c.outside_box == 0);
+        CHECK(c.outside_grid == 0);
+    }
 }
 
 TEST_CASE("binned coverage: bins that outgrow their first buffer grow, and nothing is dropped",
@@ -197,6 +249,7 @@ TEST_CASE("binned coverage: bins that outgrow their first buffer grow, and nothi
     const clr::Pipeline& p = r->pipeline();
     const size_t tiles = size_t(p.bin_grid_params.tiles_x) * p.bin_grid_params.tiles_y;
     CHECK(p.bin_entries > 2 * 32 + 4 * tiles);  // beyond the first guess
+    CHECK(p.bin_grid_params.bands > 1);         // big triangles: bands of tile rows
     CHECK(p.bin_grid_params.capacity >= p.bin_entries);
     CHECK(p.bins_allocated >= p.bin_entries);
     std::vector<uint64_t> binned = r->read_visibility(),

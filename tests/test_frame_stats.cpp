@@ -14,7 +14,9 @@ namespace {
 
 // The kernels each stage must list for a coverage path on this device.
 std::vector<std::pair<std::string, std::set<std::string>>> expected_kernels(
-    clr::CoveragePath path, bool int64_atomics, int shading_lanes, int setup_lanes, bool shade_whole_frame) {
+    clr::CoveragePath path, bool int64_atomics, int shading_lanes, int setup_lanes, bool fills_background) {
+    // A frame shading a rectangle for the first time stores the background outside it and, on the
+    // binned path, empties the keys outside the rectangle's tiles; one of the same view does neither.
     std::set<std::string> rasterize;
     switch (path) {
         case clr::CoveragePath::Atomic64:
@@ -25,11 +27,12 @@ std::vector<std::pair<std::string, std::set<std::string>>> expected_kernels(
             break;
         case clr::CoveragePath::Binned:
             rasterize = {"count_bins", "scan_bin_chunks", "scan_tiles", "scatter_bins", "rasterize_tiles"};
+            if (fills_background) rasterize.insert("clear_keys_outside_grid");
             if (int64_atomics) rasterize.insert("rasterize_small_triangles");
             break;
     }
     std::set<std::string> shade = {shading_lanes == 1 ? "shade_pixels_srgb8" : "shade_spans_srgb8"};
-    if (!shade_whole_frame) shade.insert("fill_background_srgb8");
+    if (fills_background) shade.insert("fill_background_srgb8");
     return {{"vertex_transform", {"vertex_transform"}},
             {"setup_triangles",
              {setup_lanes == 1 ? "project_vertices" : "project_vertex_groups",
@@ -58,28 +61,42 @@ TEST_CASE("frame stats: each stage lists its kernels, each time >= 0, summing to
         settings.coverage = choice;
         clr::Renderer renderer(device);
         renderer.load(scene, settings);
-        renderer.render(view);
-        const clr::FrameTimes times = renderer.render(view);
-
-        const auto expected = expected_kernels(
-            path, device.int64_atomics, clr::shading_lanes_for(settings.shading_width, device),
-            clr::setup_lanes_for(settings.setup_width, device), renderer.pipeline().shade_whole_frame);
-        REQUIRE(times.stages.size() == expected.size());
-        for (size_t i = 0; i < expected.size(); ++i) {
-            const clr::StageTime& stage = times.stages[i];
-            INFO("stage " << stage.stage);
-            CHECK(stage.stage == expected[i].first);
-            std::set<std::string> names;
-            double sum = 0.0;
-            for (const clr::KernelTime& k : stage.kernels) {
-                INFO("kernel " << k.kernel);
-                CHECK(names.insert(k.kernel).second);  // each name once
-                CHECK(k.ms >= 0.0);
-                sum += k.ms;
+        // The first frame stores the background (and the binned path empty keys) outside the
+        // shaded rectangle; the second, of the same view, finds them there and writes nothing.
+        const clr::FrameTimes first = renderer.render(view);
+        const clr::FrameTimes second = renderer.render(view);
+        const bool rectangle = !renderer.pipeline().shade_whole_frame;
+        CHECK(rectangle);  // the sphere leaves the frame's sides to the background
+        for (int frame = 0; frame < 2; ++frame) {
+            const clr::FrameTimes& times = frame == 0 ? first : second;
+            INFO("frame " << frame);
+            const auto expected = expected_kernels(
+                path, device.int64_atomics, clr::shading_lanes_for(settings.shading_width, device),
+                clr::setup_lanes_for(settings.setup_width, device), rectangle && frame == 0);
+            REQUIRE(times.stages.size() == expected.size());
+            double kernels = 0.0;
+            for (size_t i = 0; i < expected.size(); ++i) {
+                const clr::StageTime& stage = times.stages[i];
+                INFO("stage " << stage.stage);
+                CHECK(stage.stage == expected[i].first);
+                std::set<std::string> names;
+                double sum = 0.0;
+                for (const clr::KernelTime& k : stage.kernels) {
+                    INFO("kernel " << k.kernel);
+                    CHECK(names.insert(k.kernel).second);  // each name once
+                    CHECK(k.ms >= 0.0);
+                    sum += k.ms;
+                }
+                CHECK(names == expected[i].second);
+                CHECK(std::abs(sum - stage.ms) <= 1e-9 * std::max(1.0, stage.ms));
+                CHECK(stage.ms <= times.frame_ms);
+                kernels += stage.ms;
             }
-            CHECK(names == expected[i].second);
-            CHECK(std::abs(sum - stage.ms) <= 1e-9 * std::max(1.0, stage.ms));
-            CHECK(stage.ms <= times.frame_ms);
+            // The host gap: the frame's wall time less its commands' device time.
+            CHECK(std::abs(times.kernels_ms - kernels) <= 1e-9 * std::max(1.0, kernels));
+            CHECK(times.kernels_ms <= times.frame_ms);
+            CHECK(times.host_gap_ms >= 0.0);
+            CHECK(std::abs(times.host_gap_ms - (times.frame_ms - times.kernels_ms)) <= 1e-9 * times.frame_ms);
         }
     }
 }
@@ -113,9 +130,16 @@ TEST_CASE("render --stats: the per-kernel breakdown in the text and the json for
     CHECK(kernels["setup_triangles"].contains("setup_triangles"));
     CHECK(kernels["rasterize"].contains("count_bins"));
     CHECK(kernels["rasterize"].contains("rasterize_tiles"));
+    REQUIRE(stats.contains("host_gap_ms_median"));
+    REQUIRE(stats.contains("kernels_ms_median"));
+    // One frame: the gap is that frame's wall time less its kernels.
+    CHECK(stats["host_gap_ms_median"].get<double>() >= 0.0);
+    CHECK(std::abs(stats["host_gap_ms_median"].get<double>() + stats["kernels_ms_median"].get<double>() -
+                   stats["frame_ms_median"].get<double>()) <= 1e-6 * 3);
 
     test_support::CliRun text_run = test_support::run_cli(render + " --frames 2 --stats");
     REQUIRE(text_run.status == 0);
+    CHECK(text_run.out.find("  host gap ") != std::string::npos);
     for (const char* kernel :
          {"vertex_transform", "project_vertices", "scan_tiles", "scatter_bins", "rasterize_tiles"}) {
         INFO("kernel " << kernel);

@@ -118,3 +118,68 @@ TEST_CASE("shaded rectangle: shading only where the geometry projects gives the 
         CHECK(covered > 0);
     }
 }
+
+TEST_CASE("shaded rectangle: one renderer through changing views gives each view's fresh image",
+          "[pipeline][shaded-rect]") {
+    // The fill writes only what the last frame's rectangle leaves for the background, and the
+    // binned grid leaves keys outside the rectangle unwritten: neither may show in a later frame.
+    const bool simulator = running_on_simulator();
+    const int w = simulator ? 53 : 211, h = simulator ? 37 : 119;
+    const std::string duck = std::string(CLRASTER_SOURCE_DIR) + "/scenes/Duck/Duck.gltf";
+    clr::Scene scene = clr::load_gltf(duck);
+    const clr::View auto_view = clr::make_view(scene, clr::kAutoCamera, w, h);
+    glm::vec3 lo(1e30f), hi(-1e30f);
+    for (const clr::Draw& d : scene.draws)
+        for (const glm::vec3& v : scene.meshes[size_t(d.mesh)].positions) {
+            glm::vec3 p = glm::vec3(d.world * glm::vec4(v, 1.0f));
+            lo = glm::min(lo, p);
+            hi = glm::max(hi, p);
+        }
+    const glm::vec3 middle = 0.5f * (lo + hi), side(hi.x - lo.x, 0.0f, 0.0f);
+    const float size = glm::length(hi - lo);
+    const glm::vec3 up(0.0f, 1.0f, 0.0f), toward(0.0f, 0.0f, 1.0f);
+    const clr::View far_view = clr::make_look_at_view(middle + 4.0f * size * toward, middle, up, 0.8f, w, h),
+                    left_view = clr::make_look_at_view(middle + 1.5f * size * toward + 0.9f * side,
+                                                       middle + 0.9f * side, up, 0.8f, w, h),
+                    inside_view = clr::make_look_at_view(middle, middle - toward, up, 0.8f, w, h);
+    struct Step {
+        const char* name;
+        const clr::View* view;
+        int fills;  // 1: the frame must store background pixels, 0: must not (the rectangle of
+                    // the frame before), -1: either (it depends on how the rectangles overlap)
+    };
+    // Rectangle -> the same (no fill) -> another -> the whole frame -> a rectangle again.
+    const std::vector<Step> steps = {
+        {"far", &far_view, 1},        {"far again", &far_view, 0},        {"left edge", &left_view, -1},
+        {"inside", &inside_view, -1}, {"far after inside", &far_view, 1}, {"auto", &auto_view, -1}};
+    clr::RenderSettings settings;
+    settings.width = w;
+    settings.height = h;
+    settings.light = clr::LightMode::Headlight;
+    settings.coverage = clr::CoverageChoice::Binned;
+    clr::Renderer renderer(test_device());
+    renderer.load(scene, settings);
+    for (const Step& step : steps) {
+        INFO(step.name);
+        const clr::FrameTimes times = renderer.render(*step.view);
+        bool filled = false;
+        for (const clr::StageTime& stage : times.stages)
+            for (const clr::KernelTime& k : stage.kernels) filled |= k.kernel == "fill_background_srgb8";
+        if (std::string(step.name) != "inside") {
+            CHECK_FALSE(renderer.pipeline().shade_whole_frame);
+            if (step.fills >= 0) CHECK(filled == (step.fills == 1));
+        } else {
+            CHECK(renderer.pipeline().shade_whole_frame);
+        }
+        const std::vector<uint8_t> rgba8 = renderer.read_rgba8();
+        const std::vector<uint64_t> visibility = renderer.read_visibility();
+        clr::Renderer fresh(test_device());
+        fresh.load(scene, settings);
+        fresh.render(*step.view);
+        size_t covered = 0;
+        for (uint64_t key : visibility) covered += key != CLR_EMPTY_KEY;
+        CHECK(covered > 0);
+        CHECK(visibility == fresh.read_visibility());
+        CHECK(rgba8 == fresh.read_rgba8());
+    }
+}

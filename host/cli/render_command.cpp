@@ -90,7 +90,7 @@ int run_render(const RenderArgs& args) {
     renderer.load(scene, settings);
 
     renderer.render(view);  // warm-up: first launches pay PoCL's per-size specialisation
-    std::vector<double> frame_ms;
+    std::vector<double> frame_ms, kernels_ms, host_gap_ms;
     std::map<std::string, std::vector<double>> stage_ms;
     std::vector<std::string> stage_order;
     // Per stage, its kernels in order and each kernel's times over the frames.
@@ -100,6 +100,8 @@ int run_render(const RenderArgs& args) {
         for (int i = 0; i < frames; ++i) {
             clr::FrameTimes t = renderer.render(view);
             frame_ms.push_back(t.frame_ms);
+            kernels_ms.push_back(t.kernels_ms);
+            host_gap_ms.push_back(t.host_gap_ms);
             for (const clr::StageTime& s : t.stages) {
                 if (!stage_ms.count(s.stage)) stage_order.push_back(s.stage);
                 stage_ms[s.stage].push_back(s.ms);
@@ -122,6 +124,8 @@ int run_render(const RenderArgs& args) {
         j["frame_ms_median"] = median(frame_ms);
         j["frame_ms_min"] = frame_ms.empty() ? 0.0 : *std::min_element(frame_ms.begin(), frame_ms.end());
         j["frames"] = frame_ms.size();
+        j["kernels_ms_median"] = median(kernels_ms);
+        j["host_gap_ms_median"] = median(host_gap_ms);
         j["compile_ms"] = renderer.compile_ms();
         j["program"] = renderer.general_program() ? "general" : "specialised";
         j["program_from_cache"] = renderer.program_from_cache();
@@ -175,6 +179,10 @@ int run_render(const RenderArgs& args) {
         }
         std::printf("frame        %.3f ms median, %.3f ms min over %zu frames\n", median(frame_ms),
                     *std::min_element(frame_ms.begin(), frame_ms.end()), frame_ms.size());
+        std::printf("  kernels    %.3f ms median (the commands above, summed per frame)\n",
+                    median(kernels_ms));
+        std::printf("  host gap   %.3f ms median (frame minus kernels: enqueueing, launch latency, waits)\n",
+                    median(host_gap_ms));
         std::printf("readback     %.2f ms\n", readback_ms);
     }
     return 0;

@@ -54,12 +54,24 @@ std::vector<cl::Event> enqueue_encode_srgb8(Pipeline& p) {
 }
 
 std::vector<cl::Event> enqueue_fill_background_srgb8(Pipeline& p) {
+    using Rect = Pipeline::PixelRect;
+    const Rect& r = p.shaded;
+    auto empty = [](const Rect& a) { return a.x1 < a.x0 || a.y1 < a.y0; };
+    // The pixels that may not hold the background yet: inside the last frame's rectangle when
+    // the rest is known to, else all of them; minus this frame's rectangle (the kernel skips it).
+    Rect todo{0, 0, int(p.params.width) - 1, int(p.params.height) - 1};
+    if (p.background_known) todo = p.background_outside;
+    const bool inside_shaded =
+        !empty(todo) && !empty(r) && todo.x0 >= r.x0 && todo.x1 <= r.x1 && todo.y0 >= r.y0 && todo.y1 <= r.y1;
+    p.background_known = true;
+    p.background_outside = r;
+    if (empty(todo) || inside_shaded) return {};
     cl::Kernel& k = p.fill_background_srgb8;
-    const Pipeline::PixelRect& r = p.shaded;
     set_args(k, 0, p.frame, cl_int4{{r.x0, r.y0, r.x1, r.y1}}, p.srgb8_thresholds, p.srgb8_first_code,
              p.rgba8);
-    const size_t runs = (size_t(p.params.width) + CLR_FILL_RUN - 1) / CLR_FILL_RUN;
-    return {launch_pixels(p, k, runs, size_t(p.params.height))};
+    const size_t first_run = size_t(todo.x0) / CLR_FILL_RUN,
+                 runs = size_t(todo.x1) / CLR_FILL_RUN + 1 - first_run;
+    return {launch_pixels(p, k, runs, size_t(todo.y1 - todo.y0 + 1), first_run, size_t(todo.y0))};
 }
 
 // The resolve kernels run over the output pixels: the sample grid's size divided by k.

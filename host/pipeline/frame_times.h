@@ -23,6 +23,10 @@ struct StageTime {
 struct FrameTimes {
     double frame_ms = 0.0;          // wall clock, first enqueue to finished colour buffer
     std::vector<StageTime> stages;  // from OpenCL profiling events
+    double kernels_ms = 0.0;        // the sum of the stages' commands
+    // frame_ms - kernels_ms: what the host adds between and around the commands (enqueueing,
+    // launch latency, the wait for the last command), so --stats shows launch overhead.
+    double host_gap_ms = 0.0;
 };
 
 }  // namespace clr

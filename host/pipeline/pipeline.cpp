@@ -69,6 +69,7 @@ constexpr KernelSlot kKernelSlots[] = {
     {&Pipeline::scatter_bins, "scatter_bins", false},
     {&Pipeline::rasterize_tiles, "rasterize_tiles", false},
     {&Pipeline::rasterize_small_triangles, "rasterize_small_triangles", true},
+    {&Pipeline::clear_keys_outside_grid, "clear_keys_outside_grid", false},
     {&Pipeline::setup_lines, "setup_lines", false},
     {&Pipeline::rasterize_lines, "rasterize_lines", true},
     {&Pipeline::split_visibility, "split_visibility", false},
@@ -248,6 +249,8 @@ void allocate_frame_buffers(Pipeline& p, uint32_t vertex_count, uint32_t triangl
         p.visibility = make_buffer(p, CL_MEM_READ_WRITE, pixels * 8, "visibility buffer");
         p.color = cl::Buffer();  // ensure_color_buffer: only frames that need linear colour
         p.rgba8 = make_buffer(p, CL_MEM_WRITE_ONLY, outputs * 4, "8-bit colour buffer");
+        p.background_known = false;
+        p.keys_outside_grid_empty = false;
         p.resolved =
             k > 1 ? make_buffer(p, CL_MEM_READ_WRITE, outputs * 16, "resolved colour buffer") : cl::Buffer();
         // Allocated on first use: the 32-bit fallback's buffers and the coverage-count AOV.

@@ -37,7 +37,8 @@ struct Pipeline {
         setup_triangle_groups, setup_attributes, rasterize_atomic, rasterize_depth32, rasterize_id32,
         pack_visibility, count_coverage, shade_pixels, shade_pixels_srgb8, shade_spans, shade_spans_srgb8,
         blend_pixels, encode_srgb8, sample_texture_points, count_bins, scan_bin_chunks, scan_tiles,
-        scatter_bins, rasterize_tiles, rasterize_small_triangles, fill_background_srgb8;
+        scatter_bins, rasterize_tiles, rasterize_small_triangles, clear_keys_outside_grid,
+        fill_background_srgb8;
     // Segments and points (kernels/rasterize_lines.cl); rasterize_lines needs 64-bit atomics.
     cl::Kernel setup_lines, rasterize_lines, split_visibility, rasterize_lines_depth32, drop_superseded_ids,
         rasterize_lines_id32;
@@ -87,6 +88,17 @@ struct Pipeline {
     };
     bool shade_whole_frame = true;
     PixelRect shaded;
+    // rgba8 holds the background's code everywhere outside `background_outside` (when
+    // background_known): the last frame's shaded rectangle. The next frame's fill then writes only
+    // what that rectangle leaves for the background. Frames that write rgba8 whole forget it.
+    bool background_known = false;
+    PixelRect background_outside;
+    // Every visibility key outside `keys_grid` (pixels, the last binned frame's grid) is
+    // CLR_EMPTY_KEY, when keys_outside_grid_empty: the next binned frame clears only what that
+    // grid covered and its own does not. Frames that write keys anywhere (the atomic paths) and
+    // new buffers forget it.
+    bool keys_outside_grid_empty = false;
+    PixelRect keys_grid;
     uint32_t vertex_capacity = 0, triangle_capacity = 0, light_capacity = 0, blend_capacity = 0;
     bool vertex_lighting_allocated = false;
     int pixel_width = 0, pixel_height = 0;  // size the frame buffers were allocated for
@@ -201,7 +213,9 @@ std::vector<cl::Event> enqueue_shade_pixels(Pipeline& p);  // shade into `color`
 // Shade and encode into `rgba8` in one pass (frames without blending).
 std::vector<cl::Event> enqueue_shade_pixels_srgb8(Pipeline& p);
 std::vector<cl::Event> enqueue_encode_srgb8(Pipeline& p);
-// The background's 8-bit code in `rgba8` outside p.shaded (frames that shade only that rectangle).
+// The background's 8-bit code in `rgba8` outside p.shaded (frames that shade only that
+// rectangle): only in the pixels the last frame's rectangle covered, when rgba8 is known to hold
+// the background outside it (background_known). No command when the rectangle is the same.
 std::vector<cl::Event> enqueue_fill_background_srgb8(Pipeline& p);
 // Supersampling: the box filter of each output pixel's k x k samples of `color`, into `resolved`
 // (linear) or, fused with the encode, into `rgba8`.

@@ -6,6 +6,7 @@ namespace clr {
 
 std::vector<cl::Event> enqueue_coverage(Pipeline& p) {
     if (p.coverage_path == CoveragePath::Binned) return enqueue_binned_coverage(p);
+    p.keys_outside_grid_empty = false;  // keys anywhere: a later binned frame clears around its grid
     std::vector<cl::Event> events(1);
     const size_t pixels = p.pixel_count();
     const uint32_t triangles = p.params.triangle_count;

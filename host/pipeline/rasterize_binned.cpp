@@ -1,5 +1,6 @@
 // rasterize_binned.cpp: launches kernels/rasterize_binned.cl: triangles binned to 8x8 tiles
-// (count, scan, scatter), then one work-item per tile resolves its pixels' depth privately.
+// (count, scan, scatter), then one work-item per tile resolves its pixels' depth privately; only the
+// tiles of the shaded rectangle.
 #include <algorithm>
 #include <cstring>
 
@@ -18,11 +19,18 @@ uint32_t chunk_count(uint32_t tiles, uint32_t triangles, uint32_t compute_units)
         1, std::min({std::max<uint32_t>(compute_units, 1) * 4, 256u, by_memory, triangles}));
 }
 
-// One chunk per work-group, so the chunks spread over the compute units however few they are.
+// Bands of tile rows per chunk: enough work-items for a few huge triangles to spread over the
+// device (each (chunk, band) rereads the chunk's triangle boxes, so many triangles get one band).
+uint32_t band_count(uint32_t tiles_y, uint32_t chunk_triangles) {
+    return std::max<uint32_t>(1, std::min({tiles_y, 32u, 2048u / std::max<uint32_t>(chunk_triangles, 1)}));
+}
+
+// One (chunk, band) per work-group, so they spread over the compute units however few they are.
 cl::Event launch_chunks(Pipeline& p, cl::Kernel& kernel) {
     cl::Event event;
-    p.queue.enqueueNDRangeKernel(kernel, cl::NullRange, cl::NDRange(p.bin_grid_params.chunks), cl::NDRange(1),
-                                 nullptr, &event);
+    p.queue.enqueueNDRangeKernel(kernel, cl::NullRange,
+                                 cl::NDRange(p.bin_grid_params.chunks, p.bin_grid_params.bands),
+                                 cl::NDRange(1, 1), nullptr, &event);
     note_launch(p, kernel, event);
     return event;
 }
@@ -35,11 +43,25 @@ void write_bin_grid(Pipeline& p) {
 
 void prepare_binned_coverage(Pipeline& p) {
     BinGrid g{};
-    g.tiles_x = uint32_t((p.params.width + CLR_TILE_SIZE - 1) / CLR_TILE_SIZE);
-    g.tiles_y = uint32_t((p.params.height + CLR_TILE_SIZE - 1) / CLR_TILE_SIZE);
+    // The tiles of the shaded rectangle: the frame's triangles cover no pixel outside it, and
+    // shading reads no key there (one tile when the rectangle is empty).
+    int x0 = 0, y0 = 0, x1 = int(p.params.width) - 1, y1 = int(p.params.height) - 1;
+    if (!p.shade_whole_frame) {
+        const Pipeline::PixelRect& r = p.shaded;
+        const bool empty = r.x1 < r.x0 || r.y1 < r.y0;
+        x0 = empty ? 0 : r.x0;
+        y0 = empty ? 0 : r.y0;
+        x1 = empty ? 0 : r.x1;
+        y1 = empty ? 0 : r.y1;
+    }
+    g.origin_x = uint32_t(x0 >> CLR_TILE_SHIFT);
+    g.origin_y = uint32_t(y0 >> CLR_TILE_SHIFT);
+    g.tiles_x = uint32_t(x1 >> CLR_TILE_SHIFT) + 1 - g.origin_x;
+    g.tiles_y = uint32_t(y1 >> CLR_TILE_SHIFT) + 1 - g.origin_y;
     const uint32_t tiles = g.tiles_x * g.tiles_y, triangles = std::max<uint32_t>(p.params.triangle_count, 1);
     g.chunks = chunk_count(tiles, triangles, p.device.compute_units);
     g.chunk_triangles = (triangles + g.chunks - 1) / g.chunks;
+    g.bands = band_count(g.tiles_y, g.chunk_triangles);
     // First guess: every triangle in two tiles plus four full-screen layers; grown on overflow.
     const uint64_t guess = std::max<uint64_t>(uint64_t(triangles) * 2 + uint64_t(tiles) * 4, 1024);
     g.capacity = uint32_t(std::min<uint64_t>(std::max<uint64_t>(guess, p.bins_wanted),
@@ -70,6 +92,26 @@ std::vector<cl::Event> enqueue_binned_coverage(Pipeline& p) {
     const BinGrid& g = p.bin_grid_params;
     const size_t tiles = size_t(g.tiles_x) * g.tiles_y;
     std::vector<cl::Event> events;
+
+    // The keys the last frame's grid wrote and this one does not: empty again (all of them
+    // outside the grid for a buffer in an unknown state), so every key outside the grid is empty.
+    using Rect = Pipeline::PixelRect;
+    const Rect grid{int(g.origin_x) * CLR_TILE_SIZE, int(g.origin_y) * CLR_TILE_SIZE,
+                    std::min(int(g.origin_x + g.tiles_x) * CLR_TILE_SIZE, int(p.params.width)) - 1,
+                    std::min(int(g.origin_y + g.tiles_y) * CLR_TILE_SIZE, int(p.params.height)) - 1};
+    const Rect todo = p.keys_outside_grid_empty
+                          ? p.keys_grid
+                          : Rect{0, 0, int(p.params.width) - 1, int(p.params.height) - 1};
+    const bool todo_in_grid =
+        todo.x0 >= grid.x0 && todo.x1 <= grid.x1 && todo.y0 >= grid.y0 && todo.y1 <= grid.y1;
+    if (!todo_in_grid && todo.x0 <= todo.x1 && todo.y0 <= todo.y1) {
+        cl::Kernel& clear = p.clear_keys_outside_grid;
+        set_args(clear, 0, p.frame, p.bin_grid, p.visibility);
+        events.push_back(launch_pixels(p, clear, size_t(todo.x1 - todo.x0 + 1), size_t(todo.y1 - todo.y0 + 1),
+                                       size_t(todo.x0), size_t(todo.y0)));
+    }
+    p.keys_outside_grid_empty = true;
+    p.keys_grid = grid;
 
     cl::Kernel& count = p.count_bins;  // clears bin_counts itself: no fill command
     set_args(count, 0, p.tri_setup, p.tri_bounds, p.frame, p.bin_grid, p.bin_counts);

@@ -551,6 +551,8 @@ FrameTimes Renderer::render(const View& view) {
             } else {
                 stages.emplace_back("shade_pixels", enqueue_shade_pixels_srgb8(p));
             }
+            // Only the rectangle's fill keeps rgba8's background outside it known.
+            if (p.shade_whole_frame) p.background_known = false;
             p.queue.finish();
         } while (!binned_coverage_complete(p));
         times.frame_ms = ms_since(start);
@@ -567,8 +569,10 @@ FrameTimes Renderer::render(const View& view) {
                     stage.kernels.push_back({kernel, ms});
                 stage.ms += ms;
             }
+            times.kernels_ms += stage.ms;
             times.stages.push_back(std::move(stage));
         }
+        times.host_gap_ms = std::max(0.0, times.frame_ms - times.kernels_ms);
     } catch (const cl::Error& e) {
         throw Error("render: " + describe_cl_error(e, p.device));
     }
