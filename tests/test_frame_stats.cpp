@@ -14,7 +14,8 @@ namespace {
 
 // The kernels each stage must list for a coverage path on this device.
 std::vector<std::pair<std::string, std::set<std::string>>> expected_kernels(
-    clr::CoveragePath path, bool int64_atomics, int shading_lanes, int setup_lanes, bool fills_background) {
+    clr::CoveragePath path, bool int64_atomics, int shading_lanes, int setup_lanes, bool fills_background,
+    bool clears_keys) {
     // A frame shading a rectangle for the first time stores the background outside it and, on the
     // binned path, empties the keys outside the rectangle's tiles; one of the same view does neither.
     std::set<std::string> rasterize;
@@ -27,7 +28,7 @@ std::vector<std::pair<std::string, std::set<std::string>>> expected_kernels(
             break;
         case clr::CoveragePath::Binned:
             rasterize = {"count_bins", "scan_bin_chunks", "scan_tiles", "scatter_bins", "rasterize_tiles"};
-            if (fills_background) rasterize.insert("clear_keys_outside_grid");
+            if (clears_keys) rasterize.insert("clear_keys_outside_grid");
             if (int64_atomics) rasterize.insert("rasterize_small_triangles");
             break;
     }
@@ -67,12 +68,17 @@ TEST_CASE("frame stats: each stage lists its kernels, each time >= 0, summing to
         const clr::FrameTimes second = renderer.render(view);
         const bool rectangle = !renderer.pipeline().shade_whole_frame;
         CHECK(rectangle);  // the sphere leaves the frame's sides to the background
+        // Keys to clear outside the binned grid only where its tiles leave some of the frame.
+        const BinGrid& g = renderer.pipeline().bin_grid_params;
+        const bool grid_inside_frame =
+            g.origin_x > 0 || g.origin_y > 0 || int(g.tiles_x) * 8 < w || int(g.tiles_y) * 8 < h;
         for (int frame = 0; frame < 2; ++frame) {
             const clr::FrameTimes& times = frame == 0 ? first : second;
             INFO("frame " << frame);
             const auto expected = expected_kernels(
                 path, device.int64_atomics, clr::shading_lanes_for(settings.shading_width, device),
-                clr::setup_lanes_for(settings.setup_width, device), rectangle && frame == 0);
+                clr::setup_lanes_for(settings.setup_width, device), rectangle && frame == 0,
+                rectangle && frame == 0 && grid_inside_frame);
             REQUIRE(times.stages.size() == expected.size());
             double kernels = 0.0;
             for (size_t i = 0; i < expected.size(); ++i) {

@@ -178,7 +178,7 @@ TEST_CASE("shaded rectangle: one renderer through changing views gives each view
         fresh.render(*step.view);
         size_t covered = 0;
         for (uint64_t key : visibility) covered += key != CLR_EMPTY_KEY;
-        CHECK(covered > 0);
+        if (std::string(step.name) != "inside") CHECK(covered > 0);  // inside: a small frame may see nothing
         CHECK(visibility == fresh.read_visibility());
         CHECK(rgba8 == fresh.read_rgba8());
     }
