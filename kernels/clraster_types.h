@@ -17,8 +17,8 @@
  *                                                   scene samples textures
  *   colors      float[4 * Vsrc]   host upload      R shade_pixels   (only with COLOR_0)
  *   textures    TextureRecord[X]  host upload      R shade_pixels, rasterize_*
- *   texels      uchar4[...]       host upload      R shade_pixels, rasterize_*  all mip levels
- *   srgb_decode float[256]        host, once       R shade_pixels, rasterize_*  byte -> linear
+ *   texels      ushort4[...]      host upload      R shade_pixels, rasterize_*  all mip levels,
+ *                                 16-bit linear RGBA (sRGB colour decoded on the host)
  *   indices     uint[3 * Tsrc]    host upload      R setup_triangles            mesh-local indices
  *   draws       DrawRecord[D]     host upload      R vertex_transform, setup_triangles, shade_pixels
  *   materials   MaterialRecord[M] host upload      R setup_triangles, shade_pixels
@@ -170,15 +170,15 @@ typedef struct {
 #define CLR_FILTER_LINEAR_MIPMAP_LINEAR 5u
 #define CLR_MAX_MIP_LEVELS 16 /* textures up to 32768 texels a side */
 
-/* One texture and its mip chain in the shared `texels` buffer (RGBA8, rows top first as in the
- * image file, so v = 0 is the first row, as glTF defines). */
+/* One texture and its mip chain in the shared `texels` buffer (16-bit linear RGBA, rows top
+ * first as in the image file, so v = 0 is the first row, as glTF defines). */
 typedef struct {
     clr_u32 level_offset[CLR_MAX_MIP_LEVELS]; /* first texel of each level */
     clr_i32 width, height;                    /* level 0 */
     clr_u32 levels;
     clr_u32 wrap_s, wrap_t;
     clr_u32 min_filter, mag_filter;
-    clr_u32 srgb; /* 1: RGB bytes are sRGB-encoded and decoded before filtering */
+    clr_u32 srgb; /* 1: the image's RGB was sRGB-encoded (its texels hold the decoded values) */
 } TextureRecord;
 
 /* LightRecord.type */
@@ -304,8 +304,7 @@ typedef struct {
     X(__global const, float, texcoords) S()          \
     X(__global const, float, colors) S()             \
     X(__global const, TextureRecord, textures) S()   \
-    X(__global const, uchar4, texels) S()            \
-    X(__constant const, float, srgb_decode) S()      \
+    X(__global const, ushort4, texels) S()           \
     X(__global const, LightRecord, lights) S()       \
     X(__constant, FrameParams, frame)
 #define CLR_LIST_COMMA() ,

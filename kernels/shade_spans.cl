@@ -8,7 +8,9 @@
  * the per-pixel kernels to a few roundings (length and sqrt may round differently). A run that
  * shows several triangles shades once per distinct triangle, each time keeping the lanes that
  * show it with selects; lanes showing the background or beyond the row keep the background.
- * Texture filtering and the 8-bit encode look up tables per lane. */
+ * Texture filtering runs in vectors too (sample_texture_lanes): LOD, wraps, addresses, weights
+ * and blends lane-wise, only the texel loads one lane at a time. The 8-bit encode looks its
+ * tables up per lane. */
 
 #ifndef CLR_SHADE_LANES
 #define CLR_SHADE_LANES 8
@@ -17,6 +19,7 @@
 typedef float16 floatL;
 typedef int16 intL;
 typedef uint16 uintL;
+typedef ushort16 ushortL;
 typedef ulong16 ulongL;
 #define LANE_INDEX ((intL)(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15))
 #define convert_floatL convert_float16
@@ -30,6 +33,7 @@ typedef ulong16 ulongL;
 typedef float8 floatL;
 typedef int8 intL;
 typedef uint8 uintL;
+typedef ushort8 ushortL;
 typedef ulong8 ulongL;
 #define LANE_INDEX ((intL)(0, 1, 2, 3, 4, 5, 6, 7))
 #define convert_floatL convert_float8
@@ -131,8 +135,169 @@ float3L interpolate3_strided(__global const float* a, uint3 v, uint stride, cons
     return r;
 }
 
+/* ---- Texture filtering in vectors: texture_sampling.cl's filters, lane by lane the same floats.
+ * The texture and its filters are the same in every lane (one slot of one triangle); LOD, and so
+ * level, filter (magnified or minified) and texel addresses, differ per lane. */
+
+float4L select4(float4L a, float4L b, intL take_b) {
+    float4L r = {select(a.x, b.x, take_b), select(a.y, b.y, take_b), select(a.z, b.z, take_b),
+                 select(a.w, b.w, take_b)};
+    return r;
+}
+float4L lerp4(float4L a, float4L b, floatL t) {
+    float4L r = {a.x * (1.0f - t) + b.x * t, a.y * (1.0f - t) + b.y * t, a.z * (1.0f - t) + b.z * t,
+                 a.w * (1.0f - t) + b.w * t};
+    return r;
+}
+float4L scale4(float4L a, float s) {
+    float4L r = {a.x * s, a.y * s, a.z * s, a.w * s};
+    return r;
+}
+
+/* reduce_coordinate in every lane. */
+floatL reduce_coordinate_lanes(floatL u, uint mode) {
+    if (mode == CLR_WRAP_REPEAT) return fmin(u - floor(u), 0x1.fffffep-1f);
+    if (mode == CLR_WRAP_MIRROR) return u - 2.0f * floor(0.5f * u);
+    return clamp(u, -1.0f, 2.0f);
+}
+
+/* wrap_texel for the indices a reduced coordinate yields: repeat's lie in [-1, n], mirrored
+ * repeat's in [-1, 2n], so a period added or taken off once replaces the division. The final
+ * clamp is clamp-to-edge itself, and keeps lanes with non-finite coordinates inside the level. */
+intL wrap_texel_lanes(intL i, intL n, uint mode) {
+    if (mode == CLR_WRAP_REPEAT) {
+        i = select(i, i + n, i < 0);
+        i = select(i, i - n, i >= n);
+    } else if (mode == CLR_WRAP_MIRROR) {
+        intL period = n + n;
+        i = select(i, i + period, i < 0);
+        i = select(i, i - period, i >= period);
+        i = select(i, period - 1 - i, i >= n);
+    }
+    return max(min(i, n - 1), 0);
+}
+
+/* The raw 16-bit texels at `index` (inactive lanes load texel 0): the gather is one load per
+ * lane, the conversion vector-wide. */
+float4L fetch_texels_lanes(__global const ushort4* texels, uintL index) {
+    uint at[LANES];
+    ushort r[LANES], g[LANES], b[LANES], a[LANES];
+    vstoreL(index, 0, at);
+    for (int l = 0; l < LANES; ++l) {
+        ushort4 t = texels[at[l]];
+        r[l] = t.x;
+        g[l] = t.y;
+        b[l] = t.z;
+        a[l] = t.w;
+    }
+    float4L c = {convert_floatL(vloadL(0, r)), convert_floatL(vloadL(0, g)), convert_floatL(vloadL(0, b)),
+                 convert_floatL(vloadL(0, a))};
+    return c;
+}
+
+/* sample_level in every lane, each at its own level; `bilinear` per lane (magnified and minified
+ * lanes may filter differently). */
+float4L sample_level_lanes(__global const ushort4* texels, __global const TextureRecord* tex, intL level,
+                           floatL u, floatL v, intL bilinear, intL active) {
+    intL w = max((intL)(tex->width) >> level, 1), h = max((intL)(tex->height) >> level, 1);
+    int levels[LANES];
+    uint first[LANES];
+    vstoreL(level, 0, levels);
+    for (int l = 0; l < LANES; ++l) first[l] = tex->level_offset[clamp(levels[l], 0, (int)tex->levels - 1)];
+    uintL base = vloadL(0, first);
+    floatL wf = convert_floatL(w), hf = convert_floatL(h);
+    float4L c = {(floatL)(0.0f), (floatL)(0.0f), (floatL)(0.0f), (floatL)(0.0f)};
+    bool nearest = any(active & ~bilinear);
+    if (nearest) {
+        intL x = wrap_texel_lanes(convert_intL(floor(u * wf)), w, tex->wrap_s);
+        intL y = wrap_texel_lanes(convert_intL(floor(v * hf)), h, tex->wrap_t);
+        uintL index = select(base + as_uintL(y * w + x), (uintL)(0u), !active);
+        c = scale4(fetch_texels_lanes(texels, index), CLR_TEXEL_SCALE);
+    }
+    if (any(active & bilinear)) {
+        floatL x = u * wf - 0.5f, y = v * hf - 0.5f;
+        floatL x0f = floor(x), y0f = floor(y);
+        floatL fx = x - x0f, fy = y - y0f;
+        intL xi = convert_intL(x0f), yi = convert_intL(y0f);
+        intL x0 = wrap_texel_lanes(xi, w, tex->wrap_s), x1 = wrap_texel_lanes(xi + 1, w, tex->wrap_s);
+        intL y0 = wrap_texel_lanes(yi, h, tex->wrap_t), y1 = wrap_texel_lanes(yi + 1, h, tex->wrap_t);
+        intL row0 = y0 * w, row1 = y1 * w, off = !active;
+        float4L t00 = fetch_texels_lanes(texels, select(base + as_uintL(row0 + x0), (uintL)(0u), off));
+        float4L t10 = fetch_texels_lanes(texels, select(base + as_uintL(row0 + x1), (uintL)(0u), off));
+        float4L t01 = fetch_texels_lanes(texels, select(base + as_uintL(row1 + x0), (uintL)(0u), off));
+        float4L t11 = fetch_texels_lanes(texels, select(base + as_uintL(row1 + x1), (uintL)(0u), off));
+        float4L f = scale4(lerp4(lerp4(t00, t10, fx), lerp4(t01, t11, fx), fy), CLR_TEXEL_SCALE);
+        c = nearest ? select4(c, f, bilinear) : f;
+    }
+    return c;
+}
+
+/* sample_texture_lod in every lane: the same level choice, weights and blends. */
+float4L sample_texture_lanes(__global const ushort4* texels, __global const TextureRecord* tex, floatL u,
+                             floatL v, floatL lod, intL active, __constant FrameParams* frame) {
+#ifdef CLR_FILTER_MIN
+    uint min_filter = CLR_FILTER_MIN, mag_filter = CLR_FILTER_MAG;
+#else
+    bool sampler = frame->filter_min == CLR_FILTER_FROM_SAMPLER;
+    uint min_filter = sampler ? tex->min_filter : frame->filter_min;
+    uint mag_filter = sampler ? tex->mag_filter : frame->filter_mag;
+#endif
+    floatL ur = reduce_coordinate_lanes(u, tex->wrap_s), vr = reduce_coordinate_lanes(v, tex->wrap_t);
+    intL magnified = !(lod > 0.0f); /* also NaN: degenerate derivatives */
+    bool min_bilinear = min_filter == CLR_FILTER_LINEAR || min_filter == CLR_FILTER_LINEAR_MIPMAP_NEAREST ||
+                        min_filter == CLR_FILTER_LINEAR_MIPMAP_LINEAR;
+    intL bilinear =
+        select((intL)(min_bilinear ? -1 : 0), (intL)(mag_filter == CLR_FILTER_LINEAR ? -1 : 0), magnified);
+    if (min_filter == CLR_FILTER_NEAREST || min_filter == CLR_FILTER_LINEAR)
+        return sample_level_lanes(texels, tex, (intL)(0), ur, vr, bilinear, active);
+    /* Mipmapped: magnified lanes take level 0 at LOD 0 (which selects level 0 with weight 0). */
+    int last = (int)tex->levels - 1;
+    floatL l = fmin(select(lod, (floatL)(0.0f), magnified), (float)last);
+    if (min_filter == CLR_FILTER_NEAREST_MIPMAP_NEAREST || min_filter == CLR_FILTER_LINEAR_MIPMAP_NEAREST) {
+        /* The nearest level as GL 4.6 8.14.3 rounds it: halves go down. */
+        intL level = select(convert_intL(ceil(l + 0.5f)) - 1, (intL)(0), l <= 0.5f);
+        return sample_level_lanes(texels, tex, level, ur, vr, bilinear, active);
+    }
+    intL level0 = convert_intL(floor(l));
+    intL level1 = min(level0 + 1, last);
+    floatL f = select(l - convert_floatL(level0), (floatL)(0.0f), level1 == level0);
+    float4L a = sample_level_lanes(texels, tex, level0, ur, vr, bilinear, active);
+    intL blended = active & (f != 0.0f);
+    if (!any(blended)) return a;
+    /* Lanes with weight 0 keep a exactly: a * 1 + b * 0 with b finite. */
+    return lerp4(a, sample_level_lanes(texels, tex, level1, ur, vr, bilinear, blended), f);
+}
+
+/* Samples `count` (u, v, lod) points of one texture, LANES per work-item through the vector
+ * filters: the kernel the texture tests run beside sample_texture_points. */
+__kernel void sample_texture_points_lanes(__global const ushort4* texels,
+                                          __global const TextureRecord* textures, uint texture,
+                                          __global const float* uv_lod, uint count,
+                                          __constant FrameParams* frame, __global float4* out) {
+    uint first = get_global_id(0) * LANES;
+    if (first >= count) return;
+    float u[LANES], v[LANES], lod[LANES];
+    int on[LANES];
+    for (int l = 0; l < LANES; ++l) {
+        uint i = min(first + l, count - 1);
+        on[l] = first + l < count ? -1 : 0;
+        u[l] = uv_lod[3 * i];
+        v[l] = uv_lod[3 * i + 1];
+        lod[l] = uv_lod[3 * i + 2];
+    }
+    float4L c = sample_texture_lanes(texels, &textures[texture], vloadL(0, u), vloadL(0, v), vloadL(0, lod),
+                                     vloadL(0, on), frame);
+    float r[LANES], g[LANES], b[LANES], a[LANES];
+    vstoreL(c.x, 0, r);
+    vstoreL(c.y, 0, g);
+    vstoreL(c.z, 0, b);
+    vstoreL(c.w, 0, a);
+    for (int l = 0; l < LANES && first + l < count; ++l) out[first + l] = (float4)(r[l], g[l], b[l], a[l]);
+}
+
 #ifdef CLR_TEXTURES
-/* sample_slot for every active lane: UVs and their derivatives in vectors, the filter per lane. */
+/* sample_slot for every active lane: UVs, their derivatives and the LOD in vectors (texture_lod's
+ * operations), then sample_texture_lanes. */
 float4L sample_slot_lanes(const SurfaceInputs* in, const Fragment* f, const Barycentrics* b,
                           __global const TextureSlot* slot, intL active) {
     uint channel = slot->channel * 2;
@@ -145,37 +310,16 @@ float4L sample_slot_lanes(const SurfaceInputs* in, const Fragment* f, const Bary
     uv2 -= shift;
     floatL u = (uv0.x * b->b0 + uv1.x * b->b1) + uv2.x * b->b2,
            v = (uv0.y * b->b0 + uv1.y * b->b1) + uv2.y * b->b2;
-    floatL du_dx = (uv0.x * b->dx0 + uv1.x * b->dx1) + uv2.x * b->dx2;
-    floatL dv_dx = (uv0.y * b->dx0 + uv1.y * b->dx1) + uv2.y * b->dx2;
-    floatL du_dy = (uv0.x * b->dy0 + uv1.x * b->dy1) + uv2.x * b->dy2;
-    floatL dv_dy = (uv0.y * b->dy0 + uv1.y * b->dy1) + uv2.y * b->dy2;
     __global const TextureRecord* tex = &in->textures[slot->texture];
+    float sw = (float)tex->width, sh = (float)tex->height;
+    floatL ax = ((uv0.x * b->dx0 + uv1.x * b->dx1) + uv2.x * b->dx2) * sw;
+    floatL ay = ((uv0.y * b->dx0 + uv1.y * b->dx1) + uv2.y * b->dx2) * sh;
+    floatL bx = ((uv0.x * b->dy0 + uv1.x * b->dy1) + uv2.x * b->dy2) * sw;
+    floatL by = ((uv0.y * b->dy0 + uv1.y * b->dy1) + uv2.y * b->dy2) * sh;
+    floatL lod = 0.5f * log2(fmax(ax * ax + ay * ay, bx * bx + by * by));
     if (tex->wrap_s == CLR_WRAP_CLAMP) u += shift.x;
     if (tex->wrap_t == CLR_WRAP_CLAMP) v += shift.y;
-    float lu[LANES], lv[LANES], lux[LANES], lvx[LANES], luy[LANES], lvy[LANES], r[LANES], g[LANES], bl[LANES],
-        al[LANES];
-    int on[LANES];
-    vstoreL(u, 0, lu);
-    vstoreL(v, 0, lv);
-    vstoreL(du_dx, 0, lux);
-    vstoreL(dv_dx, 0, lvx);
-    vstoreL(du_dy, 0, luy);
-    vstoreL(dv_dy, 0, lvy);
-    vstoreL(active, 0, on);
-    for (int l = 0; l < LANES; ++l) {
-        /* Inactive lanes may hold any value: they must not index the texels. */
-        float4 c =
-            on[l] ? sample_texture_lod(in->texels, tex, lu[l], lv[l],
-                                       texture_lod(tex, (float2)(lux[l], lvx[l]), (float2)(luy[l], lvy[l])),
-                                       in->srgb_decode, in->frame)
-                  : (float4)(0.0f);
-        r[l] = c.x;
-        g[l] = c.y;
-        bl[l] = c.z;
-        al[l] = c.w;
-    }
-    float4L out = {vloadL(0, r), vloadL(0, g), vloadL(0, bl), vloadL(0, al)};
-    return out;
+    return sample_texture_lanes(in->texels, tex, u, v, lod, active, in->frame);
 }
 #endif
 

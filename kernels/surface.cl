@@ -111,8 +111,7 @@ float4 sample_slot(const SurfaceInputs* in, const Fragment* f, __global const Te
     __global const TextureRecord* tex = &in->textures[slot->texture];
     if (tex->wrap_s == CLR_WRAP_CLAMP) at.x += shift.x;
     if (tex->wrap_t == CLR_WRAP_CLAMP) at.y += shift.y;
-    return sample_texture_lod(in->texels, tex, at.x, at.y, texture_lod(tex, d_dx, d_dy), in->srgb_decode,
-                              in->frame);
+    return sample_texture_lod(in->texels, tex, at.x, at.y, texture_lod(tex, d_dx, d_dy), in->frame);
 }
 #endif
 

@@ -1,7 +1,14 @@
 /* texture_sampling.cl: texture filtering, shared by shading and by the alpha test in coverage.
  * Nearest, bilinear and mipmapped filtering as glTF's samplers name them, with repeat,
  * clamp-to-edge and mirrored-repeat wrapping per axis. The level of detail comes from analytic
- * UV derivatives (the visibility buffer has no 2x2 quads to difference). */
+ * UV derivatives (the visibility buffer has no 2x2 quads to difference).
+ *
+ * Texels are 16-bit linear RGBA (host/scene/textures.cpp): sRGB colour is decoded at upload, so
+ * filtering converts and blends integers with no table lookup per texel. Filters blend the raw
+ * 0..65535 values and scale once per level (CLR_TEXEL_SCALE); shade_spans.cl's vector filters
+ * do the same operations in the same order. */
+
+#define CLR_TEXEL_SCALE (1.0f / 65535.0f)
 
 int wrap_texel(int i, int n, uint mode) {
     if (mode == CLR_WRAP_CLAMP) return clamp(i, 0, n - 1);
@@ -23,46 +30,48 @@ float reduce_coordinate(float u, uint mode) {
     return clamp(u, -1.0f, 2.0f);
 }
 
-float4 fetch_texel(__global const uchar4* texels, __global const TextureRecord* tex, uint level, int x, int y,
-                   int level_width, __constant const float* srgb_decode) {
-    uchar4 t = texels[tex->level_offset[level] + (uint)(y * level_width + x)];
-    if (tex->srgb) return (float4)(srgb_decode[t.x], srgb_decode[t.y], srgb_decode[t.z], (float)t.w / 255.0f);
-    return convert_float4(t) / 255.0f;
+/* A texel's raw 16-bit values, 0..65535. */
+float4 fetch_texel(__global const ushort4* texels, __global const TextureRecord* tex, uint level, int x,
+                   int y, int level_width) {
+    return convert_float4(texels[tex->level_offset[level] + (uint)(y * level_width + x)]);
 }
 
 /* One mip level, nearest or bilinear; (u, v) already reduced by reduce_coordinate. */
-float4 sample_level(__global const uchar4* texels, __global const TextureRecord* tex, uint level, float u, float v,
-                    bool bilinear, __constant const float* srgb_decode) {
+float4 sample_level(__global const ushort4* texels, __global const TextureRecord* tex, uint level, float u,
+                    float v, bool bilinear) {
     int w = max(tex->width >> level, 1), h = max(tex->height >> level, 1);
     if (!bilinear) {
         int x = wrap_texel((int)floor(u * (float)w), w, tex->wrap_s);
         int y = wrap_texel((int)floor(v * (float)h), h, tex->wrap_t);
-        return fetch_texel(texels, tex, level, x, y, w, srgb_decode);
+        return fetch_texel(texels, tex, level, x, y, w) * CLR_TEXEL_SCALE;
     }
     float x = u * (float)w - 0.5f, y = v * (float)h - 0.5f;
     float x0f = floor(x), y0f = floor(y);
     float fx = x - x0f, fy = y - y0f;
     int x0 = wrap_texel((int)x0f, w, tex->wrap_s), x1 = wrap_texel((int)x0f + 1, w, tex->wrap_s);
     int y0 = wrap_texel((int)y0f, h, tex->wrap_t), y1 = wrap_texel((int)y0f + 1, h, tex->wrap_t);
-    float4 t00 = fetch_texel(texels, tex, level, x0, y0, w, srgb_decode);
-    float4 t10 = fetch_texel(texels, tex, level, x1, y0, w, srgb_decode);
-    float4 t01 = fetch_texel(texels, tex, level, x0, y1, w, srgb_decode);
-    float4 t11 = fetch_texel(texels, tex, level, x1, y1, w, srgb_decode);
-    return (t00 * (1.0f - fx) + t10 * fx) * (1.0f - fy) + (t01 * (1.0f - fx) + t11 * fx) * fy;
+    float4 t00 = fetch_texel(texels, tex, level, x0, y0, w);
+    float4 t10 = fetch_texel(texels, tex, level, x1, y0, w);
+    float4 t01 = fetch_texel(texels, tex, level, x0, y1, w);
+    float4 t11 = fetch_texel(texels, tex, level, x1, y1, w);
+    return ((t00 * (1.0f - fx) + t10 * fx) * (1.0f - fy) + (t01 * (1.0f - fx) + t11 * fx) * fy) *
+           CLR_TEXEL_SCALE;
 }
 
 /* The level of detail for UV derivatives per pixel: log2 of the longer screen-axis footprint in
- * texels (the GL formula, without its per-quad approximation). */
+ * texels (the GL formula, without its per-quad approximation), as half the log2 of its square:
+ * no square root, and the vector filters compute the same float. */
 float texture_lod(__global const TextureRecord* tex, float2 duv_dx, float2 duv_dy) {
     float2 size = (float2)((float)tex->width, (float)tex->height);
-    float rho = fmax(length(duv_dx * size), length(duv_dy * size));
-    return log2(rho); /* -inf for a zero footprint: magnification */
+    float2 a = duv_dx * size, b = duv_dy * size;
+    float rho2 = fmax(a.x * a.x + a.y * a.y, b.x * b.x + b.y * b.y);
+    return 0.5f * log2(rho2); /* -inf for a zero footprint: magnification */
 }
 
 /* Samples texture `tex` at (u, v) with the given LOD, filtered as its sampler says or as the
  * --filter override (a build option, or FrameParams in the general program) says. */
-float4 sample_texture_lod(__global const uchar4* texels, __global const TextureRecord* tex, float u, float v,
-                          float lod, __constant const float* srgb_decode, __constant FrameParams* frame) {
+float4 sample_texture_lod(__global const ushort4* texels, __global const TextureRecord* tex, float u, float v,
+                          float lod, __constant FrameParams* frame) {
 #ifdef CLR_FILTER_MIN
     uint min_filter = CLR_FILTER_MIN, mag_filter = CLR_FILTER_MAG;
 #else
@@ -72,31 +81,30 @@ float4 sample_texture_lod(__global const uchar4* texels, __global const TextureR
 #endif
     float ur = reduce_coordinate(u, tex->wrap_s), vr = reduce_coordinate(v, tex->wrap_t);
     if (!(lod > 0.0f)) /* magnification (also NaN: degenerate derivatives) */
-        return sample_level(texels, tex, 0, ur, vr, mag_filter == CLR_FILTER_LINEAR, srgb_decode);
+        return sample_level(texels, tex, 0, ur, vr, mag_filter == CLR_FILTER_LINEAR);
     if (min_filter == CLR_FILTER_NEAREST || min_filter == CLR_FILTER_LINEAR)
-        return sample_level(texels, tex, 0, ur, vr, min_filter == CLR_FILTER_LINEAR, srgb_decode);
+        return sample_level(texels, tex, 0, ur, vr, min_filter == CLR_FILTER_LINEAR);
     float max_level = (float)(tex->levels - 1);
     lod = fmin(lod, max_level);
-    bool bilinear = min_filter == CLR_FILTER_LINEAR_MIPMAP_NEAREST || min_filter == CLR_FILTER_LINEAR_MIPMAP_LINEAR;
+    bool bilinear =
+        min_filter == CLR_FILTER_LINEAR_MIPMAP_NEAREST || min_filter == CLR_FILTER_LINEAR_MIPMAP_LINEAR;
     if (min_filter == CLR_FILTER_NEAREST_MIPMAP_NEAREST || min_filter == CLR_FILTER_LINEAR_MIPMAP_NEAREST)
         /* The nearest level as GL 4.6 8.14.3 rounds it: halves go down. */
-        return sample_level(texels, tex, lod <= 0.5f ? 0u : (uint)ceil(lod + 0.5f) - 1u, ur, vr, bilinear,
-                            srgb_decode);
+        return sample_level(texels, tex, lod <= 0.5f ? 0u : (uint)ceil(lod + 0.5f) - 1u, ur, vr, bilinear);
     uint level0 = (uint)floor(lod);
     uint level1 = min(level0 + 1, tex->levels - 1);
     float f = lod - (float)level0;
-    float4 a = sample_level(texels, tex, level0, ur, vr, bilinear, srgb_decode);
+    float4 a = sample_level(texels, tex, level0, ur, vr, bilinear);
     if (level1 == level0 || f == 0.0f) return a;
-    return a * (1.0f - f) + sample_level(texels, tex, level1, ur, vr, bilinear, srgb_decode) * f;
+    return a * (1.0f - f) + sample_level(texels, tex, level1, ur, vr, bilinear) * f;
 }
 
 /* Samples `count` (u, v, lod) points of one texture: the kernel the texture tests run alone. */
-__kernel void sample_texture_points(__global const uchar4* texels, __global const TextureRecord* textures,
+__kernel void sample_texture_points(__global const ushort4* texels, __global const TextureRecord* textures,
                                     uint texture, __global const float* uv_lod, uint count,
-                                    __constant const float* srgb_decode, __constant FrameParams* frame,
-                                    __global float4* out) {
+                                    __constant FrameParams* frame, __global float4* out) {
     uint i = get_global_id(0);
     if (i >= count) return;
-    out[i] = sample_texture_lod(texels, &textures[texture], uv_lod[3 * i], uv_lod[3 * i + 1], uv_lod[3 * i + 2],
-                                srgb_decode, frame);
+    out[i] = sample_texture_lod(texels, &textures[texture], uv_lod[3 * i], uv_lod[3 * i + 1],
+                                uv_lod[3 * i + 2], frame);
 }

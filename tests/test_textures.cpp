@@ -1,9 +1,12 @@
 // test_textures.cpp: texture sampling, mip chains and level of detail against a host reference
 // written here from the OpenGL 4.6 / glTF definitions, never from the kernels:
-//   - sample_texture_points (kernels/texture_sampling.cl) against a double-precision sampler, for
-//     every wrap mode at and around the edges, every filter and many LODs, on random textures of
-//     5x3, 1x1, 64x32 and 7x1 texels (sRGB and linear);
-//   - build_mip_chain and build_texture_upload against an independent box filter;
+//   - sample_texture_points (kernels/texture_sampling.cl, one point per work-item) and
+//     sample_texture_points_lanes (kernels/shade_spans.cl, 8 and 16 points per work-item in
+//     vectors) against a double-precision sampler of the 8-bit texels, for every wrap mode at and
+//     around the edges, every filter and many LODs, on random textures of 5x3, 1x1, 64x32 and 7x1
+//     texels (sRGB and linear);
+//   - build_mip_chain and build_texture_upload (the 16-bit linear texels) against an independent
+//     box filter and the exact sRGB decode;
 //   - a checkerboard plane at a grazing angle, whose LOD is worked out analytically per pixel;
 //   - UVs near +-10^6 render the image of the same UVs near 0.
 #include <algorithm>
@@ -166,11 +169,13 @@ struct SamplePoint {
     float u, v, lod;
 };
 
-// Runs sample_texture_points on one uploaded texture with the given record (its level offsets
-// from build_texture_upload, its sampler state set by the test).
+// Runs sample_texture_points (lanes 1) or the vector filters of sample_texture_points_lanes
+// (lanes 8 or 16, built with that CLR_SHADE_LANES) on one uploaded texture with the given record
+// (its level offsets from build_texture_upload, its sampler state set by the test).
 class KernelSampler {
   public:
-    explicit KernelSampler(const std::string& options) : runner_(options) {}
+    explicit KernelSampler(const std::string& options, int lanes = 1)
+        : runner_(options + (lanes == 16 ? " -DCLR_SHADE_LANES=16" : "")), lanes_(lanes) {}
 
     std::vector<glm::vec4> sample(const clr::TextureUpload& upload, const TextureRecord& record,
                                   const std::vector<SamplePoint>& points, const FrameParams& frame) {
@@ -183,16 +188,15 @@ class KernelSampler {
         cl::Buffer frame_buffer = runner_.input(std::vector<FrameParams>{frame}, "test frame");
         cl::Buffer out =
             clr::make_buffer(p, CL_MEM_WRITE_ONLY, std::max<size_t>(16, points.size() * 16), "samples");
-        cl::Kernel& k = p.sample_texture_points;
+        cl::Kernel& k = lanes_ == 1 ? p.sample_texture_points : p.sample_texture_points_lanes;
         k.setArg(0, texels);
         k.setArg(1, records);
         k.setArg(2, cl_uint(0));
         k.setArg(3, coordinates);
         k.setArg(4, cl_uint(points.size()));
-        k.setArg(5, p.srgb_decode);
-        k.setArg(6, frame_buffer);
-        k.setArg(7, out);
-        clr::launch_1d(p, k, points.size(), false);
+        k.setArg(5, frame_buffer);
+        k.setArg(6, out);
+        clr::launch_1d(p, k, (points.size() + size_t(lanes_) - 1) / size_t(lanes_), false);
         std::vector<float> raw = runner_.read<float>(out, points.size() * 4);
         std::vector<glm::vec4> result(points.size());
         for (size_t i = 0; i < points.size(); ++i)
@@ -202,6 +206,7 @@ class KernelSampler {
 
   private:
     StageRunner runner_;
+    int lanes_;
 };
 
 // FrameParams that let each texture record's own filters decide (the general program reads it).
@@ -257,9 +262,13 @@ std::vector<SamplePoint> grid_points(int width, int height, const std::vector<fl
 // range 1). The kernel reduces a coordinate by an exact float subtraction to [0, 2) at most
 // (mirrored repeat), so u * size carries one rounding of a value below 2 * size: at most
 // 2 * size * 2^-24 texels of weight error, hence of value. Blending 4 texels, then 2 levels, adds
-// about 12 float operations on values <= 1 (2^-24 each), and the float decode table 2^-25.
-double sampling_tolerance(int width, int height) {
-    return (2.0 * std::max(width, height) + 16.0) * std::ldexp(1.0, -24);
+// about 12 float operations on values <= 1 (2^-24 each), and the final scale by 1/65535 a few
+// more. The texels themselves are 16-bit linear: an sRGB colour byte is stored as its exact decode
+// rounded to a multiple of 1/65535, at most half of that (7.6e-6) off, and weights that sum to 1
+// keep a blend of such values within the same half step; alpha and linear bytes, b * 257 / 65535,
+// are exact.
+double sampling_tolerance(int width, int height, bool srgb) {
+    return (2.0 * std::max(width, height) + 16.0) * std::ldexp(1.0, -24) + (srgb ? 0.5 / 65535.0 : 0.0);
 }
 
 const char* wrap_name(uint32_t w) {
@@ -327,40 +336,47 @@ const uint32_t kMinFilters[] = {CLR_FILTER_NEAREST,
 
 // ---- sampling ----------------------------------------------------------------------------------
 
+const int kLaneCounts[] = {1, 8, 16};  // one point per work-item, and the vector filters
+
 TEST_CASE("sample_texture_points matches the GL reference for every wrap mode, filter and LOD",
           "[textures][sampling]") {
-    KernelSampler kernel("");  // no build options: filters come from FrameParams / the records
     const std::vector<float> lods(std::begin(kLods), std::end(kLods));
-    for (const TestTexture& tt : sampling_textures()) {
-        const clr::Texture& tex = tt.texture;
-        clr::TextureUpload upload = upload_of(tex, tt.srgb);
-        REQUIRE(upload.records.size() == 1);
-        ReferenceTexture ref;
-        ref.levels = reference_mip_chain(tex.width, tex.height, tex.rgba, tt.srgb);
-        ref.srgb = tt.srgb;
-        std::vector<SamplePoint> points = grid_points(tex.width, tex.height, lods);
-        const double tolerance = sampling_tolerance(tex.width, tex.height);
-        SamplingComparison c;
-        for (uint32_t wrap_s : kWraps)
-            for (uint32_t wrap_t : kWraps)
-                for (uint32_t min_filter : kMinFilters)
-                    for (uint32_t mag_filter : {CLR_FILTER_NEAREST, CLR_FILTER_LINEAR}) {
-                        TextureRecord record = upload.records[0];
-                        record.wrap_s = ref.wrap_s = wrap_s;
-                        record.wrap_t = ref.wrap_t = wrap_t;
-                        record.min_filter = ref.min_filter = min_filter;
-                        record.mag_filter = ref.mag_filter = mag_filter;
-                        std::vector<glm::vec4> got =
-                            kernel.sample(upload, record, points, sampler_filters_frame());
-                        std::ostringstream what;
-                        what << tex.name << (tt.srgb ? " sRGB" : " linear") << " wrap " << wrap_name(wrap_s)
-                             << "/" << wrap_name(wrap_t) << " min " << min_filter << " mag " << mag_filter;
-                        compare_samples(ref, points, got, tolerance, what.str(), c);
-                    }
-        INFO(tex.name << ": " << c.compared << " samples, max error " << c.max_error << " (tolerance "
-                      << tolerance << "); first mismatch: " << c.first);
-        CHECK(c.mismatches == 0);
-        CHECK(c.compared == points.size() * 9 * 6 * 2);
+    // Consecutive points (one run of lanes) mix LODs, so magnified and minified lanes, levels and
+    // blend weights differ within a vector.
+    for (int lanes : kLaneCounts) {
+        KernelSampler kernel("", lanes);  // no build options: filters come from FrameParams / the records
+        for (const TestTexture& tt : sampling_textures()) {
+            const clr::Texture& tex = tt.texture;
+            clr::TextureUpload upload = upload_of(tex, tt.srgb);
+            REQUIRE(upload.records.size() == 1);
+            ReferenceTexture ref;
+            ref.levels = reference_mip_chain(tex.width, tex.height, tex.rgba, tt.srgb);
+            ref.srgb = tt.srgb;
+            std::vector<SamplePoint> points = grid_points(tex.width, tex.height, lods);
+            const double tolerance = sampling_tolerance(tex.width, tex.height, tt.srgb);
+            SamplingComparison c;
+            for (uint32_t wrap_s : kWraps)
+                for (uint32_t wrap_t : kWraps)
+                    for (uint32_t min_filter : kMinFilters)
+                        for (uint32_t mag_filter : {CLR_FILTER_NEAREST, CLR_FILTER_LINEAR}) {
+                            TextureRecord record = upload.records[0];
+                            record.wrap_s = ref.wrap_s = wrap_s;
+                            record.wrap_t = ref.wrap_t = wrap_t;
+                            record.min_filter = ref.min_filter = min_filter;
+                            record.mag_filter = ref.mag_filter = mag_filter;
+                            std::vector<glm::vec4> got =
+                                kernel.sample(upload, record, points, sampler_filters_frame());
+                            std::ostringstream what;
+                            what << tex.name << (tt.srgb ? " sRGB" : " linear") << " wrap "
+                                 << wrap_name(wrap_s) << "/" << wrap_name(wrap_t) << " min " << min_filter
+                                 << " mag " << mag_filter;
+                            compare_samples(ref, points, got, tolerance, what.str(), c);
+                        }
+            INFO(tex.name << ", " << lanes << " lanes: " << c.compared << " samples, max error "
+                          << c.max_error << " (tolerance " << tolerance << "); first mismatch: " << c.first);
+            CHECK(c.mismatches == 0);
+            CHECK(c.compared == points.size() * 9 * 6 * 2);
+        }
     }
 }
 
@@ -389,28 +405,30 @@ TEST_CASE("a --filter override replaces every sampler's filters, compiled in or 
         {clr::FilterChoice::Bilinear, CLR_FILTER_LINEAR, CLR_FILTER_LINEAR},
         {clr::FilterChoice::Trilinear, CLR_FILTER_LINEAR_MIPMAP_LINEAR, CLR_FILTER_LINEAR},
     };
-    KernelSampler general("");
-    for (const Override& o : overrides) {
-        clr::RenderSettings settings;
-        settings.filter = o.choice;
-        ref.min_filter = o.min_filter;
-        ref.mag_filter = o.mag_filter;
-        // Specialised: the override is a build option (host/pipeline/specialization.cpp).
-        clr::SceneFeatures features;
-        features.textures = true;
-        KernelSampler specialised(clr::program_options(features, settings));
-        SamplingComparison compiled, runtime;
-        compare_samples(ref, points, specialised.sample(upload, record, points, sampler_filters_frame()),
-                        sampling_tolerance(5, 3), "compiled-in override", compiled);
-        // General: the override is FrameParams.filter_min / filter_mag.
-        FrameParams frame{};
-        clr::filter_codes(settings, &frame.filter_min, &frame.filter_mag);
-        compare_samples(ref, points, general.sample(upload, record, points, frame), sampling_tolerance(5, 3),
-                        "run-time override", runtime);
-        INFO("filter " << o.min_filter << "/" << o.mag_filter << ": " << compiled.first << runtime.first);
-        CHECK(compiled.mismatches == 0);
-        CHECK(runtime.mismatches == 0);
-    }
+    for (int lanes : kLaneCounts)
+        for (const Override& o : overrides) {
+            KernelSampler general("", lanes);
+            clr::RenderSettings settings;
+            settings.filter = o.choice;
+            ref.min_filter = o.min_filter;
+            ref.mag_filter = o.mag_filter;
+            // Specialised: the override is a build option (host/pipeline/specialization.cpp).
+            clr::SceneFeatures features;
+            features.textures = true;
+            KernelSampler specialised(clr::program_options(features, settings), lanes);
+            SamplingComparison compiled, runtime;
+            compare_samples(ref, points, specialised.sample(upload, record, points, sampler_filters_frame()),
+                            sampling_tolerance(5, 3, true), "compiled-in override", compiled);
+            // General: the override is FrameParams.filter_min / filter_mag.
+            FrameParams frame{};
+            clr::filter_codes(settings, &frame.filter_min, &frame.filter_mag);
+            compare_samples(ref, points, general.sample(upload, record, points, frame),
+                            sampling_tolerance(5, 3, true), "run-time override", runtime);
+            INFO(lanes << " lanes, filter " << o.min_filter << "/" << o.mag_filter << ": " << compiled.first
+                       << runtime.first);
+            CHECK(compiled.mismatches == 0);
+            CHECK(runtime.mismatches == 0);
+        }
 }
 
 TEST_CASE("*_MIPMAP_NEAREST picks level ceil(lod + 1/2) - 1 at exact half LODs, as GL",
@@ -420,17 +438,19 @@ TEST_CASE("*_MIPMAP_NEAREST picks level ceil(lod + 1/2) - 1 at exact half LODs, 
     clr::TextureUpload upload = upload_of(tex, true);
     ReferenceTexture ref;
     ref.levels = reference_mip_chain(tex.width, tex.height, tex.rgba, true);
-    KernelSampler kernel("");
     std::vector<SamplePoint> points = grid_points(tex.width, tex.height, {0.5f, 1.5f, 2.5f, 3.5f});
-    for (uint32_t min_filter : {CLR_FILTER_NEAREST_MIPMAP_NEAREST, CLR_FILTER_LINEAR_MIPMAP_NEAREST}) {
-        TextureRecord record = upload.records[0];
-        record.min_filter = ref.min_filter = min_filter;
-        SamplingComparison c;
-        compare_samples(ref, points, kernel.sample(upload, record, points, sampler_filters_frame()),
-                        sampling_tolerance(64, 32), "min filter " + std::to_string(min_filter), c);
-        INFO(c.mismatches << " of " << c.compared << " differ; first: " << c.first);
-        CHECK(c.mismatches == 0);
-    }
+    for (int lanes : kLaneCounts)
+        for (uint32_t min_filter : {CLR_FILTER_NEAREST_MIPMAP_NEAREST, CLR_FILTER_LINEAR_MIPMAP_NEAREST}) {
+            KernelSampler kernel("", lanes);
+            TextureRecord record = upload.records[0];
+            record.min_filter = ref.min_filter = min_filter;
+            SamplingComparison c;
+            compare_samples(ref, points, kernel.sample(upload, record, points, sampler_filters_frame()),
+                            sampling_tolerance(64, 32, true), "min filter " + std::to_string(min_filter), c);
+            INFO(lanes << " lanes: " << c.mismatches << " of " << c.compared
+                       << " differ; first: " << c.first);
+            CHECK(c.mismatches == 0);
+        }
 }
 
 TEST_CASE("repeat wraps a coordinate a hair below 0 to the last texel", "[textures][sampling]") {
@@ -447,12 +467,14 @@ TEST_CASE("repeat wraps a coordinate a hair below 0 to the last texel", "[textur
         std::vector<SamplePoint> points;
         for (float u : {-std::ldexp(1.0f, -30), -std::ldexp(1.0f, -26), -std::ldexp(1.0f, -40)})
             for (float lod : {-1.0f, 2.0f}) points.push_back({u, 0.25f, lod});
-        KernelSampler kernel("");
-        SamplingComparison c;
-        compare_samples(ref, points, kernel.sample(upload, record, points, sampler_filters_frame()),
-                        sampling_tolerance(width, 2), "width " + std::to_string(width), c);
-        INFO(c.first);
-        CHECK(c.mismatches == 0);
+        for (int lanes : kLaneCounts) {
+            KernelSampler kernel("", lanes);
+            SamplingComparison c;
+            compare_samples(ref, points, kernel.sample(upload, record, points, sampler_filters_frame()),
+                            sampling_tolerance(width, 2, true), "width " + std::to_string(width), c);
+            INFO(lanes << " lanes: " << c.first);
+            CHECK(c.mismatches == 0);
+        }
     }
 }
 
@@ -575,10 +597,19 @@ TEST_CASE("build_texture_upload lays out every level and maps the sampler state"
         for (size_t k = 0; k < chain.size(); ++k) {
             CHECK(rec.level_offset[k] == texel);
             REQUIRE((texel + chain[k].rgba.size() / 4) * 4 <= upload.texels.size());
-            std::vector<uint8_t> stored(
+            std::vector<uint16_t> stored(
                 upload.texels.begin() + std::ptrdiff_t(texel * 4),
                 upload.texels.begin() + std::ptrdiff_t(texel * 4 + chain[k].rgba.size()));
-            CHECK(stored == chain[k].rgba);
+            // 16-bit linear: sRGB colour bytes decoded exactly and rounded to 1/65535, alpha and
+            // linear bytes scaled by 65535 / 255 = 257.
+            std::vector<uint16_t> want(chain[k].rgba.size());
+            for (size_t i = 0; i < want.size(); ++i) {
+                const uint8_t b = chain[k].rgba[i];
+                want[i] = uses[r].second && i % 4 != 3
+                              ? uint16_t(std::floor(srgb_byte_to_linear(b) * 65535.0 + 0.5))
+                              : uint16_t(b * 257);
+            }
+            CHECK(stored == want);
             texel += chain[k].rgba.size() / 4;
         }
     }

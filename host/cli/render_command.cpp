@@ -15,6 +15,7 @@
 #include "pipeline/opencl_device.h"
 #include "pipeline/renderer.h"
 #include "scene/camera.h"
+#include "scene/textures.h"
 
 namespace cli {
 
@@ -140,6 +141,7 @@ int run_render(const RenderArgs& args) {
         j["height"] = h;
         j["samples"] = settings.samples;
         j["device_bytes"] = renderer.device_bytes();
+        j["texel_bytes"] = renderer.texel_bytes();
         j["device"] = device.device_name;
         j["scene"] = scene.source;
         std::cout << clr::json::dump(j, -1) << "\n";
@@ -150,6 +152,10 @@ int run_render(const RenderArgs& args) {
         std::printf("program      %s, %s (%.2f ms)\n", renderer.general_program() ? "general" : "specialised",
                     renderer.program_from_cache() ? "cached" : "compiled", renderer.compile_ms());
         std::printf("upload       %.2f ms\n", renderer.upload_ms());
+        if (renderer.texel_bytes())
+            std::printf(
+                "textures     %.2f MiB of texels, every mip level (%zu bytes a texel, 16-bit linear)\n",
+                double(renderer.texel_bytes()) / (1024.0 * 1024.0), clr::kTexelBytes);
         for (const std::string& s : stage_order) {
             std::printf("  %-18s %9.3f ms (median)\n", s.c_str(), median(stage_ms[s]));
             for (const std::string& k : kernel_order[s])

@@ -39,14 +39,6 @@ std::vector<uint8_t> srgb8_first_codes(const std::vector<float>& thresholds) {
     return first;
 }
 
-std::vector<float> srgb_decode_table() {
-    std::vector<float> t(256);
-    for (int b = 0; b < 256; ++b) {
-        t[size_t(b)] = float(srgb_decode(b / 255.0));
-    }
-    return t;
-}
-
 std::vector<cl::Event> enqueue_encode_srgb8(Pipeline& p) {
     cl::Kernel& k = p.encode_srgb8;
     set_args(k, 0, p.color, p.frame, p.srgb8_thresholds, p.srgb8_first_code, p.rgba8);

@@ -19,8 +19,7 @@ void create_pipeline(Pipeline& p, const DeviceInfo& device) {
     }
     p.coverage_path = device.int64_atomics ? CoveragePath::Atomic64 : CoveragePath::Atomic32;
     p.frame = make_buffer(p, CL_MEM_READ_ONLY, sizeof(FrameParams), "frame parameters");
-    std::vector<float> decode = srgb_decode_table(), thresholds = srgb8_thresholds();
-    p.srgb_decode = make_buffer(p, CL_MEM_READ_ONLY, decode.size() * 4, "sRGB decode table", decode.data());
+    std::vector<float> thresholds = srgb8_thresholds();
     std::vector<uint8_t> first_codes = srgb8_first_codes(thresholds);
     p.srgb8_thresholds =
         make_buffer(p, CL_MEM_READ_ONLY, thresholds.size() * 4, "sRGB table", thresholds.data());
@@ -65,6 +64,7 @@ double build_kernels(Pipeline& p, const std::string& options, bool* from_cache) 
         p.shade_spans_srgb8 = cl::Kernel(p.program, "shade_spans_srgb8");
         p.blend_pixels = cl::Kernel(p.program, "blend_pixels");
         p.sample_texture_points = cl::Kernel(p.program, "sample_texture_points");
+        p.sample_texture_points_lanes = cl::Kernel(p.program, "sample_texture_points_lanes");
         p.encode_srgb8 = cl::Kernel(p.program, "encode_srgb8");
         p.resolve_samples = cl::Kernel(p.program, "resolve_samples");
         p.resolve_samples_srgb8 = cl::Kernel(p.program, "resolve_samples_srgb8");
@@ -100,7 +100,6 @@ uint64_t Pipeline::device_bytes() const {
                                 &frame,
                                 &lights,
                                 &blend_list,
-                                &srgb_decode,
                                 &srgb8_thresholds,
                                 &srgb8_first_code,
                                 &clip_pos,

@@ -31,15 +31,16 @@ struct Pipeline {
 
     cl::Kernel vertex_transform, project_vertices, setup_triangles, setup_attributes, rasterize_atomic,
         rasterize_depth32, rasterize_id32, pack_visibility, count_coverage, shade_pixels, shade_pixels_srgb8,
-        shade_spans, shade_spans_srgb8, blend_pixels, encode_srgb8, sample_texture_points, count_bins,
-        scan_bin_chunks, scan_tiles, scatter_bins, rasterize_tiles, rasterize_small_triangles;
+        shade_spans, shade_spans_srgb8, blend_pixels, encode_srgb8, sample_texture_points,
+        sample_texture_points_lanes, count_bins, scan_bin_chunks, scan_tiles, scatter_bins, rasterize_tiles,
+        rasterize_small_triangles;
 
     // Scene data (uploaded once per scene); unused ones are 16-byte placeholders.
     cl::Buffer positions, normals, texcoords, colors, indices, draws, materials, textures, texels;
     // Per-frame inputs.
     cl::Buffer frame, lights, blend_list;
-    // Written once per pipeline: byte -> linear (textures) and linear -> byte (output) tables.
-    cl::Buffer srgb_decode, srgb8_thresholds, srgb8_first_code;
+    // Written once per pipeline: the linear -> byte tables of the output encode.
+    cl::Buffer srgb8_thresholds, srgb8_first_code;
     // Stage outputs.
     cl::Buffer clip_pos, world_pos, world_nrm, vtx_light, window_pos, tri_setup, tri_attrib, tri_bounds,
         visibility, depth32, ids32, coverage, color, rgba8;
@@ -157,8 +158,6 @@ std::vector<cl::Event> enqueue_resolve_samples_srgb8(Pipeline& p);
 std::vector<float> srgb8_thresholds();
 // The code at the start of each interval of kernels/raster_common.cl's srgb8_from_linear.
 std::vector<uint8_t> srgb8_first_codes(const std::vector<float>& thresholds);
-// decode[b]: the linear value of sRGB byte b, rounded from double.
-std::vector<float> srgb_decode_table();
 
 // Uploads p.params to the `frame` buffer.
 void write_frame_params(Pipeline& p);

@@ -197,6 +197,7 @@ void Renderer::upload_scene(const PackedScene& packed, const TextureUpload& text
         upload(p.materials, packed.materials, "materials");
         upload(p.textures, textures.records, "texture descriptors");
         upload(p.texels, textures.texels, "texels");
+        texel_bytes_ = textures.texels.size() * sizeof(uint16_t);
         allocate_frame_buffers(p, packed.vertex_total, packed.triangle_total, settings_.width,
                                settings_.height, uint32_t(std::max<size_t>(packed.lights.size(), 1)),
                                settings_.shading != ShadingMode::Phong || general_program_,

@@ -64,7 +64,8 @@ class Renderer {
     double upload_ms() const { return upload_ms_; }
     uint64_t triangle_count() const { return pipeline_.params.triangle_count; }
     uint64_t device_bytes() const { return pipeline_.device_bytes(); }  // every buffer held now
-    int output_width() const { return settings_.width; }                // the image read_rgba8 returns
+    uint64_t texel_bytes() const { return texel_bytes_; }  // the scene's texels (every mip level)
+    int output_width() const { return settings_.width; }   // the image read_rgba8 returns
     int output_height() const { return settings_.height; }
     int samples() const { return settings_.samples; }
 
@@ -82,6 +83,7 @@ class Renderer {
     std::vector<BlendDraw> blend_draws_;      // alpha-BLEND draws, sorted per frame
     std::vector<uint32_t> frame_blend_list_;  // what the current frame's blend-list upload reads
     double compile_ms_ = 0.0, upload_ms_ = 0.0;
+    uint64_t texel_bytes_ = 0;
     bool program_from_cache_ = false;
     ProgramPolicy policy_ = ProgramPolicy::Specialised;
     bool general_program_ = false;

@@ -47,6 +47,16 @@ uint8_t linear_to_srgb8_by_table(double c) {
 
 }  // namespace
 
+uint16_t linear16_from_byte(uint8_t b, bool srgb) {
+    static const std::array<uint16_t, 256> decoded = [] {
+        std::array<uint16_t, 256> t{};
+        for (int k = 0; k < 256; ++k)
+            t[size_t(k)] = uint16_t(std::floor(srgb_decode(k / 255.0) * 65535.0 + 0.5));
+        return t;
+    }();
+    return srgb ? decoded[b] : uint16_t(b * 257);
+}
+
 uint32_t wrap_code(WrapMode wrap) {
     // Indexed by WrapMode: Repeat, ClampToEdge, MirroredRepeat.
     static constexpr uint32_t codes[] = {CLR_WRAP_REPEAT, CLR_WRAP_CLAMP, CLR_WRAP_MIRROR};
@@ -134,7 +144,11 @@ TextureUpload build_texture_upload(const Scene& scene, const std::vector<std::pa
             if (upload.texels.size() / 4 + levels[l].rgba.size() / 4 > 0xFFFFFFFFull)
                 throw Error(scene.source + ": the scene's textures exceed 2^32 texels");
             r.level_offset[l] = uint32_t(upload.texels.size() / 4);
-            upload.texels.insert(upload.texels.end(), levels[l].rgba.begin(), levels[l].rgba.end());
+            const std::vector<uint8_t>& bytes = levels[l].rgba;
+            const size_t first = upload.texels.size();
+            upload.texels.resize(first + bytes.size());
+            for (size_t i = 0; i < bytes.size(); ++i)
+                upload.texels[first + i] = linear16_from_byte(bytes[i], srgb && i % 4 != 3);
         }
         upload.records.push_back(r);
     }

@@ -27,9 +27,16 @@ uint32_t filter_code(Filter filter);
 
 std::vector<MipLevel> build_mip_chain(const Texture& texture, bool srgb);
 
+// The texel layout the kernels filter: 16-bit linear RGBA, 8 bytes a texel. An sRGB colour byte
+// b becomes round(65535 decode(b / 255)) (off the exact decode by at most 2^-1 / 65535 = 7.6e-6);
+// alpha and linear data become b * 257, which is b / 255 exactly. Decoding here takes the
+// per-texel table lookup off the kernels' filters, which blend integers in vectors instead.
+constexpr size_t kTexelBytes = 8;
+uint16_t linear16_from_byte(uint8_t b, bool srgb);
+
 struct TextureUpload {
     std::vector<TextureRecord> records;
-    std::vector<uint8_t> texels;  // RGBA8 of every level of every record, end to end
+    std::vector<uint16_t> texels;  // RGBA of every level of every record, end to end (kTexelBytes)
 };
 
 // One record per (texture, colour space) pair that materials use: uses[i] = {texture index, srgb}.
