@@ -208,14 +208,17 @@ float4L sample_level_lanes(__global const ushort4* texels, __global const Textur
     floatL wf = convert_floatL(w), hf = convert_floatL(h);
     float4L c = {(floatL)(0.0f), (floatL)(0.0f), (floatL)(0.0f), (floatL)(0.0f)};
     bool nearest = any(active & ~bilinear);
+    /* Reduced coordinates give u w in [-w, 2w]: the float clamp changes none of them, but keeps a
+     * NaN or infinite lane's conversion to int defined (fmax drops NaN). */
+    floatL lo_x = -wf - 1.0f, hi_x = 2.0f * wf + 1.0f, lo_y = -hf - 1.0f, hi_y = 2.0f * hf + 1.0f;
     if (nearest) {
-        intL x = wrap_texel_lanes(convert_intL(floor(u * wf)), w, tex->wrap_s);
-        intL y = wrap_texel_lanes(convert_intL(floor(v * hf)), h, tex->wrap_t);
+        intL x = wrap_texel_lanes(convert_intL(floor(fmin(fmax(u * wf, lo_x), hi_x))), w, tex->wrap_s);
+        intL y = wrap_texel_lanes(convert_intL(floor(fmin(fmax(v * hf, lo_y), hi_y))), h, tex->wrap_t);
         uintL index = select(base + as_uintL(y * w + x), (uintL)(0u), !active);
         c = scale4(fetch_texels_lanes(texels, index), CLR_TEXEL_SCALE);
     }
     if (any(active & bilinear)) {
-        floatL x = u * wf - 0.5f, y = v * hf - 0.5f;
+        floatL x = fmin(fmax(u * wf - 0.5f, lo_x), hi_x), y = fmin(fmax(v * hf - 0.5f, lo_y), hi_y);
         floatL x0f = floor(x), y0f = floor(y);
         floatL fx = x - x0f, fy = y - y0f;
         intL xi = convert_intL(x0f), yi = convert_intL(y0f);
@@ -242,6 +245,11 @@ float4L sample_texture_lanes(__global const ushort4* texels, __global const Text
     uint min_filter = sampler ? tex->min_filter : frame->filter_min;
     uint mag_filter = sampler ? tex->mag_filter : frame->filter_mag;
 #endif
+    /* Inactive lanes hold anything: they sample (0, 0) at LOD 0 and are discarded by the caller. */
+    intL off = !active;
+    u = select(u, (floatL)(0.0f), off);
+    v = select(v, (floatL)(0.0f), off);
+    lod = select(lod, (floatL)(0.0f), off);
     floatL ur = reduce_coordinate_lanes(u, tex->wrap_s), vr = reduce_coordinate_lanes(v, tex->wrap_t);
     intL magnified = !(lod > 0.0f); /* also NaN: degenerate derivatives */
     bool min_bilinear = min_filter == CLR_FILTER_LINEAR || min_filter == CLR_FILTER_LINEAR_MIPMAP_NEAREST ||
