@@ -11,15 +11,29 @@
  *
  *   positions   float[3 * Vsrc]   host upload      R vertex_transform           object space
  *   normals     float[3 * Vsrc]   host upload      R vertex_transform
- *   texcoords   float[6 * Vsrc]   host upload      R shade_pixels, rasterize_* (alpha mask)
- *                                                   UVs of the base colour, emissive and
- *                                                   metallicRoughness slots; only when the
- *                                                   scene samples textures
+ *   skin_joints uint[S]           host upload      R vertex_transform   skinned meshes only: per
+ *   skin_weights float[S]         host upload      R vertex_transform   vertex DrawRecord.
+ *                                 skin_influences (4 or 8) joint numbers and weights, JOINTS_0/1
+ *                                 and WEIGHTS_0/1 in order, from DrawRecord.skin_offset
+ *   morph_deltas float[6 * Dm]    host upload      R vertex_transform   morphed meshes only: per
+ *                                 target, per vertex, POSITION then NORMAL displacement (0 where
+ *                                 the target has none), target-major from DrawRecord.morph_offset
+ *   joint_matrices float[16 * J]  host per frame   R vertex_transform   joint world x inverse
+ *                                 bind, column-major, DrawRecord.joint_offset onwards per draw
+ *   morph_weights float[W]        host per frame   R vertex_transform   one per morph target of
+ *                                 each morphed draw, from DrawRecord.morph_weight_offset
+ *   texcoords   float[2 * CLR_UV_SLOTS * Vsrc]  host upload  R shade_pixels, rasterize_* (alpha
+ *                                                   mask)  UVs of the base colour, emissive,
+ *                                                   metallicRoughness, normal and occlusion
+ *                                                   slots; only when the scene samples textures
+ *   tangents    float[4 * Vsrc]   host upload      R vertex_transform   (only with normal maps)
+ *                                                   xyz object space, w = handedness
  *   colors      float[4 * Vsrc]   host upload      R shade_pixels   (only with COLOR_0)
  *   textures    TextureRecord[X]  host upload      R shade_pixels, rasterize_*
  *   texels      ushort4[...]      host upload      R shade_pixels, rasterize_*  all mip levels,
  *                                 16-bit linear RGBA (sRGB colour decoded on the host)
- *   indices     uint[3 * Tsrc]    host upload      R setup_triangles            mesh-local indices
+ *   indices     uint[...]         host upload      R setup_triangles, setup_lines   mesh-local indices:
+ *                                 3 per triangle, 2 per line segment, 1 per point
  *   draws       DrawRecord[D]     host upload      R vertex_transform, setup_triangles, shade_pixels
  *   materials   MaterialRecord[M] host upload      R setup_triangles, shade_pixels
  *   lights      LightRecord[L]    host per frame   R shade_pixels
@@ -27,17 +41,25 @@
  *   clip_pos    float[4 * V]      W vertex_transform   R setup_triangles, shade_pixels
  *   world_pos   float[3 * V]      W vertex_transform   R shade_pixels
  *   world_nrm   float[3 * V]      W vertex_transform   R shade_pixels
+ *   world_tan   float[4 * V]      W vertex_transform   R shade_pixels   (only with normal maps)
+ *                                 mat3(world) * tangent, w = handedness x sign(det(world))
  *   vtx_light   float[12 * V]     W vertex_transform   R shade_pixels   (flat and Gouraud only)
  *                                 diffuse+ambient RGB and specular RGB, front then back face
- *   window_pos  WindowVertex[V]   W project_vertices   R setup_triangles
- *   tri_setup   TriSetup[T]       W setup_triangles    R rasterize_*, shade_pixels
- *   tri_attrib  TriAttributes[T]  W setup_attributes   R shade_pixels, blend_pixels, rasterize_* (alpha
+ *   window_pos  WindowVertex[V]   W project_vertices (or project_vertex_groups)   R setup_triangles
+ *   tri_setup   TriSetup[T]       W setup_triangles (or setup_triangle_groups), setup_lines (line
+ *                                 and point slots)   R rasterize_*, shade_pixels   T counts every
+ *                                 primitive: the primitive ids of triangles, segments and points
+ *                                 in draw order
+ *   tri_attrib  TriAttributes[T]  W setup_attributes, setup_lines   R shade_pixels, blend_pixels, rasterize_* (alpha
  *                                 test)   barycentric planes; not written for culled triangles
- *   tri_bounds  int4[T]           W setup_triangles    R count_bins, scatter_bins   pixel box
+ *   tri_bounds  int4[T]           W setup_triangles*   R count_bins, scatter_bins   pixel box
  *                                 (min_x, min_y, max_x, max_y) of what the opaque pass draws,
  *                                 empty (1, 1, 0, 0) for culled and blended triangles
  *   visibility  ulong[P]          W rasterize_* (atomic min)  R shade_pixels   cleared to CLR_EMPTY_KEY
  *                                 (rasterize_tiles writes every pixel once instead: no clear)
+ * Lines and points (kernels/rasterize_lines.cl; S = segments and points, only when the scene has any):
+ *   line_draws  LineDraw[DL]      host upload      R setup_lines   the draws of lines and points
+ *   line_setup  LineSetup[S]      W setup_lines        R rasterize_lines*   snapped, clipped ends, depth
  * The binned coverage path (kernels/rasterize_binned.cl; N = tiles, C = bin_grid->chunks):
  *   bin_grid    BinGrid[1]        host per size    R count_bins, scan_*, scatter_bins, rasterize_tiles
  *   bin_counts  uint[N * C]       W count_bins (which clears it), scan_bin_chunks, scatter_bins
@@ -48,7 +70,8 @@
  *   color       float[4 * P]      W shade_pixels       R encode_srgb8, host readback (linear light)
  *                                 allocated on first use: frames shaded straight to rgba8 skip it
  *                                 R resolve_samples*   (samples > 1)
- *   rgba8       uchar[4 * O]      W encode_srgb8, resolve_samples_srgb8   R host readback
+ *   rgba8       uchar[4 * O]      W encode_srgb8, resolve_samples_srgb8, shade_*_srgb8,
+ *                                 fill_background_srgb8 (outside the shaded rectangle)   R host readback
  *   resolved    float[4 * O]      W resolve_samples    R host readback   (samples > 1 only)
  *   srgb8_thresholds float[257]   host, once       R encode_srgb8   exact linear -> sRGB8 code
  *   srgb8_first_code uchar[3328]  host, once       R encode_srgb8   (see srgb8_from_linear)
@@ -86,7 +109,8 @@ typedef float clr_f32;
 #define CLR_SRGB8_FIRST_BITS 0x39000000u /* 2^-13: every code below thresholds[1] ~ 2^-12.7 is 0 */
 #define CLR_SRGB8_INTERVALS 3328u         /* (bits(1.0f) - bits(2^-13)) >> 15 */
 
-/* Visibility key: (float bits of window depth << 32) | triangle index. Depth is >= 0, so its bit
+/* Visibility key: (float bits of window depth << 32) | primitive index (triangles, segments and
+ * points share one numbering, in draw order, so depth ties go to the primitive drawn first). Depth is >= 0, so its bit
  * pattern orders like the value; an atomic min keeps the nearest fragment and, at equal depth,
  * the lower triangle index: the result does not depend on execution order. */
 #define CLR_EMPTY_KEY 0x3F800000FFFFFFFFUL /* depth 1.0 (GL clear value), no triangle */
@@ -97,6 +121,7 @@ typedef float clr_f32;
  * devices with 64-bit atomics: up to 16 atomics cost less than a bin entry (measured on PoCL:
  * sphere:1000000 coverage 17.5 ms with 2, 11.6 with 3, 9.4 with 4). */
 #define CLR_SMALL_TRIANGLE 4
+#define CLR_FILL_RUN 16 /* pixels of a row per work-item of fill_background_srgb8 */
 #define CLR_TILE_SHIFT 3
 #define CLR_TILE_SIZE (1 << CLR_TILE_SHIFT)
 
@@ -111,9 +136,17 @@ typedef struct {
 
 /* DrawRecord.flags */
 #define CLR_DRAW_MIRRORED 1u /* det(mat3(world)) < 0: front faces are clockwise */
+/* The mesh's normals were generated flat (no NORMAL): its vertices are de-indexed, three per
+ * triangle in order, so a posed (skinned or morphed) draw recomputes the face normal from the
+ * posed corners instead of moving the rest pose's. */
+#define CLR_DRAW_FLAT_NORMALS 2u
+#define CLR_DRAW_LINES 4u  /* the draw's primitives are line segments (2 indices each) */
+#define CLR_DRAW_POINTS 8u /* ... points (1 index each) */
 
-/* One node instance of one mesh primitive. Transformed vertices and triangles of all draws are
- * laid end to end in draw order; a draw's mesh data may be shared with other draws (instancing). */
+/* One node instance of one mesh primitive. Transformed vertices and primitives of all draws are
+ * laid end to end in draw order; a draw's mesh data may be shared with other draws (instancing).
+ * dst_triangle_offset and triangle_count number the draw's primitives: triangles, or segments or
+ * points for CLR_DRAW_LINES / CLR_DRAW_POINTS draws. */
 typedef struct {
     clr_f32 world[16];         /* object -> world, column-major */
     clr_f32 normal_matrix[12]; /* transpose(inverse(mat3(world))), 3 columns of (x, y, z, 0) */
@@ -125,6 +158,14 @@ typedef struct {
     clr_u32 triangle_count;
     clr_u32 material;
     clr_u32 flags;
+    /* Skinning (skin_influences 0: not skinned; `world` and `normal_matrix` are then ignored). */
+    clr_u32 skin_influences;     /* 4 or 8 joints per vertex */
+    clr_u32 skin_offset;         /* first entry of the mesh in skin_joints / skin_weights */
+    clr_u32 joint_offset;        /* first matrix of this draw in joint_matrices */
+    /* Morph targets (morph_targets 0: none). */
+    clr_u32 morph_targets;
+    clr_u32 morph_offset;        /* first (target 0, vertex 0) delta of the mesh in morph_deltas */
+    clr_u32 morph_weight_offset; /* first weight of this draw in morph_weights */
 } DrawRecord;
 
 /* MaterialRecord.alpha_mode */
@@ -135,11 +176,15 @@ typedef struct {
 #define CLR_MATERIAL_DOUBLE_SIDED 1u
 #define CLR_MATERIAL_UNLIT 2u /* KHR_materials_unlit: colour = base colour, no lighting */
 
+/* UV channels per vertex in `texcoords`, one per material texture slot. */
+#define CLR_UV_SLOTS 5
+
 /* One texture reference of a material (glTF textureInfo). */
 typedef struct {
     clr_i32 texture; /* index into the TextureRecord table, -1: none */
-    clr_u32 channel; /* UV channel in `texcoords`: 0 base colour, 1 emissive, 2 metallicRoughness
-                        (the loader bakes each slot's TEXCOORD_n and KHR_texture_transform) */
+    clr_u32 channel; /* UV channel in `texcoords`: 0 base colour, 1 emissive, 2 metallicRoughness,
+                        3 normal, 4 occlusion (the loader bakes each slot's TEXCOORD_n and
+                        KHR_texture_transform) */
 } TextureSlot;
 
 typedef struct {
@@ -155,6 +200,11 @@ typedef struct {
     TextureSlot base_color_texture;         /* sRGB RGB, linear alpha */
     TextureSlot emissive_texture;           /* sRGB */
     TextureSlot metallic_roughness_texture; /* linear; roughness in G */
+    /* Normal and occlusion maps: set only with scene lighting (and, for the normal map, tangents). */
+    TextureSlot normal_texture;    /* linear; tangent-space normal in RGB */
+    TextureSlot occlusion_texture; /* linear; occlusion in R */
+    clr_f32 normal_scale;          /* normalTexture.scale: X and Y of the map */
+    clr_f32 occlusion_strength;    /* ambient x (1 + strength (occlusion - 1)) */
 } MaterialRecord;
 
 /* TextureRecord.wrap_* */
@@ -227,6 +277,8 @@ typedef struct {
     clr_u32 blend_count;   /* triangles in the blend list (alpha BLEND, back to front) */
     clr_u32 scene_lighting; /* (runtime) vertex colours, emissive, unlit, blending */
     clr_u32 vertex_colors;  /* (runtime) the colors buffer holds COLOR_0 */
+    clr_u32 normal_maps;    /* (runtime) tangents are uploaded and transformed into world_tan */
+    clr_u32 pad_normal_maps;
 } FrameParams;
 
 /* WindowVertex.outside: where a clip-space vertex lies. */
@@ -250,6 +302,8 @@ typedef struct {
 #define CLR_TRI_NONFINITE 8u /* culled because a vertex was NaN or Inf */
 #define CLR_TRI_ALPHA_TEST 16u /* alpha MASK with a texture: test each fragment in coverage */
 #define CLR_TRI_BLEND 32u      /* alpha BLEND: drawn by blend_pixels, not the opaque pass */
+#define CLR_TRI_LINE 64u       /* the slot of a segment or point (setup_lines): CULLED for every
+                                  triangle path, shaded unlit from its two-vertex planes */
 
 /* The per-triangle record triangle setup writes. Edges are oriented counter-clockwise in window
  * coordinates (y up), so a pixel (px, py) is covered when every edge function
@@ -287,6 +341,31 @@ typedef struct {
     clr_u32 pad0, pad1;
 } TriAttributes;
 
+/* A draw of segments or points, for setup_lines, which numbers the scene's segments and points
+ * compactly (first_item) and finds each one's draw by binary search. */
+typedef struct {
+    clr_u32 draw;       /* DrawRecord index */
+    clr_u32 first_item; /* its first segment or point in line_setup */
+    clr_u32 pad0, pad1;
+} LineDraw;
+
+/* LineSetup.flags */
+#define CLR_LINE_CULLED 1u /* nothing drawn: outside, clipped away, zero length, non-finite */
+#define CLR_LINE_POINT 2u  /* a point: covers pixel (x0 >> 8, y0 >> 8) */
+
+/* One segment (or point) after clipping in homogeneous space and snapping to 1/256 pixel, as
+ * rasterize_lines draws it: from (x0, y0) to (x1, y1) with OpenGL's diamond-exit rule. Depth is
+ * linear in window space along the segment, a plane in pixel coordinates evaluated like a
+ * triangle's: z(px, py) = z_ref + ((px - origin_x) z_dx + (py - origin_y) z_dy), clamped at 0. */
+typedef struct {
+    clr_i32 x0, y0, x1, y1;
+    clr_f32 z_ref, z_dx, z_dy;
+    clr_i32 origin_x, origin_y; /* the pixel holding (x0, y0) */
+    clr_u32 primitive;          /* its primitive id (the visibility key's low bits) */
+    clr_u32 flags;
+    clr_u32 pad0;
+} LineSetup;
+
 /* The buffers every surface-reading kernel (shading, blending, the alpha test in coverage) takes
  * first, in this order, defined once: X(qualifiers, element type, name) for each, S() between
  * two. kernels/surface.cl expands it into the SurfaceInputs struct, the SURFACE_PARAMS parameter
@@ -300,6 +379,7 @@ typedef struct {
     X(__global const, float, clip_pos) S()           \
     X(__global const, float, world_pos) S()          \
     X(__global const, float, world_nrm) S()          \
+    X(__global const, float, world_tan) S()          \
     X(__global const, float, vtx_light) S()          \
     X(__global const, float, texcoords) S()          \
     X(__global const, float, colors) S()             \

@@ -48,6 +48,7 @@ struct RenderArgs {
     std::string scene, synthetic, device;
     TextOption output, aov, frames, stats, png_compression, exr_compression;
     SettingsOptions settings;
+    PoseOptions pose;
 };
 
 int run_render(const RenderArgs& args) {
@@ -63,7 +64,7 @@ int run_render(const RenderArgs& args) {
     for (const std::string& file : clr::frame_output_files(output, aovs)) clr::check_output_path(file);
 
     clr::RenderSettings settings;
-    const int camera_index = read_settings_options(args.settings, settings);
+    const clr::batch::CameraSpec camera = read_settings_options(args.settings, settings);
     if (!aovs.empty() && settings.samples > 1)
         throw Error("--aov: render passes need --samples 1 (they are per sample, not per pixel)");
     const int frames = args.frames.given() ? parse_int(args.frames.text, "--frames", 1, 100000) : 1;
@@ -79,7 +80,8 @@ int run_render(const RenderArgs& args) {
 
     clr::Scene scene = load_scene(args.scene, args.synthetic, settings.width, settings.height);
     print_warnings(scene);
-    clr::View view = clr::make_view(scene, camera_index, settings.width, settings.height);
+    apply_pose_options(args.pose, scene);
+    clr::View view = clr::batch::make_frame_view(scene, camera, 0, settings.width, settings.height);
     clr::DeviceInfo device = clr::select_device(args.device);
     clr::Renderer renderer(device);
     // One render should not wait for a compile the cached general program makes unnecessary,
@@ -146,6 +148,8 @@ int run_render(const RenderArgs& args) {
         }
         j["stage_kernels"] = stage_kernels;
         j["triangles"] = renderer.triangle_count();
+        j["vertices"] = renderer.vertex_count();
+        j["lines_and_points"] = renderer.line_and_point_count();
         j["width"] = w;
         j["height"] = h;
         j["samples"] = settings.samples;
@@ -156,8 +160,10 @@ int run_render(const RenderArgs& args) {
         std::cout << clr::json::dump(j, -1) << "\n";
     } else if (stats) {
         std::printf("device       %s\n", device.label().c_str());
-        std::printf("scene        %s: %llu triangles, %dx%d\n", scene.source.c_str(),
-                    static_cast<unsigned long long>(renderer.triangle_count()), w, h);
+        std::printf("scene        %s: %llu triangles, %llu segments, %llu points, %dx%d\n",
+                    scene.source.c_str(), static_cast<unsigned long long>(renderer.triangle_count()),
+                    static_cast<unsigned long long>(scene.line_count()),
+                    static_cast<unsigned long long>(scene.point_count()), w, h);
         std::printf("program      %s, %s (%.2f ms)\n", renderer.general_program() ? "general" : "specialised",
                     renderer.program_from_cache() ? "cached" : "compiled", renderer.compile_ms());
         for (const clr::ProgramBuild& b : renderer.program_builds())
@@ -188,6 +194,7 @@ CommandRun define_render(CLI::App& command) {
     add_text_option(command, args->output, "-o,--output", "OUT",
                     ".png .jpg .tif .bmp .tga (8-bit sRGB) or .exr (linear float)");
     add_settings_options(command, args->settings);
+    add_pose_options(command, args->pose);
     command
         .add_option("--device", args->device,
                     "OpenCL device: index or part of its name (see 'clraster devices')")

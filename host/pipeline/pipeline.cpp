@@ -25,8 +25,9 @@ void create_pipeline(Pipeline& p, const DeviceInfo& device) {
         make_buffer(p, CL_MEM_READ_ONLY, thresholds.size() * 4, "sRGB table", thresholds.data());
     p.srgb8_first_code =
         make_buffer(p, CL_MEM_READ_ONLY, first_codes.size(), "sRGB table", first_codes.data());
-    for (cl::Buffer* placeholder :
-         {&p.texcoords, &p.colors, &p.textures, &p.texels, &p.blend_list, &p.vtx_light})
+    for (cl::Buffer* placeholder : {&p.texcoords, &p.colors, &p.textures, &p.texels, &p.blend_list,
+                                    &p.vtx_light, &p.tangents, &p.world_tan, &p.skin_joints, &p.skin_weights,
+                                    &p.morph_deltas, &p.joint_matrices, &p.morph_weights})
         *placeholder = make_buffer(p, CL_MEM_READ_ONLY, 16, "placeholder");
 }
 
@@ -43,6 +44,8 @@ constexpr KernelSlot kKernelSlots[] = {
     {&Pipeline::vertex_transform, "vertex_transform", false},
     {&Pipeline::project_vertices, "project_vertices", false},
     {&Pipeline::setup_triangles, "setup_triangles", false},
+    {&Pipeline::project_vertex_groups, "project_vertex_groups", false},
+    {&Pipeline::setup_triangle_groups, "setup_triangle_groups", false},
     {&Pipeline::setup_attributes, "setup_attributes", false},
     {&Pipeline::rasterize_atomic, "rasterize_atomic", true},
     {&Pipeline::rasterize_depth32, "rasterize_depth32", false},
@@ -59,12 +62,19 @@ constexpr KernelSlot kKernelSlots[] = {
     {&Pipeline::encode_srgb8, "encode_srgb8", false},
     {&Pipeline::resolve_samples, "resolve_samples", false},
     {&Pipeline::resolve_samples_srgb8, "resolve_samples_srgb8", false},
+    {&Pipeline::fill_background_srgb8, "fill_background_srgb8", false},
     {&Pipeline::count_bins, "count_bins", false},
     {&Pipeline::scan_bin_chunks, "scan_bin_chunks", false},
     {&Pipeline::scan_tiles, "scan_tiles", false},
     {&Pipeline::scatter_bins, "scatter_bins", false},
     {&Pipeline::rasterize_tiles, "rasterize_tiles", false},
     {&Pipeline::rasterize_small_triangles, "rasterize_small_triangles", true},
+    {&Pipeline::setup_lines, "setup_lines", false},
+    {&Pipeline::rasterize_lines, "rasterize_lines", true},
+    {&Pipeline::split_visibility, "split_visibility", false},
+    {&Pipeline::rasterize_lines_depth32, "rasterize_lines_depth32", false},
+    {&Pipeline::drop_superseded_ids, "drop_superseded_ids", false},
+    {&Pipeline::rasterize_lines_id32, "rasterize_lines_id32", false},
 };
 
 }  // namespace
@@ -170,6 +180,8 @@ uint64_t Pipeline::device_bytes() const {
                                 &tile_offsets,
                                 &bins})
         if ((*b)()) total += b->getInfo<CL_MEM_SIZE>();
+    for (const cl::Buffer* b : {&tangents, &world_tan})  // normal maps
+        if ((*b)()) total += b->getInfo<CL_MEM_SIZE>();
     return total;
 }
 
@@ -192,6 +204,12 @@ cl::Buffer make_buffer(Pipeline& p, cl_mem_flags flags, size_t bytes, const char
     } catch (const cl::Error& e) {
         throw Error(std::string(what) + ": " + describe_cl_error(e, p.device));
     }
+}
+
+void allocate_tangent_buffer(Pipeline& p, uint32_t vertex_count) {
+    if (vertex_count <= p.tangent_capacity) return;
+    p.world_tan = make_buffer(p, CL_MEM_READ_WRITE, size_t(vertex_count) * 16, "world-space tangents");
+    p.tangent_capacity = vertex_count;
 }
 
 void allocate_frame_buffers(Pipeline& p, uint32_t vertex_count, uint32_t triangle_count, int width,
@@ -275,14 +293,16 @@ cl::Event launch_pixels(Pipeline& p, cl::Kernel& kernel) {
     return launch_pixels(p, kernel, size_t(p.params.width), size_t(p.params.height));
 }
 
-cl::Event launch_pixels(Pipeline& p, cl::Kernel& kernel, size_t w, size_t h) {
+cl::Event launch_pixels(Pipeline& p, cl::Kernel& kernel, size_t w, size_t h, size_t x0, size_t y0) {
     const auto [multiple, limit] = p.kernel_limits(kernel);
-    // Rows of pixels as work-groups of about 256 along x (the vectorised dimension), one row high.
+    // Rows of pixels as work-groups of about 256 along x (the vectorised dimension), one row high;
+    // narrower groups for a narrow launch, so few items lie beyond it.
     size_t local_x = std::max(multiple, (std::min<size_t>(256, limit) / multiple) * multiple);
+    while (local_x / 2 >= w && local_x / 2 >= multiple && (local_x / 2) % multiple == 0) local_x /= 2;
     size_t global_x = (w + local_x - 1) / local_x * local_x;
     cl::Event event;
-    p.queue.enqueueNDRangeKernel(kernel, cl::NullRange, cl::NDRange(global_x, h), cl::NDRange(local_x, 1),
-                                 nullptr, &event);
+    p.queue.enqueueNDRangeKernel(kernel, x0 || y0 ? cl::NDRange(x0, y0) : cl::NullRange,
+                                 cl::NDRange(global_x, h), cl::NDRange(local_x, 1), nullptr, &event);
     note_launch(p, kernel, event);
     return event;
 }
@@ -341,13 +361,15 @@ double events_span_ms(const std::vector<cl::Event>& events) {
 
 // The layouts in clraster_types.h are shared with the kernels: these sizes are what OpenCL C
 // gives the same structs (no padding anywhere).
-static_assert(sizeof(DrawRecord) == 144, "DrawRecord layout");
-static_assert(sizeof(MaterialRecord) == 88, "MaterialRecord layout");
+static_assert(sizeof(DrawRecord) == 168, "DrawRecord layout");
+static_assert(sizeof(MaterialRecord) == 112, "MaterialRecord layout");
 static_assert(sizeof(TextureSlot) == 8, "TextureSlot layout");
 static_assert(sizeof(TextureRecord) == 96, "TextureRecord layout");
 static_assert(sizeof(LightRecord) == 64, "LightRecord layout");
-static_assert(sizeof(FrameParams) == 160, "FrameParams layout");
+static_assert(sizeof(FrameParams) == 168, "FrameParams layout");
 static_assert(sizeof(TriSetup) == 112, "TriSetup layout");
 static_assert(sizeof(TriAttributes) == 64, "TriAttributes layout");
 static_assert(sizeof(BinGrid) == 32, "BinGrid layout");
 static_assert(sizeof(WindowVertex) == 16, "WindowVertex layout");
+static_assert(sizeof(LineDraw) == 16, "LineDraw layout");
+static_assert(sizeof(LineSetup) == 48, "LineSetup layout");

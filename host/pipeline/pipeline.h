@@ -33,21 +33,33 @@ struct Pipeline {
     // only once.
     std::map<std::pair<ProgramGroup, std::string>, cl::Program> programs_built;
 
-    cl::Kernel vertex_transform, project_vertices, setup_triangles, setup_attributes, rasterize_atomic,
-        rasterize_depth32, rasterize_id32, pack_visibility, count_coverage, shade_pixels, shade_pixels_srgb8,
-        shade_spans, shade_spans_srgb8, blend_pixels, encode_srgb8, sample_texture_points,
-        sample_texture_points_lanes, count_bins, scan_bin_chunks, scan_tiles, scatter_bins, rasterize_tiles,
-        rasterize_small_triangles;
+    cl::Kernel vertex_transform, project_vertices, setup_triangles, project_vertex_groups,
+        setup_triangle_groups, setup_attributes, rasterize_atomic, rasterize_depth32, rasterize_id32,
+        pack_visibility, count_coverage, shade_pixels, shade_pixels_srgb8, shade_spans, shade_spans_srgb8,
+        blend_pixels, encode_srgb8, sample_texture_points, sample_texture_points_lanes, count_bins,
+        scan_bin_chunks, scan_tiles, scatter_bins, rasterize_tiles, rasterize_small_triangles,
+        fill_background_srgb8;
+    // Segments and points (kernels/rasterize_lines.cl); rasterize_lines needs 64-bit atomics.
+    cl::Kernel setup_lines, rasterize_lines, split_visibility, rasterize_lines_depth32, drop_superseded_ids,
+        rasterize_lines_id32;
 
     // Scene data (uploaded once per scene); unused ones are 16-byte placeholders.
-    cl::Buffer positions, normals, texcoords, colors, indices, draws, materials, textures, texels;
-    // Per-frame inputs.
-    cl::Buffer frame, lights, blend_list;
+    cl::Buffer positions, normals, texcoords, colors, indices, draws, materials, textures, texels, line_draws;
+    // The scene's segments and points (0: no line kernel runs) and their draws.
+    uint32_t line_count = 0, line_draw_count = 0;
+    // Normal maps: object-space tangents (scene data) and world-space tangents (a stage output),
+    // placeholders unless the scene has them; world_tan grows with allocate_tangent_buffer.
+    cl::Buffer tangents, world_tan;
+    uint32_t tangent_capacity = 0;
+    // Skin and morph-target streams of the meshes (placeholders without skins or morphs).
+    cl::Buffer skin_joints, skin_weights, morph_deltas;
+    // Per-frame inputs. joint_matrices and morph_weights are the pose (Renderer::set_pose).
+    cl::Buffer frame, lights, blend_list, joint_matrices, morph_weights;
     // Written once per pipeline: the linear -> byte tables of the output encode.
     cl::Buffer srgb8_thresholds, srgb8_first_code;
     // Stage outputs.
     cl::Buffer clip_pos, world_pos, world_nrm, vtx_light, window_pos, tri_setup, tri_attrib, tri_bounds,
-        visibility, depth32, ids32, coverage, color, rgba8;
+        visibility, depth32, ids32, coverage, color, rgba8, line_setup;
     // Supersampling (samples_per_axis k > 1): visibility and color hold the k x k sample grid
     // (params.width = k x the output width); rgba8 and `resolved` (linear, allocated only when
     // k > 1) hold the output size. The resolve kernels are in kernels/frame_buffer.cl.
@@ -65,6 +77,17 @@ struct Pipeline {
     // Pixels per work-item in shading: 1 runs shade_pixels*, 8 or 16 the SIMD shade_spans* (built
     // with CLR_SHADE_LANES = 16 for 16).
     int shading_lanes = 1;
+    // Vertices and triangles per work-item in setup: 1 runs project_vertices and setup_triangles,
+    // 8 or 16 the SIMD project_vertex_groups and setup_triangle_groups (CLR_SETUP_LANES = 16 for 16).
+    int setup_lanes = 1;
+    // The window pixels (inclusive; rows bottom first) that the fused 8-bit shading visits: where
+    // the frame's geometry can reach; the rest is the background (fill_background_srgb8). Set per
+    // frame by the renderer; the whole frame unless it knows better.
+    struct PixelRect {
+        int x0 = 0, y0 = 0, x1 = -1, y1 = -1;  // x1 < x0: empty
+    };
+    bool shade_whole_frame = true;
+    PixelRect shaded;
     uint32_t vertex_capacity = 0, triangle_capacity = 0, light_capacity = 0, blend_capacity = 0;
     bool vertex_lighting_allocated = false;
     int pixel_width = 0, pixel_height = 0;  // size the frame buffers were allocated for
@@ -121,6 +144,9 @@ double build_kernels(Pipeline& p, const std::string& options, bool* from_cache =
 void allocate_frame_buffers(Pipeline& p, uint32_t vertex_count, uint32_t triangle_count, int width,
                             int height, uint32_t light_count, bool vertex_lighting, int samples_per_axis = 1);
 
+// world_tan for `vertex_count` transformed vertices (kept when large enough), for normal maps.
+void allocate_tangent_buffer(Pipeline& p, uint32_t vertex_count);
+
 // The linear colour buffer (16 bytes per sample), allocated the first time a frame needs it:
 // blending, supersampling or a float readback; frames shaded straight to 8 bits never do.
 void ensure_color_buffer(Pipeline& p);
@@ -149,15 +175,22 @@ cl::Event launch_1d(Pipeline& p, cl::Kernel& kernel, size_t items, bool per_item
 // A 2D launch over the frame's pixels: get_global_id(0) = x, get_global_id(1) = y (window rows),
 // so pixel kernels never divide to find their coordinates.
 cl::Event launch_pixels(Pipeline& p, cl::Kernel& kernel);
-// The same over a width x height grid (the resolve kernels run at output size).
-cl::Event launch_pixels(Pipeline& p, cl::Kernel& kernel, size_t width, size_t height);
+// The same over a width x height grid (the resolve kernels run at output size), optionally
+// starting at (x0, y0): get_global_id counts from there.
+cl::Event launch_pixels(Pipeline& p, cl::Kernel& kernel, size_t width, size_t height, size_t x0 = 0,
+                        size_t y0 = 0);
 
 // Stage launchers; each returns the events of the commands it enqueued, in order.
 std::vector<cl::Event> enqueue_vertex_transform(Pipeline& p);
 std::vector<cl::Event> enqueue_setup_triangles(Pipeline& p);
 // After setup: the barycentric planes of every drawn triangle (tri_attrib), which shading reads.
 std::vector<cl::Event> enqueue_setup_attributes(Pipeline& p);
-std::vector<cl::Event> enqueue_coverage(Pipeline& p);        // clear + rasterize into `visibility`
+std::vector<cl::Event> enqueue_coverage(Pipeline& p);  // clear + rasterize into `visibility`
+// Segments and points (host/pipeline/rasterize_lines.cpp), when line_count > 0: their setup after
+// setup_triangles and setup_attributes (it fills their TriSetup and TriAttributes slots), and
+// their fragments into `visibility` after the triangles' coverage, whichever path produced it.
+std::vector<cl::Event> enqueue_setup_lines(Pipeline& p);
+std::vector<cl::Event> enqueue_line_coverage(Pipeline& p);
 std::vector<cl::Event> enqueue_coverage_count(Pipeline& p);  // clear + count into `coverage`
 // The binned path (enqueue_coverage calls it for CoveragePath::Binned). Bins grow only on
 // overflow: after the frame's commands finish, binned_coverage_complete returns false when the
@@ -169,6 +202,8 @@ std::vector<cl::Event> enqueue_shade_pixels(Pipeline& p);  // shade into `color`
 // Shade and encode into `rgba8` in one pass (frames without blending).
 std::vector<cl::Event> enqueue_shade_pixels_srgb8(Pipeline& p);
 std::vector<cl::Event> enqueue_encode_srgb8(Pipeline& p);
+// The background's 8-bit code in `rgba8` outside p.shaded (frames that shade only that rectangle).
+std::vector<cl::Event> enqueue_fill_background_srgb8(Pipeline& p);
 // Supersampling: the box filter of each output pixel's k x k samples of `color`, into `resolved`
 // (linear) or, fused with the encode, into `rgba8`.
 std::vector<cl::Event> enqueue_resolve_samples(Pipeline& p);

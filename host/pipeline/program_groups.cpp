@@ -30,6 +30,7 @@ const std::vector<KernelFileGroup>& kernel_file_groups() {
         {"vertex_transform.cl", false, G::Vertex},
         {"setup_triangles.cl", false, G::Setup},
         {"setup_attributes.cl", false, G::Setup},
+        {"rasterize_lines.cl", false, G::Setup},  // uses setup_triangles.cl's clipping and snapping
         {"rasterize_atomic.cl", false, G::Coverage},
         {"rasterize_binned.cl", false, G::Coverage},
         {"shade_pixels.cl", false, G::Shading},
@@ -102,9 +103,10 @@ ProgramGroup group_of_kernel(const std::string& kernel_name) {
     return found->second;
 }
 
-ProgramOptions group_options(const std::string& shading_options) {
+ProgramOptions group_options(const std::string& shading_options, const std::string& vertex_options) {
     ProgramOptions options = uniform_group_options(general_program_options());
     options[ProgramGroup::Shading] = shading_options;
+    options[ProgramGroup::Vertex] += vertex_options;
     return options;
 }
 

@@ -41,14 +41,16 @@ ProgramGroup group_of_kernel(const std::string& kernel_name);
 
 // The build options of every group for one load. Only shading is specialised for the scene; the
 // other groups read what they need of the scene's features from FrameParams at run time (the
-// general build), so their options never change with the scene.
+// general build), so their options never change with the scene, except that the vertex program
+// compiles in skinning and morphing only for scenes that have them.
 struct ProgramOptions {
     std::array<std::string, kProgramGroupCount> of;
     std::string& operator[](ProgramGroup g) { return of[size_t(g)]; }
     const std::string& operator[](ProgramGroup g) const { return of[size_t(g)]; }
 };
-// `shading_options` is program_options(...) plus the shading width's option.
-ProgramOptions group_options(const std::string& shading_options);
+// `shading_options` is program_options(...) plus the shading width's option; `vertex_options`
+// (vertex_program_options) is appended to the vertex program's general options.
+ProgramOptions group_options(const std::string& shading_options, const std::string& vertex_options = "");
 // The same options for every group (kernel-level tests build one configuration throughout).
 ProgramOptions uniform_group_options(const std::string& options);
 

@@ -13,6 +13,7 @@
 #include "pipeline/program_cache.h"
 #include "pipeline/scene_packing.h"
 #include "pipeline/specialization.h"
+#include "scene/posed_geometry.h"
 #include "scene/textures.h"
 
 namespace clr {
@@ -59,25 +60,75 @@ void validate_scene(const Scene& scene) {
             throw Error(name + ": " + where + " has a texture coordinate count different from its positions");
         if (!mesh.colors.empty() && mesh.colors.size() != n)
             throw Error(name + ": " + where + " has a colour count different from its positions");
-        if (mesh.indices.size() % 3 != 0)
+        if (!mesh.tangents.empty() && mesh.tangents.size() != n)
+            throw Error(name + ": " + where + " has a tangent count different from its positions");
+        for (const std::vector<glm::vec2>* uv : {&mesh.emissive_texcoords, &mesh.roughness_texcoords,
+                                                 &mesh.normal_texcoords, &mesh.occlusion_texcoords})
+            if (!uv->empty() && uv->size() != n)
+                throw Error(name + ": " + where +
+                            " has a texture coordinate count different from its positions");
+        const size_t per_primitive = mesh.topology == Topology::Triangles ? 3
+                                     : mesh.topology == Topology::Lines   ? 2
+                                                                          : 1;
+        if (mesh.indices.size() % per_primitive != 0)
             throw Error(name + ": " + where + " has " + std::to_string(mesh.indices.size()) +
-                        " indices, not a multiple of 3");
+                        " indices, not a multiple of " + std::to_string(per_primitive));
         for (uint32_t index : mesh.indices)
             if (index >= n)
                 throw Error(name + ": " + where + ": index " + std::to_string(index) + " out of range for " +
                             std::to_string(n) + " vertices");
+        for (int set = 0; set < 2; ++set) {
+            const std::string joints = "JOINTS_" + std::to_string(set),
+                              weights = "WEIGHTS_" + std::to_string(set);
+            if (!mesh.joints[set].empty() && mesh.joints[set].size() != n)
+                throw Error(name + ": " + where + " has a " + joints + " count different from its positions");
+            if (mesh.weights[set].size() != mesh.joints[set].size())
+                throw Error(name + ": " + where + " has " + joints + " and " + weights +
+                            " of different counts");
+        }
+        if (!mesh.joints[1].empty() && mesh.joints[0].empty())
+            throw Error(name + ": " + where + " has JOINTS_1 without JOINTS_0");
+        for (size_t t = 0; t < mesh.morph_targets.size(); ++t) {
+            const MorphTarget& target = mesh.morph_targets[t];
+            if ((!target.positions.empty() && target.positions.size() != n) ||
+                (!target.normals.empty() && target.normals.size() != n) ||
+                (!target.tangents.empty() && target.tangents.size() != n))
+                throw Error(name + ": " + where + ": morph target " + std::to_string(t) +
+                            " has a displacement count different from its positions");
+        }
+        if (!mesh.default_weights.empty() && mesh.default_weights.size() != mesh.morph_targets.size())
+            throw Error(name + ": " + where + " has " + std::to_string(mesh.default_weights.size()) +
+                        " default morph weights for " + std::to_string(mesh.morph_targets.size()) +
+                        " targets");
         if (mesh.material < -1 || mesh.material >= int(scene.materials.size()))
             throw Error(name + ": " + where + " refers to material " + std::to_string(mesh.material) +
                         " of " + std::to_string(scene.materials.size()));
     }
-    for (size_t d = 0; d < scene.draws.size(); ++d)
+    for (size_t d = 0; d < scene.draws.size(); ++d) {
         if (scene.draws[d].mesh < 0 || scene.draws[d].mesh >= int(scene.meshes.size()))
             throw Error(name + ": draw " + std::to_string(d) + " refers to mesh " +
                         std::to_string(scene.draws[d].mesh) + " of " + std::to_string(scene.meshes.size()));
-    if (scene.triangle_count() == 0) throw Error(name + ": the scene has no triangles to draw");
-    if (scene.triangle_count() >= CLR_NO_TRIANGLE || scene.vertex_count() >= 0xFFFFFFFFull)
-        throw Error(name + ": " + std::to_string(scene.triangle_count()) +
-                    " triangles exceed the 32-bit triangle ids of the visibility buffer");
+        const size_t weights = scene.draws[d].morph_weights.size(),
+                     targets = scene.meshes[size_t(scene.draws[d].mesh)].morph_targets.size();
+        if (weights != 0 && weights != targets)
+            throw Error(name + ": draw " + std::to_string(d) + " has " + std::to_string(weights) +
+                        " morph weights for " + std::to_string(targets) + " morph targets");
+    }
+    if (scene.primitive_count() == 0)
+        throw Error(name + ": the scene has no triangles, lines or points to draw");
+    if (scene.primitive_count() >= CLR_NO_TRIANGLE || scene.vertex_count() >= 0xFFFFFFFFull)
+        throw Error(name + ": " + std::to_string(scene.primitive_count()) +
+                    " primitives exceed the 32-bit primitive ids of the visibility buffer");
+}
+
+// Runs `enqueue`, turning an OpenCL failure into one line: "<what>: <call> on <device>: CL_...".
+template <typename Enqueue>
+static void with_device_errors(const Pipeline& p, const char* what, Enqueue&& enqueue) {
+    try {
+        enqueue();
+    } catch (const cl::Error& e) {
+        throw Error(std::string(what) + ": " + describe_cl_error(e, p.device));
+    }
 }
 
 Renderer::Renderer(const DeviceInfo& device) {
@@ -100,7 +151,16 @@ static SceneFeatures scene_features(const Scene& scene, const RenderSettings& se
                 material.emissive.x > 0.0f || material.emissive.y > 0.0f || material.emissive.z > 0.0f;
             f.unlit |= material.unlit;
             f.blend |= material.alpha_mode == AlphaMode::Blend;
+            f.textures |= material.occlusion_texture >= 0 && !mesh.occlusion_texcoords.empty();
+            f.normal_maps |= has_normal_map(mesh, material);
         }
+    }
+    f.textures |= f.normal_maps;
+    for (const Draw& d : scene.draws) {
+        const Mesh& mesh = scene.meshes[size_t(d.mesh)];
+        if (mesh.indices.empty()) continue;
+        f.skinning |= draw_is_skinned(mesh, d);
+        f.morphing |= !mesh.morph_targets.empty();
     }
     if (scene_lighting && !scene.lights.empty()) {
         f.light_count = uint32_t(scene.lights.size());
@@ -131,6 +191,23 @@ int shading_lanes_for(int shading_width, const DeviceInfo& device) {
     return device.device.getInfo<CL_DEVICE_NATIVE_VECTOR_WIDTH_FLOAT>() >= 16 ? 16 : 8;
 }
 
+int setup_lanes_for(int setup_width, const DeviceInfo& device) {
+    if (setup_width != 0) return setup_width;
+    if (!(device.type & CL_DEVICE_TYPE_CPU)) return 1;  // GPUs: one vertex or triangle per work-item
+    // The vector kernels pay where the compiler keeps explicit vectors as vectors (PoCL's CPU
+    // devices, where they are tested bit for bit against the scalar ones). Other CPU runtimes get
+    // the scalar kernels every device runs: Oclgrind's results from project_vertex_groups differ
+    // from project_vertices' (docs/ARCHITECTURE.md, stage 2).
+    if (device.platform_name != "Portable Computing Language") return 1;
+    return device.device.getInfo<CL_DEVICE_NATIVE_VECTOR_WIDTH_FLOAT>() >= 16 ? 16 : 8;
+}
+
+// The setup group's kernels are built for the setup width (8 unless CLR_SETUP_LANES says 16).
+static ProgramOptions with_setup_lanes(ProgramOptions options, int setup_lanes) {
+    if (setup_lanes == 16) options[ProgramGroup::Setup] += " -DCLR_SETUP_LANES=16";
+    return options;
+}
+
 // What is wrong with rendering at these settings, as one line; before anything is uploaded.
 static void validate_settings(const RenderSettings& settings) {
     if (settings.width < 1 || settings.height < 1 || settings.width > CLR_MAX_VIEWPORT ||
@@ -144,6 +221,9 @@ static void validate_settings(const RenderSettings& settings) {
         settings.shading_width != 16)
         throw Error("shading width " + std::to_string(settings.shading_width) +
                     ": expected auto, 1, 8 or 16");
+    if (settings.setup_width != 0 && settings.setup_width != 1 && settings.setup_width != 8 &&
+        settings.setup_width != 16)
+        throw Error("setup width " + std::to_string(settings.setup_width) + ": expected auto, 1, 8 or 16");
 }
 
 void Renderer::load(const Scene& scene, const RenderSettings& settings) {
@@ -152,7 +232,9 @@ void Renderer::load(const Scene& scene, const RenderSettings& settings) {
     settings_ = settings;
     const SceneFeatures features = scene_features(scene, settings);
     pipeline_.shading_lanes = shading_lanes_for(settings.shading_width, pipeline_.device);
-    program_builds_ = build_kernels(pipeline_, choose_program(features));
+    pipeline_.setup_lanes = setup_lanes_for(settings.setup_width, pipeline_.device);
+    program_builds_ =
+        build_kernels(pipeline_, with_setup_lanes(choose_program(features), pipeline_.setup_lanes));
     pipeline_.coverage_path = coverage_path_for(settings.coverage, pipeline_.device);
 
     auto start = Clock::now();
@@ -162,6 +244,114 @@ void Renderer::load(const Scene& scene, const RenderSettings& settings) {
     scene_lights_ = std::move(packed.lights);
     blend_draws_ = std::move(packed.blend_draws);
     set_scene_params(packed, features);
+    features_ = features;
+    loaded_draws_ = uint32_t(packed.draws.size());
+    const float inf = std::numeric_limits<float>::infinity();
+    mesh_boxes_.assign(scene.meshes.size(), {glm::vec3(inf), glm::vec3(-inf)});
+    for (size_t m = 0; m < scene.meshes.size(); ++m)
+        for (const glm::vec3& v : scene.meshes[m].positions) {
+            mesh_boxes_[m].first = glm::min(mesh_boxes_[m].first, v);
+            mesh_boxes_[m].second = glm::max(mesh_boxes_[m].second, v);
+        }
+    draw_records_ = std::move(packed.draws);
+    joint_matrices_ = std::move(packed.joint_matrices);
+    morph_weights_ = std::move(packed.morph_weights);
+    find_geometry_bounds(scene);
+}
+
+// Lights and the blend order come from the posed scene's records (pack_pose); the draw records
+// kept from the load get the new transforms, joint matrices and morph weights.
+void Renderer::set_pose(const Scene& scene) {
+    validate_scene(scene);
+    PackedScene packed = pack_pose(scene, settings_, features_);
+    if (packed.draws.size() != loaded_draws_ || packed.draws.empty())
+        throw Error(scene.source + ": posed scene has " + std::to_string(packed.draws.size()) +
+                    " draws where the loaded one has " + std::to_string(loaded_draws_));
+    pose_draw_records(scene, draw_records_, joint_matrices_, morph_weights_);
+    Pipeline& p = pipeline_;
+    with_device_errors(p, "pose upload", [&] {
+        // Blocking: the host vectors are rewritten by the next update.
+        p.queue.enqueueWriteBuffer(p.draws, CL_TRUE, 0, draw_records_.size() * sizeof(DrawRecord),
+                                   draw_records_.data());
+        if (!joint_matrices_.empty())
+            p.queue.enqueueWriteBuffer(p.joint_matrices, CL_TRUE, 0, joint_matrices_.size() * sizeof(float),
+                                       joint_matrices_.data());
+        if (!morph_weights_.empty())
+            p.queue.enqueueWriteBuffer(p.morph_weights, CL_TRUE, 0, morph_weights_.size() * sizeof(float),
+                                       morph_weights_.data());
+    });
+    scene_lights_ = std::move(packed.lights);
+    blend_draws_ = std::move(packed.blend_draws);
+    linear_color_current_ = resolved_current_ = false;
+    find_geometry_bounds(scene);
+}
+
+void Renderer::find_geometry_bounds(const Scene& scene) {
+    // Only where vertex_transform places every vertex by its draw's matrix (no skin, no morph
+    // target) and every primitive is a triangle (points and lines reach beyond their vertices).
+    geometry_bounds_known_ = true;
+    glm::vec3 lo(std::numeric_limits<float>::infinity()), hi(-std::numeric_limits<float>::infinity());
+    for (const Draw& draw : scene.draws) {
+        const Mesh& mesh = scene.meshes[size_t(draw.mesh)];
+        if (mesh.indices.empty()) continue;
+        if (!draw.joint_matrices.empty() || !mesh.morph_targets.empty() ||
+            mesh.topology != Topology::Triangles) {
+            geometry_bounds_known_ = false;
+            return;
+        }
+        const auto& [mesh_lo, mesh_hi] = mesh_boxes_[size_t(draw.mesh)];
+        for (int corner = 0; corner < 8; ++corner) {
+            glm::vec3 c((corner & 1) ? mesh_hi.x : mesh_lo.x, (corner & 2) ? mesh_hi.y : mesh_lo.y,
+                        (corner & 4) ? mesh_hi.z : mesh_lo.z);
+            glm::vec3 w = glm::vec3(draw.world * glm::vec4(c, 1.0f));
+            lo = glm::min(lo, w);
+            hi = glm::max(hi, w);
+        }
+    }
+    geometry_lo_ = lo;
+    geometry_hi_ = hi;
+    geometry_bounds_known_ = std::isfinite(lo.x) && std::isfinite(lo.y) && std::isfinite(lo.z) &&
+                             std::isfinite(hi.x) && std::isfinite(hi.y) && std::isfinite(hi.z);
+}
+
+// The window pixels the frame's triangles can cover: the projection of the geometry's box, when
+// all of it lies in front of the eye (w > 0: the projection of a convex box is then inside the
+// hull of its projected corners), widened by 2 pixels for the float rounding of both the box and
+// the vertex stage. Else, or with blending or supersampling (the linear colour path), the whole
+// frame.
+void Renderer::choose_shaded_rect(const View& view) {
+    Pipeline& p = pipeline_;
+    p.shade_whole_frame = true;
+    if (!geometry_bounds_known_ || p.params.blend_count > 0 || p.samples_per_axis > 1) return;
+    const glm::dmat4 m = glm::dmat4(view.proj) * glm::dmat4(view.view);
+    const double w_pixels = p.params.width, h_pixels = p.params.height;
+    double x_lo = 1e300, x_hi = -1e300, y_lo = 1e300, y_hi = -1e300;
+    for (int corner = 0; corner < 8; ++corner) {
+        glm::dvec4 c((corner & 1) ? geometry_hi_.x : geometry_lo_.x,
+                     (corner & 2) ? geometry_hi_.y : geometry_lo_.y,
+                     (corner & 4) ? geometry_hi_.z : geometry_lo_.z, 1.0);
+        glm::dvec4 clip = m * c;
+        if (!(clip.w > 1e-6 * (std::abs(clip.x) + std::abs(clip.y) + std::abs(clip.z) + 1e-30))) return;
+        const double x = (clip.x / clip.w + 1.0) * 0.5 * w_pixels,
+                     y = (clip.y / clip.w + 1.0) * 0.5 * h_pixels;
+        x_lo = std::min(x_lo, x);
+        x_hi = std::max(x_hi, x);
+        y_lo = std::min(y_lo, y);
+        y_hi = std::max(y_hi, y);
+    }
+    Pipeline::PixelRect r;
+    r.x0 = int(std::max(0.0, std::floor(x_lo) - 2.0));
+    r.y0 = int(std::max(0.0, std::floor(y_lo) - 2.0));
+    r.x1 = int(std::min(w_pixels - 1.0, std::ceil(x_hi) + 2.0));
+    r.y1 = int(std::min(h_pixels - 1.0, std::ceil(y_hi) + 2.0));
+    if (x_hi < -2.0 || y_hi < -2.0 || x_lo > w_pixels + 2.0 || y_lo > h_pixels + 2.0)
+        r = Pipeline::PixelRect{};
+    // Worth it only when a good part of the frame is background.
+    const double shaded =
+        r.x1 < r.x0 || r.y1 < r.y0 ? 0.0 : double(r.x1 - r.x0 + 1) * double(r.y1 - r.y0 + 1);
+    if (shaded > 0.9 * w_pixels * h_pixels) return;
+    p.shaded = r;
+    p.shade_whole_frame = false;
 }
 
 // Every group's options: shading specialised, or the general shading program when the policy
@@ -170,16 +360,17 @@ ProgramOptions Renderer::choose_program(const SceneFeatures& features) {
     general_program_ = settings_.general_kernels;
     const std::string lanes = lanes_option(pipeline_.shading_lanes);
     specialised_options_ = program_options(features, settings_) + lanes;
+    vertex_options_ = vertex_program_options(features);
     auto ready = [&](const std::string& shading) {
         return pipeline_.programs_built.count({ProgramGroup::Shading, shading}) ||
                program_is_cached(pipeline_.device, ProgramGroup::Shading, shading);
     };
     if (general_program_ || policy_ != ProgramPolicy::PreferCached || ready(specialised_options_))
-        return group_options(specialised_options_);
+        return group_options(specialised_options_, vertex_options_);
     const std::string general_options = general_program_options() + lanes;
-    if (!ready(general_options)) return group_options(specialised_options_);
+    if (!ready(general_options)) return group_options(specialised_options_, vertex_options_);
     general_program_ = true;
-    return group_options(general_options);
+    return group_options(general_options, vertex_options_);
 }
 
 bool Renderer::use_ready_specialisation() {
@@ -188,7 +379,9 @@ bool Renderer::use_ready_specialisation() {
     if (!pipeline_.programs_built.count(key) &&
         !program_is_cached(pipeline_.device, ProgramGroup::Shading, specialised_options_))
         return false;
-    std::vector<ProgramBuild> builds = build_kernels(pipeline_, group_options(specialised_options_));
+    std::vector<ProgramBuild> builds = build_kernels(
+        pipeline_,
+        with_setup_lanes(group_options(specialised_options_, vertex_options_), pipeline_.setup_lanes));
     for (const ProgramBuild& b : builds)
         if (b.source != ProgramSource::Kept) program_builds_.push_back(b);
     general_program_ = false;
@@ -229,12 +422,24 @@ void Renderer::upload_scene(const PackedScene& packed, const TextureUpload& text
         upload(p.normals, packed.normals, "vertex normals");
         upload(p.colors, packed.colors, "vertex colours");
         upload(p.texcoords, packed.texcoords, "texture coordinates");
+        upload(p.tangents, packed.tangents, "vertex tangents");
+        if (!packed.tangents.empty()) allocate_tangent_buffer(p, packed.vertex_total);
         upload(p.indices, packed.indices, "indices");
+        upload(p.skin_joints, packed.skin_joints, "skin joints");
+        upload(p.skin_weights, packed.skin_weights, "skin weights");
+        upload(p.morph_deltas, packed.morph_deltas, "morph target displacements");
+        upload(p.joint_matrices, packed.joint_matrices, "joint matrices");
+        upload(p.morph_weights, packed.morph_weights, "morph weights");
         upload(p.draws, packed.draws, "draws");
         upload(p.materials, packed.materials, "materials");
         upload(p.textures, textures.records, "texture descriptors");
         upload(p.texels, textures.texels, "texels");
         texel_bytes_ = textures.texels.size() * sizeof(uint16_t);
+        upload(p.line_draws, packed.line_draws, "line and point draws");
+        p.line_draw_count = uint32_t(packed.line_draws.size());
+        p.line_count = packed.line_total;
+        p.line_setup = make_buffer(p, CL_MEM_READ_WRITE,
+                                   std::max<size_t>(packed.line_total, 1) * sizeof(LineSetup), "line setup");
         allocate_frame_buffers(p, packed.vertex_total, packed.triangle_total, settings_.width,
                                settings_.height, uint32_t(std::max<size_t>(packed.lights.size(), 1)),
                                settings_.shading != ShadingMode::Phong || general_program_,
@@ -263,6 +468,7 @@ void Renderer::set_scene_params(const PackedScene& packed, const SceneFeatures& 
     filter_codes(settings, &f.filter_min, &f.filter_mag);
     f.scene_lighting = settings.light == LightMode::Scene ? 1u : 0u;
     f.vertex_colors = features.vertex_colors ? 1u : 0u;
+    f.normal_maps = features.normal_maps ? 1u : 0u;
 }
 
 void Renderer::upload_blend_list(const View& view) {
@@ -315,6 +521,7 @@ FrameTimes Renderer::render(const View& view) {
         store3(p.params.view_dir, -view.forward);
         upload_lights(view);
         upload_blend_list(view);
+        choose_shaded_rect(view);
         write_frame_params(p);
         std::vector<std::pair<const char*, std::vector<cl::Event>>> stages;
         // Once, unless the binned path's bins outgrew their buffer: then they have grown and the
@@ -328,7 +535,9 @@ FrameTimes Renderer::render(const View& view) {
                                    attributes = enqueue_setup_attributes(p);
             setup.insert(setup.end(), attributes.begin(), attributes.end());
             stages.emplace_back("setup_triangles", setup);
+            if (p.line_count > 0) stages.emplace_back("setup_lines", enqueue_setup_lines(p));
             stages.emplace_back("rasterize", enqueue_coverage(p));
+            if (p.line_count > 0) stages.emplace_back("rasterize_lines", enqueue_line_coverage(p));
             // Without blending, shading writes 8-bit sRGB directly; the linear colour is shaded again
             // only if someone reads it (read_color_linear).
             linear_color_current_ = p.params.blend_count > 0 || p.samples_per_axis > 1;
@@ -365,16 +574,6 @@ FrameTimes Renderer::render(const View& view) {
         throw Error("render: " + describe_cl_error(e, p.device));
     }
     return times;
-}
-
-// Runs `enqueue`, turning an OpenCL failure into one line: "<what>: <call> on <device>: CL_...".
-template <typename Enqueue>
-static void with_device_errors(const Pipeline& p, const char* what, Enqueue&& enqueue) {
-    try {
-        enqueue();
-    } catch (const cl::Error& e) {
-        throw Error(std::string(what) + ": " + describe_cl_error(e, p.device));
-    }
 }
 
 template <typename T>
@@ -420,6 +619,14 @@ std::vector<uint32_t> Renderer::read_coverage_counts() {
 
 std::vector<TriSetup> Renderer::read_tri_setup() {
     return read_buffer<TriSetup>(pipeline_, pipeline_.tri_setup, pipeline_.params.triangle_count);
+}
+
+std::vector<int32_t> Renderer::read_tri_bounds() {
+    return read_buffer<int32_t>(pipeline_, pipeline_.tri_bounds, size_t(pipeline_.params.triangle_count) * 4);
+}
+
+std::vector<WindowVertex> Renderer::read_window_vertices() {
+    return read_buffer<WindowVertex>(pipeline_, pipeline_.window_pos, pipeline_.params.vertex_count);
 }
 
 std::vector<float> Renderer::read_clip_positions() {

@@ -10,6 +10,7 @@
 #include "pipeline/frame_times.h"
 #include "pipeline/pipeline.h"
 #include "pipeline/scene_packing.h"
+#include "pipeline/specialization.h"
 #include "scene/camera.h"
 #include "scene/scene.h"
 #include "settings/render_settings.h"
@@ -22,6 +23,8 @@ struct TextureUpload;
 CoveragePath coverage_path_for(CoverageChoice choice, const DeviceInfo& device);
 // Pixels per work-item in shading for a --shading-width (0: auto) on a device: 1, 8 or 16.
 int shading_lanes_for(int shading_width, const DeviceInfo& device);
+// Vertices and triangles per work-item in triangle setup for a --setup-width (0: auto): 1, 8 or 16.
+int setup_lanes_for(int setup_width, const DeviceInfo& device);
 
 // Throws clr::Error("<scene>: <problem>") for anything the device must never see: indices out of
 // range, attribute arrays of the wrong length, bad material or mesh references, too many
@@ -50,6 +53,11 @@ class Renderer {
     // Validates and uploads the scene, and builds (or fetches from the cache) the program
     // specialised for it. Frame buffers are (re)allocated only when the size grows or changes.
     void load(const Scene& scene, const RenderSettings& settings);
+    // The scene last loaded, posed again (pose_scene, at another animation time): uploads only
+    // what posing changes (draws' transforms, joint matrices, morph weights, lights), keeping the
+    // program and every other buffer. Throws clr::Error when the scene's draws are not those of
+    // the last load. The next render shows it.
+    void set_pose(const Scene& scene);
 
     // Renders one frame from `view` into the device colour buffers and waits for it.
     FrameTimes render(const View& view);
@@ -62,6 +70,8 @@ class Renderer {
     std::vector<uint64_t> read_visibility();       // keys, window rows (row 0 = bottom)
     std::vector<uint32_t> read_coverage_counts();  // runs count_coverage; window rows
     std::vector<TriSetup> read_tri_setup();
+    std::vector<int32_t> read_tri_bounds();            // min_x, min_y, max_x, max_y per triangle
+    std::vector<WindowVertex> read_window_vertices();  // project_vertices' output, per vertex
 
     Pipeline& pipeline() { return pipeline_; }
     const DeviceInfo& device() const { return pipeline_.device; }
@@ -79,8 +89,12 @@ class Renderer {
     // Whether the general shading program for these settings is built or cached on this device.
     bool general_program_cached(const RenderSettings& settings);
     double upload_ms() const { return upload_ms_; }
-    uint64_t triangle_count() const { return pipeline_.params.triangle_count; }
-    uint64_t device_bytes() const { return pipeline_.device_bytes(); }  // every buffer held now
+    // Triangles and the segments and points (lines) of the loaded scene; they share the
+    // primitive ids, params.triangle_count of them.
+    uint64_t triangle_count() const { return pipeline_.params.triangle_count - pipeline_.line_count; }
+    uint64_t line_and_point_count() const { return pipeline_.line_count; }
+    uint64_t vertex_count() const { return pipeline_.params.vertex_count; }  // transformed vertices
+    uint64_t device_bytes() const { return pipeline_.device_bytes(); }       // every buffer held now
     uint64_t texel_bytes() const { return texel_bytes_; }  // the scene's texels (every mip level)
     int output_width() const { return settings_.width; }   // the image read_rgba8 returns
     int output_height() const { return settings_.height; }
@@ -92,21 +106,35 @@ class Renderer {
     void set_scene_params(const PackedScene& packed, const SceneFeatures& features);
     void upload_lights(const View& view);
     void upload_blend_list(const View& view);
+    void find_geometry_bounds(const Scene& scene);
+    void choose_shaded_rect(const View& view);
 
     Pipeline pipeline_;
     RenderSettings settings_;
-    std::vector<LightRecord> scene_lights_;   // world-space lights of the scene
-    std::vector<LightRecord> frame_lights_;   // what the current frame's light upload reads
-    std::vector<BlendDraw> blend_draws_;      // alpha-BLEND draws, sorted per frame
-    std::vector<uint32_t> frame_blend_list_;  // what the current frame's blend-list upload reads
+    std::vector<LightRecord> scene_lights_;              // world-space lights of the scene
+    std::vector<LightRecord> frame_lights_;              // what the current frame's light upload reads
+    std::vector<BlendDraw> blend_draws_;                 // alpha-BLEND draws, sorted per frame
+    std::vector<uint32_t> frame_blend_list_;             // what the current frame's blend-list upload reads
+    SceneFeatures features_;                             // of the last load, for set_pose
+    uint32_t loaded_draws_ = 0;                          // draw records of the last load
+    std::vector<DrawRecord> draw_records_;               // as uploaded, for set_pose
+    std::vector<float> joint_matrices_, morph_weights_;  // the pose uploaded last
     double upload_ms_ = 0.0;
     uint64_t texel_bytes_ = 0;
     std::vector<ProgramBuild> program_builds_;
     std::string specialised_options_;
+    std::string vertex_options_;  // the vertex program's skin and morph options (vertex_program_options)
     ProgramPolicy policy_ = ProgramPolicy::Specialised;
     bool general_program_ = false;
     bool linear_color_current_ = false;  // `color` holds the last frame's linear colour
     bool resolved_current_ = false;      // `resolved` holds it filtered (samples > 1)
+    // World-space box around every triangle of the scene, when the vertex stage places vertices by
+    // draw matrices alone (no skins, no morph targets, triangles only): frames shade only the
+    // pixels it projects to.
+    bool geometry_bounds_known_ = false;
+    // Object-space box of each mesh's positions, found once per load: a pose moves only draws.
+    std::vector<std::pair<glm::vec3, glm::vec3>> mesh_boxes_;
+    glm::vec3 geometry_lo_{0.0f}, geometry_hi_{0.0f};
 
   public:
     // What the last frame's vertex transform wrote, per transformed vertex (draws end to end):

@@ -7,15 +7,17 @@
 #include <cstring>
 #include <limits>
 
+#include "common/error.h"
 #include "pipeline/renderer.h"
 #include "pipeline/specialization.h"
+#include "scene/posed_geometry.h"
 
 namespace clr {
 
 namespace {
 
-// The three texture slots a material record has, and the UV set each reads.
-constexpr int kSlots = 3;  // base colour, emissive, metallic-roughness
+// The texture slots a material record has, and the UV set each reads.
+constexpr int kSlots = CLR_UV_SLOTS;  // base colour, emissive, metallic-roughness, normal, occlusion
 
 struct MeshUvSets {
     const std::vector<glm::vec2>* slot[kSlots];
@@ -25,7 +27,8 @@ struct MeshUvSets {
 MeshUvSets uv_sets(const Mesh& mesh, bool scene_lighting) {
     return {{scene_lighting || mesh.untransformed_texcoords.empty() ? &mesh.texcoords
                                                                     : &mesh.untransformed_texcoords,
-             &mesh.emissive_texcoords, &mesh.roughness_texcoords}};
+             &mesh.emissive_texcoords, &mesh.roughness_texcoords, &mesh.normal_texcoords,
+             &mesh.occlusion_texcoords}};
 }
 
 void append_vertices(const Mesh& mesh, const MeshUvSets& uv, const SceneFeatures& features,
@@ -43,6 +46,11 @@ void append_vertices(const Mesh& mesh, const MeshUvSets& uv, const SceneFeatures
                 glm::vec2 t = uv.slot[slot]->empty() ? glm::vec2(0.0f) : (*uv.slot[slot])[v];
                 out.texcoords.insert(out.texcoords.end(), {t.x, t.y});
             }
+        if (features.normal_maps) {
+            // Meshes without a normal map still get a frame: shading never reads it.
+            glm::vec4 t = mesh.tangents.empty() ? glm::vec4(1.0f, 0.0f, 0.0f, 1.0f) : mesh.tangents[v];
+            out.tangents.insert(out.tangents.end(), {t.x, t.y, t.z, t.w});
+        }
     }
 }
 
@@ -63,10 +71,13 @@ MaterialRecord material_record(const Material& material, const int slot_texture[
                                                              : CLR_ALPHA_OPAQUE;
     r.flags =
         (material.double_sided ? CLR_MATERIAL_DOUBLE_SIDED : 0u) | (material.unlit ? CLR_MATERIAL_UNLIT : 0u);
-    TextureSlot* slots[kSlots] = {&r.base_color_texture, &r.emissive_texture, &r.metallic_roughness_texture};
+    r.normal_scale = material.normal_scale;
+    r.occlusion_strength = material.occlusion_strength;
+    TextureSlot* slots[kSlots] = {&r.base_color_texture, &r.emissive_texture, &r.metallic_roughness_texture,
+                                  &r.normal_texture, &r.occlusion_texture};
     for (int slot = 0; slot < kSlots; ++slot) {
-        // Metallic-roughness is linear data; the colour slots are sRGB.
-        slots[slot]->texture = (slot_mask >> slot & 1) ? texture_record(slot_texture[slot], slot != 2) : -1;
+        // Base colour and emissive are sRGB colours; the other maps are linear data.
+        slots[slot]->texture = (slot_mask >> slot & 1) ? texture_record(slot_texture[slot], slot < 2) : -1;
         slots[slot]->channel = uint32_t(slot);
     }
     return r;
@@ -74,11 +85,32 @@ MaterialRecord material_record(const Material& material, const int slot_texture[
 
 struct MeshLayout {
     uint32_t vertex_offset = 0, index_offset = 0, material = 0;
+    uint32_t skin_offset = 0, morph_offset = 0;
 };
 
-// Vertex streams, indices and one material record per (material, textured slots) in use.
+// Joint numbers and weights per vertex (JOINTS_0 then JOINTS_1), and each target's position and
+// normal displacements (zeros where the target has none), target-major.
+void append_deformation(const Mesh& mesh, MeshLayout& layout, PackedScene& out) {
+    const uint32_t influences = skin_influences(mesh);
+    layout.skin_offset = uint32_t(out.skin_joints.size());
+    for (size_t v = 0; v < mesh.positions.size() && influences > 0; ++v)
+        for (uint32_t k = 0; k < influences; ++k) {
+            out.skin_joints.push_back(mesh.joints[k / 4][v][int(k % 4)]);
+            out.skin_weights.push_back(mesh.weights[k / 4][v][int(k % 4)]);
+        }
+    layout.morph_offset = uint32_t(out.morph_deltas.size() / 6);
+    for (const MorphTarget& target : mesh.morph_targets)
+        for (size_t v = 0; v < mesh.positions.size(); ++v) {
+            const glm::vec3 dp = target.positions.empty() ? glm::vec3(0.0f) : target.positions[v];
+            const glm::vec3 dn = target.normals.empty() ? glm::vec3(0.0f) : target.normals[v];
+            out.morph_deltas.insert(out.morph_deltas.end(), {dp.x, dp.y, dp.z, dn.x, dn.y, dn.z});
+        }
+}
+
+// Vertex streams, deformation streams and indices (unless only the layout is wanted), and one
+// material record per (material, textured slots) in use.
 std::vector<MeshLayout> pack_meshes(const Scene& scene, const RenderSettings& settings,
-                                    const SceneFeatures& features, PackedScene& out) {
+                                    const SceneFeatures& features, bool with_vertices, PackedScene& out) {
     const bool scene_lighting = settings.light == LightMode::Scene;
     auto texture_record = [&](int texture, bool srgb) -> int {
         auto use = std::make_pair(texture, srgb);
@@ -90,20 +122,30 @@ std::vector<MeshLayout> pack_meshes(const Scene& scene, const RenderSettings& se
     std::vector<MeshLayout> layout(scene.meshes.size());
     std::vector<std::pair<std::pair<int, int>, uint32_t>>
         material_variants;  // (material, slot mask) -> record
+    uint32_t vertex_offset = 0, index_offset = 0;
     for (size_t m = 0; m < scene.meshes.size(); ++m) {
         const Mesh& mesh = scene.meshes[m];
-        layout[m].vertex_offset = uint32_t(out.positions.size() / 3);
-        layout[m].index_offset = uint32_t(out.indices.size());
+        layout[m].vertex_offset = vertex_offset;
+        layout[m].index_offset = index_offset;
+        vertex_offset += uint32_t(mesh.positions.size());
+        index_offset += uint32_t(mesh.indices.size());
         const MeshUvSets uv = uv_sets(mesh, scene_lighting);
-        append_vertices(mesh, uv, features, out);
-        out.indices.insert(out.indices.end(), mesh.indices.begin(), mesh.indices.end());
+        if (with_vertices) {
+            append_vertices(mesh, uv, features, out);
+            if (features.skinning || features.morphing) append_deformation(mesh, layout[m], out);
+            out.indices.insert(out.indices.end(), mesh.indices.begin(), mesh.indices.end());
+        }
 
         // Its material with only the slots it has UVs for (the glTF default material for
         // primitives without one).
         const Material material = mesh.material >= 0 ? scene.materials[size_t(mesh.material)] : Material{};
-        const int slot_texture[kSlots] = {material.base_color_texture,
-                                          scene_lighting ? material.emissive_texture : -1,
-                                          scene_lighting ? material.metallic_roughness_texture : -1};
+        // The headlight ignores every map but the base colour (CONVENTIONS.md).
+        const int slot_texture[kSlots] = {
+            material.base_color_texture, scene_lighting ? material.emissive_texture : -1,
+            scene_lighting ? material.metallic_roughness_texture : -1,
+            scene_lighting && features.normal_maps && has_normal_map(mesh, material) ? material.normal_texture
+                                                                                     : -1,
+            scene_lighting ? material.occlusion_texture : -1};
         int mask = 0;
         for (int slot = 0; slot < kSlots; ++slot)
             if (slot_texture[slot] >= 0 && !uv.slot[slot]->empty() && features.textures) mask |= 1 << slot;
@@ -121,33 +163,59 @@ std::vector<MeshLayout> pack_meshes(const Scene& scene, const RenderSettings& se
     return layout;
 }
 
-// One draw record per node instance of a mesh with triangles, and the BLEND draws' ranges.
+// One draw record per node instance of a mesh with primitives, the BLEND draws' ranges, and the
+// line and point draws' table. Every topology shares the primitive numbering, in draw order.
 void pack_draws(const Scene& scene, const std::vector<MeshLayout>& layout, const SceneFeatures& features,
                 PackedScene& out) {
     for (const Draw& d : scene.draws) {
         const Mesh& mesh = scene.meshes[size_t(d.mesh)];
         if (mesh.indices.empty()) continue;
         DrawRecord r{};
-        copy_matrix(d.world, r.world);
-        const glm::mat3 linear(d.world);
-        const glm::mat3 normal_matrix = glm::transpose(glm::inverse(linear));
-        for (int c = 0; c < 3; ++c) store3(&r.normal_matrix[4 * c], normal_matrix[c]);
         r.src_vertex_offset = layout[size_t(d.mesh)].vertex_offset;
         r.dst_vertex_offset = out.vertex_total;
         r.vertex_count = uint32_t(mesh.positions.size());
         r.src_index_offset = layout[size_t(d.mesh)].index_offset;
         r.dst_triangle_offset = out.triangle_total;
-        r.triangle_count = uint32_t(mesh.indices.size() / 3);
+        const uint32_t per_primitive = mesh.topology == Topology::Triangles ? 3
+                                       : mesh.topology == Topology::Lines   ? 2
+                                                                            : 1;
+        r.triangle_count = uint32_t(mesh.indices.size() / per_primitive);
         r.material = layout[size_t(d.mesh)].material;
-        r.flags = glm::determinant(linear) < 0.0f ? CLR_DRAW_MIRRORED : 0u;
-        if (features.blend && out.materials[r.material].alpha_mode == CLR_ALPHA_BLEND) {
+        r.flags = mesh.flat_normals ? CLR_DRAW_FLAT_NORMALS : 0u;
+        if (features.skinning && draw_is_skinned(mesh, d)) {
+            r.skin_influences = skin_influences(mesh);
+            r.skin_offset = layout[size_t(d.mesh)].skin_offset;
+            r.joint_offset = uint32_t(out.joint_matrices.size() / 16);
+            out.joint_matrices.resize(out.joint_matrices.size() + 16 * d.joint_matrices.size());
+        }
+        if (features.morphing && !mesh.morph_targets.empty()) {
+            r.morph_targets = uint32_t(mesh.morph_targets.size());
+            r.morph_offset = layout[size_t(d.mesh)].morph_offset;
+            r.morph_weight_offset = uint32_t(out.morph_weights.size());
+            out.morph_weights.resize(out.morph_weights.size() + mesh.morph_targets.size());
+        }
+        if (mesh.topology != Topology::Triangles) {
+            // Lines and points are opaque whatever their material's alpha mode (README).
+            r.flags |= mesh.topology == Topology::Lines ? CLR_DRAW_LINES : CLR_DRAW_POINTS;
+            out.line_draws.push_back({uint32_t(out.draws.size()), out.line_total, 0u, 0u});
+            out.line_total += r.triangle_count;
+        } else if (features.blend && out.materials[r.material].alpha_mode == CLR_ALPHA_BLEND) {
             glm::vec3 lo(std::numeric_limits<float>::max()), hi(-std::numeric_limits<float>::max());
             for (const glm::vec3& v : mesh.positions) {
                 lo = glm::min(lo, v);
                 hi = glm::max(hi, v);
             }
-            out.blend_draws.push_back({out.triangle_total, r.triangle_count,
-                                       glm::vec3(d.world * glm::vec4((lo + hi) * 0.5f, 1.0f))});
+            // A skinned draw's centre follows its skin: the posed centre of its first vertex's box.
+            glm::vec3 centre(d.world * glm::vec4((lo + hi) * 0.5f, 1.0f));
+            if (r.skin_influences > 0) {
+                glm::vec3 posed_lo(std::numeric_limits<float>::max()), posed_hi(-posed_lo);
+                for (uint32_t v = 0; v < r.vertex_count; ++v) {
+                    posed_lo = glm::min(posed_lo, posed_position(mesh, d, v));
+                    posed_hi = glm::max(posed_hi, posed_position(mesh, d, v));
+                }
+                centre = (posed_lo + posed_hi) * 0.5f;
+            }
+            out.blend_draws.push_back({out.triangle_total, r.triangle_count, centre});
         }
         out.vertex_total += r.vertex_count;
         out.triangle_total += r.triangle_count;
@@ -178,6 +246,11 @@ void pack_lights(const Scene& scene, const RenderSettings& settings, PackedScene
 
 }  // namespace
 
+bool has_normal_map(const Mesh& mesh, const Material& material) {
+    return material.normal_texture >= 0 && !mesh.normal_texcoords.empty() &&
+           mesh.tangents.size() == mesh.positions.size();
+}
+
 float specular_from_roughness(float roughness) {
     return 0.04f * (1.0f - std::clamp(roughness, 0.0f, 1.0f));
 }
@@ -189,10 +262,64 @@ float shininess_from_roughness(float roughness) {
 
 PackedScene pack_scene(const Scene& scene, const RenderSettings& settings, const SceneFeatures& features) {
     PackedScene out;
-    const std::vector<MeshLayout> layout = pack_meshes(scene, settings, features, out);
+    const std::vector<MeshLayout> layout = pack_meshes(scene, settings, features, true, out);
+    pack_draws(scene, layout, features, out);
+    pose_draw_records(scene, out.draws, out.joint_matrices, out.morph_weights);
+    pack_lights(scene, settings, out);
+    return out;
+}
+
+PackedScene pack_pose(const Scene& scene, const RenderSettings& settings, const SceneFeatures& features) {
+    PackedScene out;
+    const std::vector<MeshLayout> layout = pack_meshes(scene, settings, features, false, out);
     pack_draws(scene, layout, features, out);
     pack_lights(scene, settings, out);
     return out;
+}
+
+void pose_draw_records(const Scene& scene, std::vector<DrawRecord>& draws, std::vector<float>& joint_matrices,
+                       std::vector<float>& morph_weights) {
+    size_t record = 0;
+    for (size_t index = 0; index < scene.draws.size(); ++index) {
+        const Draw& d = scene.draws[index];
+        const Mesh& mesh = scene.meshes[size_t(d.mesh)];
+        if (mesh.indices.empty()) continue;
+        const std::string what =
+            scene.source + ": draw " + std::to_string(index) + " (mesh '" + mesh.name + "')";
+        if (record >= draws.size() || draws[record].vertex_count != mesh.positions.size())
+            throw Error(what + ": the posed scene's draws differ from the scene loaded");
+        DrawRecord& r = draws[record++];
+        copy_matrix(d.world, r.world);
+        const glm::mat3 linear(d.world);
+        const glm::mat3 normal_matrix = glm::transpose(glm::inverse(linear));
+        for (int c = 0; c < 3; ++c) store3(&r.normal_matrix[4 * c], normal_matrix[c]);
+        r.flags = (r.flags & ~CLR_DRAW_MIRRORED) | (glm::determinant(linear) < 0.0f ? CLR_DRAW_MIRRORED : 0u);
+        if (r.skin_influences > 0) {
+            // The matrices packed for it: up to the next skinned draw's, or the end.
+            size_t reserved_end = joint_matrices.size() / 16;
+            for (size_t next = record; next < draws.size(); ++next)
+                if (draws[next].skin_influences > 0) {
+                    reserved_end = draws[next].joint_offset;
+                    break;
+                }
+            const size_t joints = d.joint_matrices.size();
+            if (size_t(r.joint_offset) + joints != reserved_end)
+                throw Error(what + ": its skin has " + std::to_string(joints) + " joint matrices, not the " +
+                            std::to_string(reserved_end - r.joint_offset) + " of the scene loaded");
+            for (size_t v = 0; v < mesh.positions.size(); ++v)
+                for (uint32_t k = 0; k < r.skin_influences; ++k) {
+                    const uint32_t joint = mesh.joints[k / 4][v][int(k % 4)];
+                    if (mesh.weights[k / 4][v][int(k % 4)] != 0.0f && joint >= joints)
+                        throw Error(what + ": vertex " + std::to_string(v) + " weights joint " +
+                                    std::to_string(joint) + " (JOINTS_" + std::to_string(k / 4) +
+                                    "), beyond its skin's " + std::to_string(joints) + " joints");
+                }
+            for (size_t j = 0; j < joints; ++j)
+                copy_matrix(d.joint_matrices[j], &joint_matrices[16 * (r.joint_offset + j)]);
+        }
+        for (uint32_t t = 0; t < r.morph_targets; ++t)
+            morph_weights[r.morph_weight_offset + t] = morph_weight(mesh, d, t);
+    }
 }
 
 }  // namespace clr

@@ -6,7 +6,7 @@
 namespace clr {
 
 std::string general_program_options() {
-    return "-DCLR_GENERAL -DCLR_TEXTURES -DCLR_USE_VERTEX_COLORS -DCLR_USE_EMISSIVE";
+    return "-DCLR_GENERAL -DCLR_TEXTURES -DCLR_USE_VERTEX_COLORS -DCLR_USE_EMISSIVE -DCLR_NORMAL_MAPS";
 }
 
 std::string program_options(const SceneFeatures& f, const RenderSettings& settings) {
@@ -27,6 +27,14 @@ std::string program_options(const SceneFeatures& f, const RenderSettings& settin
     if (f.emissive) o += " -DCLR_USE_EMISSIVE";
     if (f.unlit) o += " -DCLR_UNLIT";
     if (f.blend) o += " -DCLR_BLEND";
+    if (f.normal_maps) o += " -DCLR_NORMAL_MAPS";
+    return o;
+}
+
+std::string vertex_program_options(const SceneFeatures& f) {
+    std::string o;
+    if (f.skinning) o += " -DCLR_SKINNING";
+    if (f.morphing) o += " -DCLR_MORPHING";
     return o;
 }
 

@@ -16,6 +16,7 @@
 #include <future>
 #include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/quaternion.hpp>
+#include <glm/gtc/type_ptr.hpp>
 #include <limits>
 #include <map>
 #include <new>
@@ -26,6 +27,8 @@
 #include <vector>
 
 #include "common/error.h"
+#include "scene/animation.h"
+#include "scene/tangents.h"
 
 namespace clr {
 
@@ -37,7 +40,8 @@ constexpr int kMaxTextureSize = 16384;
 constexpr size_t kMaxUnbackedAccessorElements = size_t(1) << 24;
 
 const char* const kSupportedExtensions[] = {"KHR_lights_punctual", "KHR_materials_emissive_strength",
-                                            "KHR_texture_transform", "KHR_materials_unlit"};
+                                            "KHR_texture_transform", "KHR_materials_unlit",
+                                            "EXT_mesh_gpu_instancing"};
 
 bool is_supported_extension(const std::string& name) {
     for (const char* supported : kSupportedExtensions) {
@@ -340,17 +344,6 @@ bool is_finite(const glm::vec3& p) {
     return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z);
 }
 
-// The primitive modes the pipeline does not draw, for their warning.
-const char* mode_name(int mode) {
-    static const std::pair<int, const char*> names[] = {{TINYGLTF_MODE_POINTS, "POINTS"},
-                                                        {TINYGLTF_MODE_LINE, "LINES"},
-                                                        {TINYGLTF_MODE_LINE_LOOP, "LINE_LOOP"},
-                                                        {TINYGLTF_MODE_LINE_STRIP, "LINE_STRIP"}};
-    for (const auto& [value, name] : names)
-        if (value == mode) return name;
-    return "unknown";
-}
-
 WrapMode wrap_mode(int gl_wrap) {
     if (gl_wrap == TINYGLTF_TEXTURE_WRAP_CLAMP_TO_EDGE) return WrapMode::ClampToEdge;
     if (gl_wrap == TINYGLTF_TEXTURE_WRAP_MIRRORED_REPEAT) return WrapMode::MirroredRepeat;
@@ -395,9 +388,14 @@ struct UvTransform {
 
 struct PrimitiveAttributes {
     std::vector<glm::vec3> positions, normals;
-    std::vector<glm::vec2> texcoords[3];             // base colour, emissive, metallicRoughness slots
+    // Base colour, emissive, metallicRoughness, normal and occlusion slots (kMaterialUvSlots).
+    std::vector<glm::vec2> texcoords[5];
     std::vector<glm::vec2> untransformed_texcoords;  // base colour slot, when it has a transform
     std::vector<glm::vec4> colors;
+    std::vector<glm::vec4> tangents;    // TANGENT, w forced to +-1
+    std::vector<glm::uvec4> joints[2];  // JOINTS_0, JOINTS_1
+    std::vector<glm::vec4> weights[2];  // WEIGHTS_0, WEIGHTS_1
+    std::vector<MorphTarget> targets;
 };
 
 class SceneBuilder {
@@ -411,14 +409,21 @@ class SceneBuilder {
         material_uv_.assign(model_.materials.size(), MaterialUv{});
         texture_ids_.assign(model_.textures.size(), kNotConverted);
         mesh_primitives_.assign(model_.meshes.size(), {});
-        mesh_skipped_.assign(model_.meshes.size(), 0);
         mesh_converted_.assign(model_.meshes.size(), 0);
-        walk_nodes(scene_roots());
-        if (scene_.triangle_count() == 0) fail("the scene has no triangles to draw");
+        const std::vector<int> roots = scene_roots();
+        scene_.roots = roots;
+        convert_nodes();
+        convert_skins();
+        walk_nodes(roots);
+        if (scene_.primitive_count() == 0) fail("the scene has no triangles, lines or points to draw");
+        convert_animations();
+        // The rest pose: the same posing as at any time, with no channel applied.
+        pose_scene(scene_, kRestPose, 0.0f);
     }
 
   private:
     static constexpr int kNotConverted = -2;
+    static constexpr int kMat4Components = 16;
 
     // How one texture slot of a material reads its UVs.
     struct SlotUv {
@@ -426,9 +431,10 @@ class SceneBuilder {
         int texcoord_without_transform = -1;  // textureInfo.texCoord, before KHR_texture_transform
         UvTransform transform;
     };
-    // Base colour, emissive, metallicRoughness: the slots a mesh bakes UVs for.
+    // Base colour, emissive, metallicRoughness, normal, occlusion: the slots a mesh bakes UVs for.
+    static constexpr int kMaterialUvSlots = 5;
     struct MaterialUv {
-        SlotUv slot[3];
+        SlotUv slot[kMaterialUvSlots];
     };
 
     [[noreturn]] void fail(const std::string& problem) const { throw Error(path_ + ": " + problem); }
@@ -502,18 +508,37 @@ class SceneBuilder {
         return roots;
     }
 
-    glm::mat4 local_transform(size_t node_index) const {
+    // Every node of the file as written (Scene::nodes has the file's node indices), its
+    // transform checked; cameras and lights are attached when the walk reaches them.
+    void convert_nodes() {
+        const size_t node_count = model_.nodes.size();
+        scene_.nodes.assign(node_count, Node{});
+        for (size_t n = 0; n < node_count; ++n) {
+            const tinygltf::Node& source = model_.nodes[n];
+            Node& node = scene_.nodes[n];
+            node.name = source.name;
+            node.children = source.children;  // checked by scene_roots
+            node.mesh = source.mesh;
+            node.skin = source.skin;
+            for (double w : source.weights) node.weights.push_back(static_cast<float>(w));
+            set_local_transform(n, node);
+        }
+        for (size_t n = 0; n < node_count; ++n)
+            for (int child : scene_.nodes[n].children) scene_.nodes[size_t(child)].parent = int(n);
+    }
+
+    void set_local_transform(size_t node_index, Node& out) const {
         const tinygltf::Node& node = model_.nodes[node_index];
         const std::string what = "node " + std::to_string(node_index);
         if (!node.matrix.empty()) {
             if (node.matrix.size() != 16)
                 fail(what + ": matrix has " + std::to_string(node.matrix.size()) + " elements, not 16");
-            glm::mat4 matrix;
             for (int column = 0; column < 4; ++column) {
                 for (int row = 0; row < 4; ++row)
-                    matrix[column][row] = static_cast<float>(node.matrix[size_t(column * 4 + row)]);
+                    out.matrix[column][row] = static_cast<float>(node.matrix[size_t(column * 4 + row)]);
             }
-            return matrix;
+            out.has_matrix = true;
+            return;
         }
         auto check_size = [&](const std::vector<double>& values, size_t expected, const char* name) {
             if (!values.empty() && values.size() != expected) {
@@ -524,36 +549,32 @@ class SceneBuilder {
         check_size(node.translation, 3, "translation");
         check_size(node.rotation, 4, "rotation");
         check_size(node.scale, 3, "scale");
-        glm::mat4 transform(1.0f);
         if (!node.translation.empty()) {
-            transform = glm::translate(transform, glm::vec3(static_cast<float>(node.translation[0]),
-                                                            static_cast<float>(node.translation[1]),
-                                                            static_cast<float>(node.translation[2])));
+            out.translation =
+                glm::vec3(static_cast<float>(node.translation[0]), static_cast<float>(node.translation[1]),
+                          static_cast<float>(node.translation[2]));
         }
         if (!node.rotation.empty()) {
             // glTF stores x, y, z, w; glm::quat takes w first.
             glm::quat rotation(static_cast<float>(node.rotation[3]), static_cast<float>(node.rotation[0]),
                                static_cast<float>(node.rotation[1]), static_cast<float>(node.rotation[2]));
             const float length = glm::length(rotation);
-            if (length > 0.0f && std::isfinite(length)) transform *= glm::mat4_cast(rotation / length);
+            if (length > 0.0f && std::isfinite(length)) out.rotation = rotation / length;
         }
         if (!node.scale.empty()) {
-            transform = glm::scale(
-                transform, glm::vec3(static_cast<float>(node.scale[0]), static_cast<float>(node.scale[1]),
-                                     static_cast<float>(node.scale[2])));
+            out.scale = glm::vec3(static_cast<float>(node.scale[0]), static_cast<float>(node.scale[1]),
+                                  static_cast<float>(node.scale[2]));
         }
-        return transform;
     }
 
     // Depth first, children in declared order, without recursion (chains can be deep).
     void walk_nodes(const std::vector<int>& roots) {
         struct Pending {
             int node;
-            glm::mat4 parent_world;
         };
         std::vector<char> on_path(model_.nodes.size(), 0), visited(model_.nodes.size(), 0);
         for (int root : roots) {
-            std::vector<Pending> stack{{root, glm::mat4(1.0f)}};
+            std::vector<Pending> stack{{root}};
             std::vector<int> path;  // the ancestors of the node being visited, for cycle detection
             std::vector<size_t> path_stack_size;
             while (!stack.empty()) {
@@ -575,22 +596,23 @@ class SceneBuilder {
                     continue;
                 }
                 visited[n] = 1;
-                const glm::mat4 world = pending.parent_world * local_transform(n);
-                visit_node(n, world);
+                visit_node(n);
                 const tinygltf::Node& node = model_.nodes[n];
                 if (node.children.empty()) continue;
                 on_path[n] = 1;
                 path.push_back(int(n));
                 path_stack_size.push_back(stack.size());
                 for (auto child = node.children.rbegin(); child != node.children.rend(); ++child) {
-                    stack.push_back({*child, world});
+                    stack.push_back({*child});
                 }
             }
             for (int n : path) on_path[size_t(n)] = 0;
         }
     }
 
-    void visit_node(size_t node_index, const glm::mat4& world) {
+    // The node's draws (one per primitive, per instance when instanced), camera and light, in
+    // draw order; pose_scene places them.
+    void visit_node(size_t node_index) {
         const tinygltf::Node& node = model_.nodes[node_index];
         const std::string what = "node " + std::to_string(node_index);
         if (node.mesh >= 0) {
@@ -598,15 +620,25 @@ class SceneBuilder {
                 fail(what + ": mesh " + std::to_string(node.mesh) + " does not exist");
             const size_t mesh_index = size_t(node.mesh);
             if (!mesh_converted_[mesh_index]) convert_mesh(mesh_index);
-            for (int mesh_id : mesh_primitives_[mesh_index]) {
-                if (mesh_id >= 0) scene_.draws.push_back(Draw{mesh_id, world});
+            Node& out = scene_.nodes[node_index];
+            out.instances = read_instances(node_index);
+            const int instance_count = out.instances.empty() ? 1 : int(out.instances.size());
+            for (int instance = 0; instance < instance_count; ++instance) {
+                for (int mesh_id : mesh_primitives_[mesh_index]) {
+                    if (mesh_id < 0) continue;
+                    Draw draw(mesh_id, glm::mat4(1.0f));
+                    draw.node = int(node_index);
+                    draw.instance = out.instances.empty() ? -1 : instance;
+                    scene_.draws.push_back(std::move(draw));
+                }
             }
-            scene_.skipped_primitives += mesh_skipped_[mesh_index];
+        } else if (node.extensions.count("EXT_mesh_gpu_instancing")) {
+            warn(what + ": EXT_mesh_gpu_instancing on a node without a mesh; ignored");
         }
         if (node.camera >= 0) {
             if (size_t(node.camera) >= model_.cameras.size())
                 fail(what + ": camera " + std::to_string(node.camera) + " does not exist");
-            add_camera(size_t(node.camera), world);
+            add_camera(size_t(node.camera), node_index);
         }
         const auto lights = node.extensions.find("KHR_lights_punctual");
         if (lights != node.extensions.end() && lights->second.IsObject() && lights->second.Has("light")) {
@@ -615,15 +647,15 @@ class SceneBuilder {
             if (light_index < 0 || size_t(light_index) >= model_.lights.size()) {
                 fail(what + ": KHR_lights_punctual light " + std::to_string(light_index) + " does not exist");
             }
-            add_light(size_t(light_index), world);
+            add_light(size_t(light_index), node_index);
         }
     }
 
-    void add_camera(size_t camera_index, const glm::mat4& world) {
+    void add_camera(size_t camera_index, size_t node_index) {
         const tinygltf::Camera& source = model_.cameras[camera_index];
         Camera camera;
         camera.name = source.name;
-        camera.world = world;
+        camera.node = int(node_index);
         if (source.type == "orthographic") {
             camera.type = Camera::Type::Orthographic;
             camera.xmag = static_cast<float>(source.orthographic.xmag);
@@ -639,6 +671,7 @@ class SceneBuilder {
         } else {
             return warn_unknown_type("camera", source.name, camera_index, source.type);
         }
+        scene_.nodes[node_index].camera = int(scene_.cameras.size());
         scene_.cameras.push_back(camera);
     }
 
@@ -646,7 +679,7 @@ class SceneBuilder {
         warn(quoted_or_index(what, name, index) + " has unknown type '" + type + "'; ignored");
     }
 
-    void add_light(size_t light_index, const glm::mat4& world) {
+    void add_light(size_t light_index, size_t node_index) {
         const tinygltf::Light& source = model_.lights[light_index];
         Light light;
         light.name = source.name;
@@ -667,13 +700,278 @@ class SceneBuilder {
         }
         light.intensity = static_cast<float>(source.intensity);
         light.range = static_cast<float>(source.range);
-        light.position = glm::vec3(world[3]);
-        // A light shines down its node's -Z.
-        const glm::vec3 direction = glm::mat3(world) * glm::vec3(0.0f, 0.0f, -1.0f);
-        const float length = glm::length(direction);
-        light.direction =
-            length > 0.0f && std::isfinite(length) ? direction / length : glm::vec3(0.0f, 0.0f, -1.0f);
+        light.node = int(node_index);
+        scene_.nodes[node_index].light = int(scene_.lights.size());
         scene_.lights.push_back(light);
+    }
+
+    // ---- skins, instancing and animations -------------------------------------------------------
+
+    // Accessor `index` as `components` floats per element: FLOAT, or where allowed (rotations and
+    // morph weights) normalized 8- and 16-bit integers, converted.
+    std::vector<float> read_floats(int index, const std::string& owner, int components,
+                                   bool normalized_integers_allowed) const {
+        const tinygltf::Accessor& a = accessor(index, owner);
+        const int type = a.componentType;
+        if (type != TINYGLTF_COMPONENT_TYPE_FLOAT &&
+            !(normalized_integers_allowed && a.normalized &&
+              (type == TINYGLTF_COMPONENT_TYPE_BYTE || type == TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE ||
+               type == TINYGLTF_COMPONENT_TYPE_SHORT || type == TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT))) {
+            fail("accessor " + std::to_string(index) + " (" + owner + "): component type " +
+                 std::to_string(type) + " where FLOAT" +
+                 (normalized_integers_allowed ? " or normalized 8- or 16-bit integers are" : " is") +
+                 " expected");
+        }
+        const int size = component_size(type);
+        const bool normalized = a.normalized;
+        std::vector<float> result;
+        visit_accessor(
+            index, owner, components, [&](size_t count) { result.assign(count * size_t(components), 0.0f); },
+            [&](size_t element, const unsigned char* bytes) {
+                for (int c = 0; c < components; ++c) {
+                    result[element * size_t(components) + size_t(c)] =
+                        component_as_float(bytes + c * size, type, normalized);
+                }
+            });
+        return result;
+    }
+
+    void convert_skins() {
+        const size_t node_count = model_.nodes.size();
+        for (size_t k = 0; k < model_.skins.size(); ++k) {
+            const tinygltf::Skin& source = model_.skins[k];
+            const std::string what = quoted_or_index("skin", source.name, k);
+            Skin skin;
+            skin.name = source.name;
+            if (source.joints.empty()) fail(what + ": no joints");
+            for (int joint : source.joints) {
+                if (joint < 0 || size_t(joint) >= node_count)
+                    fail(what + ": joint node " + std::to_string(joint) + " does not exist");
+                skin.joints.push_back(joint);
+            }
+            if (source.skeleton >= 0 && size_t(source.skeleton) >= node_count)
+                fail(what + ": skeleton node " + std::to_string(source.skeleton) + " does not exist");
+            skin.skeleton = source.skeleton;
+            if (source.inverseBindMatrices >= 0) {
+                const std::vector<float> matrices = read_floats(
+                    source.inverseBindMatrices, what + " inverseBindMatrices", kMat4Components, false);
+                if (matrices.size() / 16 < skin.joints.size()) {
+                    fail(what + ": inverseBindMatrices has " + std::to_string(matrices.size() / 16) +
+                         " matrices for " + std::to_string(skin.joints.size()) + " joints");
+                }
+                for (size_t j = 0; j < skin.joints.size(); ++j) {
+                    glm::mat4 m;
+                    std::memcpy(&m[0][0], &matrices[j * 16], sizeof m);  // both column-major
+                    for (int c = 0; c < 16; ++c) {
+                        if (!std::isfinite(matrices[j * 16 + size_t(c)]))
+                            fail(what + ": inverse bind matrix " + std::to_string(j) + " is not finite");
+                    }
+                    skin.inverse_bind.push_back(m);
+                }
+            } else {
+                skin.inverse_bind.assign(skin.joints.size(), glm::mat4(1.0f));
+            }
+            scene_.skins.push_back(std::move(skin));
+        }
+        for (size_t n = 0; n < node_count; ++n) {
+            const int skin = model_.nodes[n].skin;
+            if (skin >= 0 && size_t(skin) >= scene_.skins.size())
+                fail("node " + std::to_string(n) + ": skin " + std::to_string(skin) + " does not exist");
+            if (skin >= 0 && model_.nodes[n].mesh < 0)
+                warn("node " + std::to_string(n) + " has a skin but no mesh; the skin is unused");
+        }
+    }
+
+    // EXT_mesh_gpu_instancing of a node: each instance's T * R * S (the attributes it lacks are
+    // the identity's); empty when the node has no such extension.
+    std::vector<glm::mat4> read_instances(size_t node_index) {
+        const tinygltf::Node& node = model_.nodes[node_index];
+        const auto extension = node.extensions.find("EXT_mesh_gpu_instancing");
+        if (extension == node.extensions.end()) return {};
+        const std::string what = "node " + std::to_string(node_index) + " EXT_mesh_gpu_instancing";
+        const tinygltf::Value& ext = extension->second;
+        if (!ext.IsObject() || !ext.Has("attributes") || !ext.Get("attributes").IsObject())
+            fail(what + ": no \"attributes\" object");
+        const tinygltf::Value& attributes = ext.Get("attributes");
+        const char* const names[3] = {"TRANSLATION", "ROTATION", "SCALE"};
+        std::vector<float> values[3];
+        size_t count = 0;
+        bool any = false;
+        for (int a = 0; a < 3; ++a) {
+            if (!attributes.Has(names[a])) continue;
+            const tinygltf::Value& index = attributes.Get(names[a]);
+            if (!index.IsNumber()) fail(what + ": " + names[a] + " is not an accessor index");
+            const int components = a == 1 ? 4 : 3;
+            values[a] = read_floats(index.GetNumberAsInt(), what + " " + names[a], components, a == 1);
+            const size_t n = values[a].size() / size_t(components);
+            if (any && n != count) {
+                fail(what + ": " + names[a] + " has " + std::to_string(n) +
+                     " instances where the others have " + std::to_string(count));
+            }
+            count = n;
+            any = true;
+        }
+        if (!any) fail(what + ": none of TRANSLATION, ROTATION and SCALE is given");
+        if (count == 0) fail(what + ": zero instances");
+        std::vector<glm::mat4> instances(count);
+        for (size_t i = 0; i < count; ++i) {
+            Node local;
+            if (!values[0].empty()) local.translation = glm::make_vec3(&values[0][i * 3]);
+            if (!values[1].empty()) {
+                const float* q = &values[1][i * 4];
+                const glm::quat rotation(q[3], q[0], q[1], q[2]);
+                const float length = glm::length(rotation);
+                if (length > 0.0f && std::isfinite(length)) local.rotation = rotation / length;
+            }
+            if (!values[2].empty()) local.scale = glm::make_vec3(&values[2][i * 3]);
+            instances[i] = node_local_matrix(local);
+            for (int c = 0; c < 4; ++c) {
+                if (!is_finite(glm::vec3(instances[i][c])) || !std::isfinite(instances[i][c][3]))
+                    fail(what + ": instance " + std::to_string(i) + " has a non-finite transform");
+            }
+        }
+        return instances;
+    }
+
+    // Morph targets of a glTF node's mesh (its first primitive's; glTF asks every primitive to
+    // have the same number).
+    size_t morph_target_count(int node) const {
+        const int mesh = model_.nodes[size_t(node)].mesh;
+        if (mesh < 0 || size_t(mesh) >= model_.meshes.size() ||
+            model_.meshes[size_t(mesh)].primitives.empty())
+            return 0;
+        return model_.meshes[size_t(mesh)].primitives[0].targets.size();
+    }
+
+    void convert_animations() {
+        for (size_t a = 0; a < model_.animations.size(); ++a) {
+            const tinygltf::Animation& source = model_.animations[a];
+            const std::string what = quoted_or_index("animation", source.name, a);
+            Animation animation;
+            animation.name = source.name;
+            // Each channel decides how many components its sampler's keys have.
+            std::vector<int> sampler_components(source.samplers.size(), 0);
+            std::vector<int> sampler_channel(source.samplers.size(), -1);
+            for (size_t c = 0; c < source.channels.size(); ++c) {
+                const tinygltf::AnimationChannel& channel = source.channels[c];
+                const std::string channel_what = what + " channel " + std::to_string(c);
+                if (channel.sampler < 0 || size_t(channel.sampler) >= source.samplers.size())
+                    fail(channel_what + ": sampler " + std::to_string(channel.sampler) + " does not exist");
+                if (channel.target_node < 0) continue;  // no target: ignored, as glTF allows
+                if (size_t(channel.target_node) >= model_.nodes.size())
+                    fail(channel_what + ": target node " + std::to_string(channel.target_node) +
+                         " does not exist");
+                AnimationChannel out;
+                out.node = channel.target_node;
+                out.sampler = channel.sampler;
+                int components = 0;
+                if (channel.target_path == "translation") {
+                    out.path = AnimationChannel::Path::Translation, components = 3;
+                } else if (channel.target_path == "rotation") {
+                    out.path = AnimationChannel::Path::Rotation, components = 4;
+                } else if (channel.target_path == "scale") {
+                    out.path = AnimationChannel::Path::Scale, components = 3;
+                } else if (channel.target_path == "weights") {
+                    out.path = AnimationChannel::Path::Weights;
+                    components = int(morph_target_count(out.node));
+                    if (components == 0) {
+                        fail(channel_what + ": animates the weights of node " + std::to_string(out.node) +
+                             ", whose mesh has no morph targets");
+                    }
+                } else {
+                    warn(channel_what + ": target path '" + channel.target_path +
+                         "' is not supported; ignored");
+                    continue;
+                }
+                if (scene_.nodes[size_t(out.node)].has_matrix &&
+                    out.path != AnimationChannel::Path::Weights) {
+                    fail(channel_what + ": animates node " + std::to_string(out.node) +
+                         ", which has a matrix (glTF allows only TRS on animated nodes)");
+                }
+                int& known = sampler_components[size_t(out.sampler)];
+                if (known != 0 && known != components) {
+                    fail(channel_what + ": sampler " + std::to_string(out.sampler) + " drives channel " +
+                         std::to_string(sampler_channel[size_t(out.sampler)]) + " with " +
+                         std::to_string(known) + " components and this one with " +
+                         std::to_string(components));
+                }
+                known = components;
+                sampler_channel[size_t(out.sampler)] = int(c);
+                animation.channels.push_back(out);
+            }
+            bool any_key = false;
+            for (size_t k = 0; k < source.samplers.size(); ++k) {
+                const tinygltf::AnimationSampler& sampler = source.samplers[k];
+                const std::string sampler_what = what + " sampler " + std::to_string(k);
+                AnimationSampler out;
+                if (sampler.interpolation == "STEP") {
+                    out.interpolation = AnimationSampler::Interpolation::Step;
+                } else if (sampler.interpolation == "CUBICSPLINE") {
+                    out.interpolation = AnimationSampler::Interpolation::CubicSpline;
+                } else if (sampler.interpolation == "LINEAR" || sampler.interpolation.empty()) {
+                    out.interpolation = AnimationSampler::Interpolation::Linear;
+                } else {
+                    fail(sampler_what + ": unknown interpolation '" + sampler.interpolation + "'");
+                }
+                out.components = sampler_components[k];
+                if (out.components == 0) {  // drives no channel: kept so indices stay, never sampled
+                    animation.samplers.push_back(std::move(out));
+                    continue;
+                }
+                out.times = read_floats(sampler.input, sampler_what + " input", 1, false);
+                if (out.times.empty()) fail(sampler_what + ": input has no keys");
+                for (size_t t = 0; t < out.times.size(); ++t) {
+                    if (!std::isfinite(out.times[t]))
+                        fail(sampler_what + ": input time " + std::to_string(t) + " is not finite");
+                    if (t > 0 && !(out.times[t] > out.times[t - 1])) {
+                        fail(sampler_what + ": input times are not strictly increasing (key " +
+                             std::to_string(t) + ": " + format_number(out.times[t]) + " after " +
+                             format_number(out.times[t - 1]) + ")");
+                    }
+                }
+                const bool weights = animation_path_of(animation, int(k)) == AnimationChannel::Path::Weights;
+                const bool rotation =
+                    animation_path_of(animation, int(k)) == AnimationChannel::Path::Rotation;
+                // Weights are scalars, out.components of them per key; the others vectors.
+                std::vector<float> values = read_floats(sampler.output, sampler_what + " output",
+                                                        weights ? 1 : out.components, weights || rotation);
+                const size_t per_key =
+                    size_t(out.components) *
+                    (out.interpolation == AnimationSampler::Interpolation::CubicSpline ? 3 : 1);
+                if (values.size() != out.times.size() * per_key) {
+                    const size_t elements = weights ? values.size() : values.size() / size_t(out.components);
+                    const size_t expected =
+                        out.times.size() * per_key / (weights ? 1 : size_t(out.components));
+                    fail(sampler_what + ": output has " + std::to_string(elements) + " elements where its " +
+                         std::to_string(out.times.size()) + " keys need " + std::to_string(expected) +
+                         (out.interpolation == AnimationSampler::Interpolation::CubicSpline
+                              ? " (CUBICSPLINE: in-tangent, value and out-tangent per key)"
+                              : ""));
+                }
+                for (size_t v = 0; v < values.size(); ++v) {
+                    if (!std::isfinite(values[v]))
+                        fail(sampler_what + ": output value " + std::to_string(v) + " is not finite");
+                }
+                out.values = std::move(values);
+                animation.start = any_key ? std::min(animation.start, out.times.front()) : out.times.front();
+                animation.end = any_key ? std::max(animation.end, out.times.back()) : out.times.back();
+                any_key = true;
+                animation.samplers.push_back(std::move(out));
+            }
+            scene_.animations.push_back(std::move(animation));
+        }
+    }
+
+    static AnimationChannel::Path animation_path_of(const Animation& animation, int sampler) {
+        for (const AnimationChannel& channel : animation.channels)
+            if (channel.sampler == sampler) return channel.path;
+        return AnimationChannel::Path::Translation;
+    }
+
+    static std::string format_number(float value) {
+        std::ostringstream text;
+        text << value;
+        return text.str();
     }
 
     // ---- accessors ------------------------------------------------------------------------------
@@ -726,14 +1024,20 @@ class SceneBuilder {
                         Store&& store) const {
         const tinygltf::Accessor& a = accessor(index, owner);
         const std::string what = "accessor " + std::to_string(index) + " (" + owner + ")";
-        const int components = component_count(a.type);
+        // kMat4Components asks for MAT4 elements (inverse bind matrices), not a vertex attribute.
+        const int components = expected_components == kMat4Components && a.type == TINYGLTF_TYPE_MAT4
+                                   ? 16
+                                   : component_count(a.type);
         const int size = component_size(a.componentType);
         if (size == 0)
             fail(what + ": component type " + std::to_string(a.componentType) + " is not allowed in glTF");
-        if (components == 0) fail(what + ": type " + type_name(a.type) + " is not a vertex attribute type");
+        if (components == 0 && expected_components != kMat4Components)
+            fail(what + ": type " + type_name(a.type) + " is not a vertex attribute type");
         if (components != expected_components) {
             fail(what + ": type " + type_name(a.type) + " where " +
-                 type_name(expected_components == 1 ? TINYGLTF_TYPE_SCALAR : expected_components) +
+                 type_name(expected_components == 1                 ? TINYGLTF_TYPE_SCALAR
+                           : expected_components == kMat4Components ? TINYGLTF_TYPE_MAT4
+                                                                    : expected_components) +
                  " is expected");
         }
         if (a.normalized && (a.componentType == TINYGLTF_COMPONENT_TYPE_FLOAT ||
@@ -866,6 +1170,68 @@ class SceneBuilder {
         return result;
     }
 
+    // JOINTS_n: VEC4 of unsigned byte or short (glTF allows no other type).
+    std::vector<glm::uvec4> read_joints(int index, const std::string& owner) const {
+        const tinygltf::Accessor& a = accessor(index, owner);
+        const int type = a.componentType;
+        if ((type != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE &&
+             type != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT) ||
+            a.normalized) {
+            fail("accessor " + std::to_string(index) + " (" + owner +
+                 "): joint indices must be unsigned byte or unsigned short, not normalized");
+        }
+        const int size = component_size(type);
+        std::vector<glm::uvec4> result;
+        visit_accessor(
+            index, owner, 4, [&](size_t count) { result.assign(count, glm::uvec4(0u)); },
+            [&](size_t element, const unsigned char* bytes) {
+                for (int c = 0; c < 4; ++c) result[element][c] = component_as_uint(bytes + c * size, type);
+            });
+        return result;
+    }
+
+    // WEIGHTS_n: VEC4 of float or normalized unsigned byte / short, each finite and >= 0.
+    std::vector<glm::vec4> read_weights(int index, const std::string& owner) const {
+        const tinygltf::Accessor& a = accessor(index, owner);
+        const int type = a.componentType;
+        const bool allowed = type == TINYGLTF_COMPONENT_TYPE_FLOAT ||
+                             (a.normalized && (type == TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE ||
+                                               type == TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT));
+        if (!allowed) {
+            fail("accessor " + std::to_string(index) + " (" + owner +
+                 "): weights must be float or normalized unsigned byte / short");
+        }
+        std::vector<glm::vec4> result = read_vectors<glm::vec4>(index, owner);
+        for (size_t v = 0; v < result.size(); ++v)
+            for (int c = 0; c < 4; ++c)
+                if (!(result[v][c] >= 0.0f) || !std::isfinite(result[v][c])) {
+                    fail("accessor " + std::to_string(index) + " (" + owner + "): weight " +
+                         std::to_string(result[v][c]) + " of vertex " + std::to_string(v) +
+                         " is negative or not finite");
+                }
+        return result;
+    }
+
+    // One morph target's displacement: VEC3 of float or normalized signed byte / short, finite.
+    std::vector<glm::vec3> read_displacements(int index, const std::string& owner) const {
+        const tinygltf::Accessor& a = accessor(index, owner);
+        const int type = a.componentType;
+        const bool allowed =
+            type == TINYGLTF_COMPONENT_TYPE_FLOAT ||
+            (a.normalized && (type == TINYGLTF_COMPONENT_TYPE_BYTE || type == TINYGLTF_COMPONENT_TYPE_SHORT));
+        if (!allowed) {
+            fail("accessor " + std::to_string(index) + " (" + owner +
+                 "): displacements must be float or normalized signed byte / short");
+        }
+        std::vector<glm::vec3> result = read_vectors<glm::vec3>(index, owner);
+        for (size_t v = 0; v < result.size(); ++v)
+            if (!is_finite(result[v])) {
+                fail("accessor " + std::to_string(index) + " (" + owner + "): the displacement of vertex " +
+                     std::to_string(v) + " is NaN or infinite");
+            }
+        return result;
+    }
+
     // ---- materials and textures -----------------------------------------------------------------
 
     int convert_material(int material_index, const std::string& owner) {
@@ -917,10 +1283,26 @@ class SceneBuilder {
         material.metallic_roughness_texture =
             convert_slot(pbr.metallicRoughnessTexture.index, pbr.metallicRoughnessTexture.texCoord,
                          pbr.metallicRoughnessTexture.extensions, what, uv.slot[2]);
+        convert_normal_and_occlusion(source, what, material, uv);
         material_uv_[m] = uv;
         material_ids_[m] = int(scene_.materials.size());
         scene_.materials.push_back(material);
         return material_ids_[m];
+    }
+
+    // normalTexture (with its scale) and occlusionTexture (with its strength).
+    void convert_normal_and_occlusion(const tinygltf::Material& source, const std::string& what,
+                                      Material& material, MaterialUv& uv) {
+        const tinygltf::NormalTextureInfo& normal = source.normalTexture;
+        material.normal_texture =
+            convert_slot(normal.index, normal.texCoord, normal.extensions, what, uv.slot[3]);
+        material.normal_scale = static_cast<float>(normal.scale);
+        if (!std::isfinite(material.normal_scale))
+            fail(what + ": normalTexture.scale is not a finite number");
+        const tinygltf::OcclusionTextureInfo& occlusion = source.occlusionTexture;
+        material.occlusion_texture =
+            convert_slot(occlusion.index, occlusion.texCoord, occlusion.extensions, what, uv.slot[4]);
+        material.occlusion_strength = static_cast<float>(std::clamp(occlusion.strength, 0.0, 1.0));
     }
 
     // One textureInfo: the converted texture (or -1) and how it reads its UVs.
@@ -1039,32 +1421,28 @@ class SceneBuilder {
     void convert_mesh(size_t mesh_index) {
         const tinygltf::Mesh& mesh = model_.meshes[mesh_index];
         const std::string mesh_what = quoted_or_index("mesh", mesh.name, mesh_index);
-        std::map<int, int> skipped_modes;  // mode -> primitives
         for (size_t p = 0; p < mesh.primitives.size(); ++p) {
             const tinygltf::Primitive& primitive = mesh.primitives[p];
             const int mode = primitive.mode < 0 ? TINYGLTF_MODE_TRIANGLES : primitive.mode;
-            if (mode >= TINYGLTF_MODE_POINTS && mode <= TINYGLTF_MODE_LINE_STRIP) {
-                ++skipped_modes[mode];
-                mesh_primitives_[mesh_index].push_back(-1);
-                continue;
-            }
             const std::string what = mesh_what + " primitive " + std::to_string(p);
-            if (mode > TINYGLTF_MODE_TRIANGLE_FAN) fail(what + ": invalid mode " + std::to_string(mode));
+            if (mode < TINYGLTF_MODE_POINTS || mode > TINYGLTF_MODE_TRIANGLE_FAN)
+                fail(what + ": invalid mode " + std::to_string(mode));
             mesh_primitives_[mesh_index].push_back(convert_primitive(mesh, p, mode, what));
         }
-        uint64_t skipped = 0;
-        std::vector<std::string> described;
-        for (const auto& [mode, count] : skipped_modes) {
-            skipped += uint64_t(count);
-            described.push_back(std::string(mode_name(mode)) + " (mode " + std::to_string(mode) + ")");
-        }
-        if (skipped > 0) {
-            warn(mesh_what + ": skipped " + std::to_string(skipped) + " primitive" +
-                 (skipped > 1 ? "s" : "") + " of " + join(described, ", ") +
-                 "; points and lines are not drawn");
-        }
-        mesh_skipped_[mesh_index] = skipped;
         mesh_converted_[mesh_index] = 1;
+    }
+
+    // TANGENT (VEC4): kept only where the material has a normal map to use it with; the
+    // handedness is forced to +-1, as glTF requires of it.
+    void read_tangents(const tinygltf::Primitive& primitive, const std::string& what,
+                       PrimitiveAttributes& in) {
+        const int tangent_accessor = attribute(primitive, "TANGENT");
+        if (tangent_accessor < 0 || in.texcoords[3].empty()) return;
+        in.tangents = read_vectors<glm::vec4>(tangent_accessor, what + " TANGENT");
+        if (in.tangents.size() != in.positions.size())
+            fail(what + ": TANGENT has " + std::to_string(in.tangents.size()) +
+                 " elements but POSITION has " + std::to_string(in.positions.size()));
+        for (glm::vec4& t : in.tangents) t.w = t.w < 0.0f ? -1.0f : 1.0f;
     }
 
     int attribute(const tinygltf::Primitive& primitive, const std::string& name) const {
@@ -1072,7 +1450,68 @@ class SceneBuilder {
         return found == primitive.attributes.end() ? -1 : found->second;
     }
 
-    // One primitive as a triangle list; -1 when it has nothing to draw.
+    // JOINTS_0/1 with WEIGHTS_0/1 and the morph targets' POSITION, NORMAL and TANGENT
+    // displacements, each checked against POSITION's count; mesh.weights against the targets.
+    void read_skin_and_morph_attributes(const tinygltf::Mesh& mesh, const tinygltf::Primitive& primitive,
+                                        const std::string& what, PrimitiveAttributes& in) {
+        const size_t vertex_total = in.positions.size();
+        auto check_count = [&](size_t count, const std::string& name) {
+            if (count != vertex_total) {
+                fail(what + ": " + name + " has " + std::to_string(count) + " elements but POSITION has " +
+                     std::to_string(vertex_total));
+            }
+        };
+        for (int set = 0; set < 2; ++set) {
+            const std::string joints = "JOINTS_" + std::to_string(set),
+                              weights = "WEIGHTS_" + std::to_string(set);
+            const int joint_accessor = attribute(primitive, joints),
+                      weight_accessor = attribute(primitive, weights);
+            if ((joint_accessor >= 0) != (weight_accessor >= 0))
+                fail(what + ": " +
+                     (joint_accessor >= 0 ? joints + " without " + weights : weights + " without " + joints));
+            if (joint_accessor < 0) continue;
+            if (set == 1 && in.joints[0].empty()) fail(what + ": JOINTS_1 without JOINTS_0");
+            in.joints[set] = read_joints(joint_accessor, what + " " + joints);
+            check_count(in.joints[set].size(), joints);
+            in.weights[set] = read_weights(weight_accessor, what + " " + weights);
+            check_count(in.weights[set].size(), weights);
+        }
+        const size_t expected_targets = mesh.primitives.empty() ? 0 : mesh.primitives[0].targets.size();
+        if (primitive.targets.size() != expected_targets) {
+            fail(what + ": " + std::to_string(primitive.targets.size()) +
+                 " morph targets where the mesh's first primitive has " + std::to_string(expected_targets) +
+                 " (glTF requires the same number)");
+        }
+        if (!mesh.weights.empty() && mesh.weights.size() != primitive.targets.size()) {
+            fail(what + ": the mesh gives " + std::to_string(mesh.weights.size()) + " morph weights for " +
+                 std::to_string(primitive.targets.size()) + " morph targets");
+        }
+        for (double w : mesh.weights)
+            if (!std::isfinite(w)) fail(what + ": the mesh's morph weights include a NaN or infinite value");
+        std::vector<std::string> ignored;
+        for (size_t t = 0; t < primitive.targets.size(); ++t) {
+            MorphTarget target;
+            for (const auto& [name, accessor_index] : primitive.targets[t]) {
+                std::vector<glm::vec3>* out = name == "POSITION"  ? &target.positions
+                                              : name == "NORMAL"  ? &target.normals
+                                              : name == "TANGENT" ? &target.tangents
+                                                                  : nullptr;
+                if (!out) {
+                    if (std::find(ignored.begin(), ignored.end(), name) == ignored.end())
+                        ignored.push_back(name);
+                    continue;
+                }
+                const std::string owner = what + " morph target " + std::to_string(t) + " " + name;
+                *out = read_displacements(accessor_index, owner);
+                check_count(out->size(), "morph target " + std::to_string(t) + " " + name);
+            }
+            in.targets.push_back(std::move(target));
+        }
+        if (!ignored.empty())
+            warn(what + ": morph target attributes " + join(ignored, ", ") + " are not applied");
+    }
+
+    // One primitive as a triangle, segment or point list; -1 when it has nothing to draw.
     int convert_primitive(const tinygltf::Mesh& mesh, size_t primitive_index, int mode,
                           const std::string& what) {
         const tinygltf::Primitive& primitive = mesh.primitives[primitive_index];
@@ -1100,10 +1539,12 @@ class SceneBuilder {
             in.colors = read_colors(color_accessor, what + " COLOR_0");
             check_count(in.colors.size(), "COLOR_0");
         }
+        read_skin_and_morph_attributes(mesh, primitive, what, in);
         const int material = convert_material(primitive.material, what);
         const MaterialUv uv = material >= 0 ? material_uv_[size_t(primitive.material)] : MaterialUv{};
-        const char* const slot_names[3] = {"base colour", "emissive", "metallicRoughness"};
-        for (int slot = 0; slot < 3; ++slot) {
+        const char* const slot_names[kMaterialUvSlots] = {"base colour", "emissive", "metallicRoughness",
+                                                          "normal", "occlusion"};
+        for (int slot = 0; slot < kMaterialUvSlots; ++slot) {
             const SlotUv& slot_uv = uv.slot[slot];
             if (slot_uv.texcoord < 0) continue;
             const std::string name = "TEXCOORD_" + std::to_string(slot_uv.texcoord);
@@ -1130,6 +1571,8 @@ class SceneBuilder {
             }
         }
 
+        read_tangents(primitive, what, in);
+
         // Corner list: the index accessor, or the vertices in order.
         std::vector<uint32_t> corners;
         if (primitive.indices >= 0) {
@@ -1144,6 +1587,9 @@ class SceneBuilder {
             corners.resize(vertex_total);
             for (size_t v = 0; v < vertex_total; ++v) corners[v] = uint32_t(v);
         }
+
+        if (mode <= TINYGLTF_MODE_LINE_STRIP)
+            return convert_points_or_lines(mesh, primitive_index, mode, what, material, in, corners);
 
         // Strips and fans become lists (CONVENTIONS.md); trailing partial triangles are dropped.
         std::vector<uint32_t> triangles;
@@ -1164,18 +1610,7 @@ class SceneBuilder {
         }
 
         // Triangles touching a non-finite position cannot be rasterized: drop them.
-        size_t dropped = 0, kept = 0;
-        for (size_t t = 0; t + 2 < triangles.size(); t += 3) {
-            if (is_finite(in.positions[triangles[t]]) && is_finite(in.positions[triangles[t + 1]]) &&
-                is_finite(in.positions[triangles[t + 2]])) {
-                std::copy(triangles.begin() + ptrdiff_t(t), triangles.begin() + ptrdiff_t(t + 3),
-                          triangles.begin() + ptrdiff_t(kept));
-                kept += 3;
-            } else {
-                ++dropped;
-            }
-        }
-        triangles.resize(kept);
+        const size_t dropped = drop_nonfinite(in.positions, 3, triangles);
         if (dropped > 0) {
             warn("POSITION accessor " + std::to_string(position_accessor) + " of " + what +
                  " has NaN or infinite coordinates: dropped " + std::to_string(dropped) + " triangle" +
@@ -1193,12 +1628,88 @@ class SceneBuilder {
             out.texcoords = std::move(in.texcoords[0]);
             out.emissive_texcoords = std::move(in.texcoords[1]);
             out.roughness_texcoords = std::move(in.texcoords[2]);
+            out.normal_texcoords = std::move(in.texcoords[3]);
+            out.occlusion_texcoords = std::move(in.texcoords[4]);
             out.untransformed_texcoords = std::move(in.untransformed_texcoords);
             out.colors = std::move(in.colors);
+            out.tangents = std::move(in.tangents);
+            for (int set = 0; set < 2; ++set) {
+                out.joints[set] = std::move(in.joints[set]);
+                out.weights[set] = std::move(in.weights[set]);
+            }
+            out.morph_targets = std::move(in.targets);
             out.indices = std::move(triangles);
         } else {
             flat_shade(in, triangles, out);
         }
+        if (!out.morph_targets.empty()) {
+            // mesh.weights, else 0 for every target (glTF's default).
+            out.default_weights.assign(out.morph_targets.size(), 0.0f);
+            for (size_t t = 0; t < mesh.weights.size(); ++t)
+                out.default_weights[t] = static_cast<float>(mesh.weights[t]);
+        }
+        scene_.meshes.push_back(std::move(out));
+        return int(scene_.meshes.size() - 1);
+    }
+
+    // Drops the primitives (`per` indices each) that touch a non-finite position; returns how many.
+    static size_t drop_nonfinite(const std::vector<glm::vec3>& positions, size_t per,
+                                 std::vector<uint32_t>& list) {
+        size_t dropped = 0, kept = 0;
+        for (size_t t = 0; t + per <= list.size(); t += per) {
+            bool finite = true;
+            for (size_t k = 0; k < per; ++k) finite = finite && is_finite(positions[list[t + k]]);
+            if (!finite) {
+                ++dropped;
+                continue;
+            }
+            std::copy(list.begin() + ptrdiff_t(t), list.begin() + ptrdiff_t(t + per),
+                      list.begin() + ptrdiff_t(kept));
+            kept += per;
+        }
+        list.resize(kept);
+        return dropped;
+    }
+
+    // POINTS, LINES, LINE_LOOP and LINE_STRIP as a point list or a segment list (2 indices each,
+    // start then end): LINE_STRIP joins each vertex to the next, LINE_LOOP also the last to the
+    // first, LINES pairs them (a trailing single index is dropped). They are unlit: a missing NORMAL
+    // generates nothing (the normals are placeholders the vertex stage reads and shading ignores).
+    int convert_points_or_lines(const tinygltf::Mesh& mesh, size_t primitive_index, int mode,
+                                const std::string& what, int material, PrimitiveAttributes& in,
+                                const std::vector<uint32_t>& corners) {
+        std::vector<uint32_t> list;
+        const size_t n = corners.size();
+        if (mode == TINYGLTF_MODE_POINTS) {
+            list = corners;
+        } else if (mode == TINYGLTF_MODE_LINE) {
+            list.assign(corners.begin(), corners.begin() + ptrdiff_t(n / 2 * 2));
+        } else if (n >= 2) {
+            for (size_t i = 0; i + 1 < n; ++i) list.insert(list.end(), {corners[i], corners[i + 1]});
+            if (mode == TINYGLTF_MODE_LINE_LOOP) list.insert(list.end(), {corners[n - 1], corners[0]});
+        }
+        const bool points = mode == TINYGLTF_MODE_POINTS;
+        const size_t dropped = drop_nonfinite(in.positions, points ? 1 : 2, list);
+        if (dropped > 0) {
+            warn(what + " has NaN or infinite positions: dropped " + std::to_string(dropped) +
+                 (points ? " point" : " segment") + (dropped > 1 ? "s" : ""));
+        }
+        if (list.empty()) return -1;
+        Mesh out;
+        out.name =
+            primitive_index == 0 && mesh.primitives.size() == 1 && !mesh.name.empty() ? mesh.name : what;
+        out.topology = points ? Topology::Points : Topology::Lines;
+        out.material = material;
+        out.positions = std::move(in.positions);
+        out.normals = in.normals.empty()
+                          ? std::vector<glm::vec3>(out.positions.size(), glm::vec3(0.0f, 0.0f, 1.0f))
+                          : std::move(in.normals);
+        out.texcoords = std::move(in.texcoords[0]);
+        out.emissive_texcoords = std::move(in.texcoords[1]);
+        out.roughness_texcoords = std::move(in.texcoords[2]);
+        out.untransformed_texcoords = std::move(in.untransformed_texcoords);
+        out.colors = std::move(in.colors);
+        out.indices = std::move(list);
         scene_.meshes.push_back(std::move(out));
         return int(scene_.meshes.size() - 1);
     }
@@ -1209,13 +1720,27 @@ class SceneBuilder {
         const size_t corner_total = triangles.size();
         out.positions.resize(corner_total);
         out.normals.resize(corner_total);
-        std::vector<glm::vec2>* uv_out[4] = {&out.texcoords, &out.emissive_texcoords,
-                                             &out.roughness_texcoords, &out.untransformed_texcoords};
-        const std::vector<glm::vec2>* uv_in[4] = {&in.texcoords[0], &in.texcoords[1], &in.texcoords[2],
-                                                  &in.untransformed_texcoords};
-        for (int slot = 0; slot < 4; ++slot)
+        std::vector<glm::vec2>* uv_out[6] = {&out.texcoords,           &out.emissive_texcoords,
+                                             &out.roughness_texcoords, &out.normal_texcoords,
+                                             &out.occlusion_texcoords, &out.untransformed_texcoords};
+        const std::vector<glm::vec2>* uv_in[6] = {&in.texcoords[0], &in.texcoords[1],
+                                                  &in.texcoords[2], &in.texcoords[3],
+                                                  &in.texcoords[4], &in.untransformed_texcoords};
+        for (int slot = 0; slot < 6; ++slot)
             if (!uv_in[slot]->empty()) uv_out[slot]->resize(corner_total);
         if (!in.colors.empty()) out.colors.resize(corner_total);
+        if (!in.tangents.empty()) out.tangents.resize(corner_total);
+        for (int set = 0; set < 2; ++set) {
+            out.joints[set].resize(in.joints[set].empty() ? 0 : corner_total);
+            out.weights[set].resize(in.weights[set].empty() ? 0 : corner_total);
+        }
+        out.morph_targets.resize(in.targets.size());
+        for (size_t t = 0; t < in.targets.size(); ++t) {
+            out.morph_targets[t].positions.resize(in.targets[t].positions.empty() ? 0 : corner_total);
+            out.morph_targets[t].normals.resize(in.targets[t].normals.empty() ? 0 : corner_total);
+            out.morph_targets[t].tangents.resize(in.targets[t].tangents.empty() ? 0 : corner_total);
+        }
+        out.flat_normals = true;
         out.indices.resize(corner_total);
         for (size_t t = 0; t < corner_total; t += 3) {
             const glm::vec3 p0 = in.positions[triangles[t]], p1 = in.positions[triangles[t + 1]],
@@ -1230,9 +1755,21 @@ class SceneBuilder {
                 const uint32_t source = triangles[t + k];
                 out.positions[t + k] = in.positions[source];
                 out.normals[t + k] = normal;
-                for (int slot = 0; slot < 4; ++slot)
+                for (int slot = 0; slot < 6; ++slot)
                     if (!uv_in[slot]->empty()) (*uv_out[slot])[t + k] = (*uv_in[slot])[source];
                 if (!in.colors.empty()) out.colors[t + k] = in.colors[source];
+                if (!in.tangents.empty()) out.tangents[t + k] = in.tangents[source];
+                for (int set = 0; set < 2; ++set) {
+                    if (!in.joints[set].empty()) out.joints[set][t + k] = in.joints[set][source];
+                    if (!in.weights[set].empty()) out.weights[set][t + k] = in.weights[set][source];
+                }
+                for (size_t m = 0; m < in.targets.size(); ++m) {
+                    const MorphTarget& target = in.targets[m];
+                    MorphTarget& remapped = out.morph_targets[m];
+                    if (!target.positions.empty()) remapped.positions[t + k] = target.positions[source];
+                    if (!target.normals.empty()) remapped.normals[t + k] = target.normals[source];
+                    if (!target.tangents.empty()) remapped.tangents[t + k] = target.tangents[source];
+                }
                 out.indices[t + k] = uint32_t(t + k);
             }
         }
@@ -1245,7 +1782,6 @@ class SceneBuilder {
     std::vector<MaterialUv> material_uv_;
     std::vector<int> texture_ids_;                   // glTF texture -> Scene::textures, -1, kNotConverted
     std::vector<std::vector<int>> mesh_primitives_;  // glTF mesh -> Scene::meshes per primitive (-1: none)
-    std::vector<uint64_t> mesh_skipped_;             // points/lines primitives per glTF mesh
     std::vector<char> mesh_converted_;
 };
 
@@ -1258,6 +1794,7 @@ Scene load_gltf_from_memory(const std::vector<unsigned char>& bytes, const std::
     try {
         const tinygltf::Model model = parse_gltf(name, bytes, base_dir, scene.warnings);
         SceneBuilder(name, model, scene).build();
+        generate_missing_tangents(scene);
     } catch (const std::bad_alloc&) {
         throw Error(name + ": out of memory while loading");
     }

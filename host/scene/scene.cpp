@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include "scene/posed_geometry.h"
+
 namespace clr {
 
 namespace {
@@ -13,7 +15,7 @@ const Mesh* drawn_mesh(const Scene& scene, const Draw& draw) {
     return &scene.meshes[static_cast<size_t>(draw.mesh)];
 }
 
-// Vertex ids a mesh's triangles reference, each once, ascending.
+// Vertex ids a mesh's primitives reference, each once, ascending.
 std::vector<uint32_t> referenced_vertices(const Mesh& mesh) {
     std::vector<char> used(mesh.positions.size(), 0);
     for (uint32_t index : mesh.indices) {
@@ -26,14 +28,28 @@ std::vector<uint32_t> referenced_vertices(const Mesh& mesh) {
     return vertices;
 }
 
+uint64_t primitives_of(const Scene& scene, Topology topology) {
+    const size_t per_primitive = topology == Topology::Triangles ? 3 : topology == Topology::Lines ? 2 : 1;
+    uint64_t count = 0;
+    for (const Draw& draw : scene.draws) {
+        const Mesh* mesh = drawn_mesh(scene, draw);
+        if (mesh && mesh->topology == topology) count += mesh->indices.size() / per_primitive;
+    }
+    return count;
+}
+
 }  // namespace
 
 uint64_t Scene::triangle_count() const {
-    uint64_t count = 0;
-    for (const Draw& draw : draws) {
-        if (const Mesh* mesh = drawn_mesh(*this, draw)) count += mesh->indices.size() / 3;
-    }
-    return count;
+    return primitives_of(*this, Topology::Triangles);
+}
+
+uint64_t Scene::line_count() const {
+    return primitives_of(*this, Topology::Lines);
+}
+
+uint64_t Scene::point_count() const {
+    return primitives_of(*this, Topology::Points);
 }
 
 uint64_t Scene::vertex_count() const {
@@ -76,7 +92,9 @@ bool Scene::bounds(glm::vec3& lo, glm::vec3& hi) const {
             scanned[m] = 1;
         }
         for (uint32_t v : referenced[m]) {
-            const glm::vec3 p = glm::vec3(draw.world * glm::vec4(mesh->positions[v], 1.0f));
+            // Posed as the vertex stage poses it (morph targets, skin), so a camera fitted to
+            // these bounds frames what is drawn.
+            const glm::vec3 p = posed_position(*mesh, draw, v);
             if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) continue;
             box_lo = glm::min(box_lo, p);
             box_hi = glm::max(box_hi, p);

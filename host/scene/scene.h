@@ -53,6 +53,11 @@ struct Material {
     int emissive_texture = -1;            // sRGB; Mesh::emissive_texcoords
     int metallic_roughness_texture = -1;  // linear, roughness in G; Mesh::roughness_texcoords
     bool unlit = false;                   // KHR_materials_unlit: colour = base, no lighting
+    // Normal and occlusion maps (linear; applied with --light scene only, CONVENTIONS.md).
+    int normal_texture = -1;          // tangent-space normals in RGB; Mesh::normal_texcoords
+    float normal_scale = 1.0f;        // normalTexture.scale: scales the map's X and Y
+    int occlusion_texture = -1;       // ambient occlusion in R; Mesh::occlusion_texcoords
+    float occlusion_strength = 1.0f;  // occlusionTexture.strength
 };
 
 // Displacements of one glTF morph target, one per position of the mesh (empty where the target
@@ -73,11 +78,16 @@ struct Mesh {
     Topology topology = Topology::Triangles;
     std::vector<glm::vec3> positions;
     std::vector<glm::vec3> normals;  // same count as positions (generated flat when absent)
+    // The normals were generated flat: the triangles are de-indexed, vertices 3t, 3t+1, 3t+2
+    // form triangle t, so a posed draw can take the face normal of its posed corners.
+    bool flat_normals = false;
     // UVs of each texture slot of the material, KHR_texture_transform applied: empty, or one per
     // position. texcoords: base colour; the others only where the material has that texture.
     std::vector<glm::vec2> texcoords;
     std::vector<glm::vec2> emissive_texcoords;
     std::vector<glm::vec2> roughness_texcoords;
+    std::vector<glm::vec2> normal_texcoords;
+    std::vector<glm::vec2> occlusion_texcoords;
     // The base colour slot's UVs without KHR_texture_transform, for --light headlight
     // (CONVENTIONS.md's reference ignores the extension); empty when there is no transform.
     std::vector<glm::vec2> untransformed_texcoords;
@@ -102,7 +112,8 @@ struct Draw {
 
     int mesh = 0;
     glm::mat4 world{1.0f};
-    int node = -1;                          // Scene::nodes index it came from, -1: none (synthetic)
+    int node = -1;      // Scene::nodes index it came from, -1: none (synthetic)
+    int instance = -1;  // Node::instances index (EXT_mesh_gpu_instancing), -1: the node itself
     std::vector<glm::mat4> joint_matrices;  // joint world * inverse bind matrix, per skin joint
     std::vector<float> morph_weights;       // one per mesh morph target: node's, else mesh's
 };
@@ -122,6 +133,9 @@ struct Node {
     int skin = -1;               // Scene::skins index
     int camera = -1;             // Scene::cameras index of the camera this node carries
     int light = -1;              // Scene::lights index of the light this node carries
+    // EXT_mesh_gpu_instancing: one local transform (T * R * S) per instance, drawn as
+    // node world * instance; empty when the node is not instanced.
+    std::vector<glm::mat4> instances;
 };
 
 struct Skin {
@@ -193,17 +207,21 @@ struct Scene {
     std::vector<Skin> skins;
     std::vector<Animation> animations;
     std::vector<std::string> warnings;  // shown to the user by the CLI
-    uint64_t skipped_primitives = 0;    // primitives not drawn (unsupported modes)
     // Synthetic scenes fix their camera (CONVENTIONS.md); glTF scenes leave this unset.
     bool has_fixed_camera = false;
     glm::vec3 fixed_eye{0.0f}, fixed_target{0.0f, 0.0f, -1.0f}, fixed_up{0.0f, 1.0f, 0.0f};
     float fixed_yfov = 0.785398163f, fixed_near = 0.1f, fixed_far = 100.0f;
 
     uint64_t triangle_count() const;  // submitted triangles over all draws (instances count)
-    uint64_t vertex_count() const;    // transformed vertices over all draws
+    uint64_t line_count() const;      // submitted line segments (LINE_LOOP/STRIP as segments)
+    uint64_t point_count() const;     // submitted points
+    // Primitives of every topology: the pipeline's primitive ids (visibility keys) number them.
+    uint64_t primitive_count() const { return triangle_count() + line_count() + point_count(); }
+    uint64_t vertex_count() const;  // transformed vertices over all draws
     bool has_texcoords() const;
     bool has_colors() const;
-    // World-space bounds of every vertex a drawn triangle references; false if there is none.
+    // World-space bounds of every vertex a drawn primitive references, posed (morph targets and
+    // skins applied, posed_geometry.h); false if there is none.
     bool bounds(glm::vec3& lo, glm::vec3& hi) const;
 };
 
