@@ -161,6 +161,10 @@ floatL reduce_coordinate_lanes(floatL u, uint mode) {
     return clamp(u, -1.0f, 2.0f);
 }
 
+/* Integer min, max and clamp of a vector take their bounds as vectors here: Oclgrind 21.10's
+ * forms with a scalar bound read lanes past the first from beyond the scalar, which gave texel
+ * indices out of the buffer under its checks (PoCL's are right). */
+
 /* wrap_texel for the indices a reduced coordinate yields: repeat's lie in [-1, n], mirrored
  * repeat's in [-1, 2n], so a period added or taken off once replaces the division. The final
  * clamp is clamp-to-edge itself, and keeps lanes with non-finite coordinates inside the level. */
@@ -174,7 +178,7 @@ intL wrap_texel_lanes(intL i, intL n, uint mode) {
         i = select(i, i - period, i >= period);
         i = select(i, period - 1 - i, i >= n);
     }
-    return max(min(i, n - 1), 0);
+    return max(min(i, n - 1), (intL)(0));
 }
 
 /* The raw 16-bit texels at `index` (inactive lanes load texel 0): the gather is one load per
@@ -199,7 +203,7 @@ float4L fetch_texels_lanes(__global const ushort4* texels, uintL index) {
  * lanes may filter differently). */
 float4L sample_level_lanes(__global const ushort4* texels, __global const TextureRecord* tex, intL level,
                            floatL u, floatL v, intL bilinear, intL active) {
-    intL w = max((intL)(tex->width) >> level, 1), h = max((intL)(tex->height) >> level, 1);
+    intL w = max((intL)(tex->width) >> level, (intL)(1)), h = max((intL)(tex->height) >> level, (intL)(1));
     int levels[LANES];
     uint first[LANES];
     vstoreL(level, 0, levels);
@@ -267,7 +271,7 @@ float4L sample_texture_lanes(__global const ushort4* texels, __global const Text
         return sample_level_lanes(texels, tex, level, ur, vr, bilinear, active);
     }
     intL level0 = convert_intL(floor(l));
-    intL level1 = min(level0 + 1, last);
+    intL level1 = min(level0 + 1, (intL)(last));
     floatL f = select(l - convert_floatL(level0), (floatL)(0.0f), level1 == level0);
     float4L a = sample_level_lanes(texels, tex, level0, ur, vr, bilinear, active);
     intL blended = active & (f != 0.0f);
@@ -461,7 +465,8 @@ float3L mapped_normal_lanes(const SurfaceInputs* in, const Fragment* f, const Ba
     float3L bt = {(n.y * t.z - n.z * t.y) * w, (n.z * t.x - n.x * t.z) * w, (n.x * t.y - n.y * t.x) * w};
     float4L texel = sample_slot_lanes(in, f, b, &f->material->normal_texture, active & usable);
     float scale = f->material->normal_scale;
-    floatL mx = (2.0f * texel.x - 1.0f) * scale, my = (2.0f * texel.y - 1.0f) * scale, mz = 2.0f * texel.z - 1.0f;
+    floatL mx = (2.0f * texel.x - 1.0f) * scale, my = (2.0f * texel.y - 1.0f) * scale,
+           mz = 2.0f * texel.z - 1.0f;
     float3L p = add3(add3(scale3(t, mx), scale3(bt, my)), scale3(n, mz));
     floatL pl = length3(p);
     usable &= (pl > 1e-20f) & isfinite(pl);
