@@ -29,6 +29,10 @@ typedef ulong16 ulongL;
 #define as_uintL as_uint16
 #define vloadL vload16
 #define vstoreL vstore16
+#define convert_ulongL convert_ulong16
+/* A vector of one expression per lane, lane i written with LANE_EXPR(i). */
+#define PER_LANE(E) \
+    (E(0), E(1), E(2), E(3), E(4), E(5), E(6), E(7), E(8), E(9), E(10), E(11), E(12), E(13), E(14), E(15))
 #elif CLR_SHADE_LANES == 8
 typedef float8 floatL;
 typedef int8 intL;
@@ -43,10 +47,30 @@ typedef ulong8 ulongL;
 #define as_uintL as_uint8
 #define vloadL vload8
 #define vstoreL vstore8
+#define convert_ulongL convert_ulong8
+#define PER_LANE(E) (E(0), E(1), E(2), E(3), E(4), E(5), E(6), E(7))
 #else
 #error "CLR_SHADE_LANES must be 8 or 16"
 #endif
 #define LANES CLR_SHADE_LANES
+/* Lane i of a vector: .s0 ... .sf. */
+#define LANE_0 s0
+#define LANE_1 s1
+#define LANE_2 s2
+#define LANE_3 s3
+#define LANE_4 s4
+#define LANE_5 s5
+#define LANE_6 s6
+#define LANE_7 s7
+#define LANE_8 s8
+#define LANE_9 s9
+#define LANE_10 sa
+#define LANE_11 sb
+#define LANE_12 sc
+#define LANE_13 sd
+#define LANE_14 se
+#define LANE_15 sf
+#define LANE_OF(v, i) ((v).LANE_##i)
 
 /* Three or four values per lane, component-wise (structure of arrays). */
 typedef struct {
@@ -181,21 +205,27 @@ intL wrap_texel_lanes(intL i, intL n, uint mode) {
     return max(min(i, n - 1), (intL)(0));
 }
 
-/* The raw 16-bit texels at `index` (inactive lanes load texel 0): the gather is one load per
- * lane, the conversion vector-wide. */
+/* The raw 16-bit texels at `index` (inactive lanes load texel 0): one 8-byte load per lane put
+ * straight into a vector (no private arrays: their narrow stores then a wide load stall the
+ * store buffer), the channels split and converted vector-wide. */
 float4L fetch_texels_lanes(__global const ushort4* texels, uintL index) {
-    uint at[LANES];
-    ushort r[LANES], g[LANES], b[LANES], a[LANES];
-    vstoreL(index, 0, at);
-    for (int l = 0; l < LANES; ++l) {
-        ushort4 t = texels[at[l]];
-        r[l] = t.x;
-        g[l] = t.y;
-        b[l] = t.z;
-        a[l] = t.w;
-    }
-    float4L c = {convert_floatL(vloadL(0, r)), convert_floatL(vloadL(0, g)), convert_floatL(vloadL(0, b)),
-                 convert_floatL(vloadL(0, a))};
+#ifdef __ENDIAN_LITTLE__
+    __global const ulong* words = (__global const ulong*)texels; /* x in the low 16 bits */
+#define TEXEL_WORD(i) words[LANE_OF(index, i)]
+    ulongL t = (ulongL)PER_LANE(TEXEL_WORD);
+#undef TEXEL_WORD
+    uintL lo = convert_uintL(t), hi = convert_uintL(t >> 32);
+#else
+#define TEXEL_LO(i) (as_uint(texels[LANE_OF(index, i)].xy))
+#define TEXEL_HI(i) (as_uint(texels[LANE_OF(index, i)].zw))
+    uintL lo = (uintL)PER_LANE(TEXEL_LO), hi = (uintL)PER_LANE(TEXEL_HI);
+#undef TEXEL_LO
+#undef TEXEL_HI
+    lo = rotate(lo, 16u);
+    hi = rotate(hi, 16u);
+#endif
+    float4L c = {convert_floatL(lo & 0xFFFFu), convert_floatL(lo >> 16), convert_floatL(hi & 0xFFFFu),
+                 convert_floatL(hi >> 16)};
     return c;
 }
 
@@ -204,11 +234,10 @@ float4L fetch_texels_lanes(__global const ushort4* texels, uintL index) {
 float4L sample_level_lanes(__global const ushort4* texels, __global const TextureRecord* tex, intL level,
                            floatL u, floatL v, intL bilinear, intL active) {
     intL w = max((intL)(tex->width) >> level, (intL)(1)), h = max((intL)(tex->height) >> level, (intL)(1));
-    int levels[LANES];
-    uint first[LANES];
-    vstoreL(level, 0, levels);
-    for (int l = 0; l < LANES; ++l) first[l] = tex->level_offset[clamp(levels[l], 0, (int)tex->levels - 1)];
-    uintL base = vloadL(0, first);
+    int last = (int)tex->levels - 1;
+#define LEVEL_OFFSET(i) tex->level_offset[clamp(LANE_OF(level, i), 0, last)]
+    uintL base = (uintL)PER_LANE(LEVEL_OFFSET);
+#undef LEVEL_OFFSET
     floatL wf = convert_floatL(w), hf = convert_floatL(h);
     float4L c = {(floatL)(0.0f), (floatL)(0.0f), (floatL)(0.0f), (floatL)(0.0f)};
     bool nearest = any(active & ~bilinear);
@@ -565,29 +594,38 @@ float3L shade_lanes(const SurfaceInputs* in, const Fragment* f, const Barycentri
     return min_max3(color, 0.0f, 3.0e38f);
 }
 
+/* The smallest value of the lanes. */
+uint min_of_lanes(uintL v) {
+#if LANES == 16
+    uint8 m8 = min(v.lo, v.hi);
+#else
+    uint8 m8 = v;
+#endif
+    uint4 m4 = min(m8.lo, m8.hi);
+    uint2 m2 = min(m4.lo, m4.hi);
+    return min(m2.x, m2.y);
+}
+
 /* The linear colours of the run of LANES pixels from (x0, py); lanes beyond the row's end hold
- * the background. */
+ * the background. Each pass shades the lowest triangle id still pending in every lane showing
+ * it: a run showing one triangle, the common case, is one pass. */
 float3L shade_run(const SurfaceInputs* in, __global const ulong* visibility, int x0, int py) {
     __constant FrameParams* frame = in->frame;
     int width = frame->width, count = min(LANES, width - x0);
     __global const ulong* keys = visibility + (size_t)py * width + x0;
-    uint ids[LANES];
+    uintL tri; /* the keys' low 32 bits: the triangle */
     if (count == LANES) {
-        vstoreL(convert_uintL(vloadL(0, keys)), 0, ids); /* the low 32 bits: the triangle */
+        tri = convert_uintL(vloadL(0, keys));
     } else {
-        for (int l = 0; l < LANES; ++l) ids[l] = l < count ? (uint)keys[l] : CLR_NO_TRIANGLE;
+#define TAIL_TRIANGLE(i) ((i) < count ? (uint)keys[i] : CLR_NO_TRIANGLE)
+        tri = (uintL)PER_LANE(TAIL_TRIANGLE);
+#undef TAIL_TRIANGLE
     }
-    uintL tri = vloadL(0, ids);
     intL todo = tri < frame->triangle_count; /* CLR_NO_TRIANGLE: the background */
     float3L color = splat3(vload3(0, frame->background));
     intL px = x0 + LANE_INDEX;
     while (any(todo)) {
-        /* The triangle of the first lane still to shade, then every lane showing it. */
-        int pending[LANES];
-        vstoreL(todo, 0, pending);
-        uint t = CLR_NO_TRIANGLE;
-        for (int l = LANES - 1; l >= 0; --l)
-            if (pending[l]) t = ids[l];
+        uint t = min_of_lanes(select((uintL)(CLR_NO_TRIANGLE), tri, todo));
         intL lanes = todo & (tri == t);
         Fragment f = fragment_of(in, t);
         Barycentrics b = barycentrics_at(&in->tri_attrib[t], px, py);
@@ -620,17 +658,46 @@ __kernel void shade_spans(SURFACE_PARAMS, __global const ulong* visibility, __gl
     for (int l = 0, count = min(LANES, frame->width - x0); l < count; ++l) out[l] = (float4)(rgb[l], 1.0f);
 }
 
-/* Shading and the 8-bit encode fused, as shade_pixels_srgb8: the same codes. The encode's two
- * table reads are per lane anyway: the scalar encode, lane by lane. */
+/* srgb8_from_linear (raster_common.cl) in every lane: the same tables and comparisons, the two
+ * table reads one per lane, everything around them vector-wide. */
+uintL srgb8_lanes(floatL c, __constant const float* thresholds, __constant const uchar* first_code) {
+    intL coded = (c >= 0x1p-13f) & (c < 1.0f); /* false for NaN too */
+    uintL interval = select((uintL)(0u), (as_uintL(c) - CLR_SRGB8_FIRST_BITS) >> 15, coded);
+#define FIRST_CODE(i) ((uint)first_code[LANE_OF(interval, i)])
+    uintL code = (uintL)PER_LANE(FIRST_CODE);
+#undef FIRST_CODE
+#define NEXT_THRESHOLD(i) thresholds[LANE_OF(code, i) + 1]
+    floatL next = (floatL)PER_LANE(NEXT_THRESHOLD);
+#undef NEXT_THRESHOLD
+    code = select(code, code + 1u, c >= next);
+    code = select((uintL)(0u), code, coded);
+    return select(code, (uintL)(255u), c >= 1.0f);
+}
+
+/* Shading and the 8-bit encode fused, as shade_pixels_srgb8: the same codes, encoded and packed
+ * into RGBA8 words in vectors, a whole run stored at once. */
 __kernel void shade_spans_srgb8(SURFACE_PARAMS, __global const ulong* visibility,
                                 __constant const float* srgb8_thresholds,
                                 __constant const uchar* srgb8_first_code, __global uchar4* rgba8) {
     int x0 = get_global_id(0) * LANES, py = get_global_id(1);
     if (x0 >= frame->width || py >= frame->height) return;
     SurfaceInputs in = SURFACE_INPUTS;
-    float3 rgb[LANES];
-    shade_run_lanes(&in, visibility, x0, py, rgb);
+    float3L c = shade_run(&in, visibility, x0, py);
+    uintL r = srgb8_lanes(c.x, srgb8_thresholds, srgb8_first_code),
+          g = srgb8_lanes(c.y, srgb8_thresholds, srgb8_first_code),
+          b = srgb8_lanes(c.z, srgb8_thresholds, srgb8_first_code);
+#ifdef __ENDIAN_LITTLE__
+    uintL words = ((r | (g << 8)) | (b << 16)) | 0xFF000000u; /* uchar4 (r, g, b, 255) */
+#else
+    uintL words = (((r << 24) | (g << 16)) | (b << 8)) | 0xFFu;
+#endif
     __global uchar4* out = rgba8 + (size_t)(frame->height - 1 - py) * frame->width + x0;
-    for (int l = 0, count = min(LANES, frame->width - x0); l < count; ++l)
-        out[l] = rgba8_from_linear(rgb[l], srgb8_thresholds, srgb8_first_code);
+    int count = min(LANES, frame->width - x0);
+    if (count == LANES) {
+        vstoreL(words, 0, (__global uint*)out);
+    } else {
+        uint w[LANES];
+        vstoreL(words, 0, w);
+        for (int l = 0; l < count; ++l) ((__global uint*)out)[l] = w[l];
+    }
 }
