@@ -9,8 +9,8 @@
  * shows several triangles shades once per distinct triangle, each time keeping the lanes that
  * show it with selects; lanes showing the background or beyond the row keep the background.
  * Texture filtering runs in vectors too (sample_texture_lanes): LOD, wraps, addresses, weights
- * and blends lane-wise, only the texel loads one lane at a time. The 8-bit encode looks its
- * tables up per lane. */
+ * and blends lane-wise; the texel loads and the 8-bit encode's table reads are one per lane, each
+ * put straight into a vector lane (PER_LANE), never through a private array. */
 
 #ifndef CLR_SHADE_LANES
 #define CLR_SHADE_LANES 8
