@@ -54,17 +54,7 @@ bool spec_diamond_exit(int64_t x0, int64_t y0, int64_t x1, int64_t y1, int64_t p
 }
 
 FrameParams line_frame(int width, int height, uint32_t vertices, uint32_t primitives) {
-    FrameParams f{};
-    f.width = width;
-    f.height = height;
-    f.vertex_count = vertices;
-    f.triangle_count = primitives;
-    f.draw_count = 1;
-    f.light_count = 1;
-    f.shading_mode = CLR_SHADING_PHONG;
-    f.filter_min = f.filter_mag = CLR_FILTER_FROM_SAMPLER;
-    f.scene_lighting = 1;
-    return f;
+    return clr::stage_frame_params(width, height, vertices, primitives, 1);
 }
 
 DrawRecord line_draw_record(uint32_t vertices, uint32_t primitives, bool points) {
@@ -451,10 +441,7 @@ TEST_CASE("lines and points: whole frames match the oracle on every coverage pat
 TEST_CASE("MeshPrimitiveModes draws its points and lines as the oracle does", "[lines][pipeline][shared]") {
     const std::string path =
         std::string(CLRASTER_SOURCE_DIR) + "/../shared/scenes/MeshPrimitiveModes/MeshPrimitiveModes.gltf";
-    if (!std::filesystem::exists(path)) {
-        WARN("shared scene " << path << " not found; skipped");
-        return;
-    }
+    if (!have_shared_scene("MeshPrimitiveModes/MeshPrimitiveModes.gltf")) return;
     // What the file asks for, from its JSON: primitives per mode from the index counts.
     nlohmann::json gltf = nlohmann::json::parse(std::ifstream(path));
     uint64_t want[7] = {0, 0, 0, 0, 0, 0, 0};  // per mode: points, segments or triangles
