@@ -161,7 +161,7 @@ foreach(device ${CLRASTER_TEST_DEVICES})
                      "${device_test_spec}~[cl-errors]")
     set_tests_properties(device.oclgrind PROPERTIES
       ENVIRONMENT "OCL_ICD_VENDORS=${oclgrind_vendors};CLRASTER_TEST_DEVICE=oclgrind;${pocl_devices}"
-      LABELS "device;oclgrind" TIMEOUT 600 COST 10000)  # the longest test: start it first
+      LABELS "device;oclgrind" TIMEOUT 1500 COST 10000)  # the longest test: start it first
   else()
     set(name device.${device_id})
     set(label ${device_id})

@@ -8,7 +8,9 @@
  * the per-pixel kernels to a few roundings (length and sqrt may round differently). A run that
  * shows several triangles shades once per distinct triangle, each time keeping the lanes that
  * show it with selects; lanes showing the background or beyond the row keep the background.
- * Texture filtering and the 8-bit encode look up tables per lane. */
+ * Texture filtering runs in vectors too (sample_texture_lanes): LOD, wraps, addresses, weights
+ * and blends lane-wise; the texel loads and the 8-bit encode's table reads are one per lane, each
+ * put straight into a vector lane (PER_LANE), never through a private array. */
 
 #ifndef CLR_SHADE_LANES
 #define CLR_SHADE_LANES 8
@@ -17,6 +19,7 @@
 typedef float16 floatL;
 typedef int16 intL;
 typedef uint16 uintL;
+typedef ushort16 ushortL;
 typedef ulong16 ulongL;
 #define LANE_INDEX ((intL)(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15))
 #define convert_floatL convert_float16
@@ -26,10 +29,15 @@ typedef ulong16 ulongL;
 #define as_uintL as_uint16
 #define vloadL vload16
 #define vstoreL vstore16
+#define convert_ulongL convert_ulong16
+/* A vector of one expression per lane, lane i written with LANE_EXPR(i). */
+#define PER_LANE(E) \
+    (E(0), E(1), E(2), E(3), E(4), E(5), E(6), E(7), E(8), E(9), E(10), E(11), E(12), E(13), E(14), E(15))
 #elif CLR_SHADE_LANES == 8
 typedef float8 floatL;
 typedef int8 intL;
 typedef uint8 uintL;
+typedef ushort8 ushortL;
 typedef ulong8 ulongL;
 #define LANE_INDEX ((intL)(0, 1, 2, 3, 4, 5, 6, 7))
 #define convert_floatL convert_float8
@@ -39,10 +47,30 @@ typedef ulong8 ulongL;
 #define as_uintL as_uint8
 #define vloadL vload8
 #define vstoreL vstore8
+#define convert_ulongL convert_ulong8
+#define PER_LANE(E) (E(0), E(1), E(2), E(3), E(4), E(5), E(6), E(7))
 #else
 #error "CLR_SHADE_LANES must be 8 or 16"
 #endif
 #define LANES CLR_SHADE_LANES
+/* Lane i of a vector: .s0 ... .sf. */
+#define LANE_0 s0
+#define LANE_1 s1
+#define LANE_2 s2
+#define LANE_3 s3
+#define LANE_4 s4
+#define LANE_5 s5
+#define LANE_6 s6
+#define LANE_7 s7
+#define LANE_8 s8
+#define LANE_9 s9
+#define LANE_10 sa
+#define LANE_11 sb
+#define LANE_12 sc
+#define LANE_13 sd
+#define LANE_14 se
+#define LANE_15 sf
+#define LANE_OF(v, i) ((v).LANE_##i)
 
 /* Three or four values per lane, component-wise (structure of arrays). */
 typedef struct {
@@ -131,8 +159,186 @@ float3L interpolate3_strided(__global const float* a, uint3 v, uint stride, cons
     return r;
 }
 
+/* ---- Texture filtering in vectors: texture_sampling.cl's filters, lane by lane the same floats.
+ * The texture and its filters are the same in every lane (one slot of one triangle); LOD, and so
+ * level, filter (magnified or minified) and texel addresses, differ per lane. */
+
+float4L select4(float4L a, float4L b, intL take_b) {
+    float4L r = {select(a.x, b.x, take_b), select(a.y, b.y, take_b), select(a.z, b.z, take_b),
+                 select(a.w, b.w, take_b)};
+    return r;
+}
+float4L lerp4(float4L a, float4L b, floatL t) {
+    float4L r = {a.x * (1.0f - t) + b.x * t, a.y * (1.0f - t) + b.y * t, a.z * (1.0f - t) + b.z * t,
+                 a.w * (1.0f - t) + b.w * t};
+    return r;
+}
+float4L scale4(float4L a, float s) {
+    float4L r = {a.x * s, a.y * s, a.z * s, a.w * s};
+    return r;
+}
+
+/* reduce_coordinate in every lane. */
+floatL reduce_coordinate_lanes(floatL u, uint mode) {
+    if (mode == CLR_WRAP_REPEAT) return fmin(u - floor(u), 0x1.fffffep-1f);
+    if (mode == CLR_WRAP_MIRROR) return u - 2.0f * floor(0.5f * u);
+    return clamp(u, -1.0f, 2.0f);
+}
+
+/* Integer min, max and clamp of a vector take their bounds as vectors here: Oclgrind 21.10's
+ * forms with a scalar bound read lanes past the first from beyond the scalar, which gave texel
+ * indices out of the buffer under its checks (PoCL's are right). */
+
+/* wrap_texel for the indices a reduced coordinate yields: repeat's lie in [-1, n], mirrored
+ * repeat's in [-1, 2n], so a period added or taken off once replaces the division. The final
+ * clamp is clamp-to-edge itself, and keeps lanes with non-finite coordinates inside the level. */
+intL wrap_texel_lanes(intL i, intL n, uint mode) {
+    if (mode == CLR_WRAP_REPEAT) {
+        i = select(i, i + n, i < 0);
+        i = select(i, i - n, i >= n);
+    } else if (mode == CLR_WRAP_MIRROR) {
+        intL period = n + n;
+        i = select(i, i + period, i < 0);
+        i = select(i, i - period, i >= period);
+        i = select(i, period - 1 - i, i >= n);
+    }
+    return max(min(i, n - 1), (intL)(0));
+}
+
+/* The raw 16-bit texels at `index` (inactive lanes load texel 0): one 8-byte load per lane put
+ * straight into a vector (no private arrays: their narrow stores then a wide load stall the
+ * store buffer), the channels split and converted vector-wide. */
+float4L fetch_texels_lanes(__global const ushort4* texels, uintL index) {
+#ifdef __ENDIAN_LITTLE__
+    __global const ulong* words = (__global const ulong*)texels; /* x in the low 16 bits */
+#define TEXEL_WORD(i) words[LANE_OF(index, i)]
+    ulongL t = (ulongL)PER_LANE(TEXEL_WORD);
+#undef TEXEL_WORD
+    uintL lo = convert_uintL(t), hi = convert_uintL(t >> 32);
+#else
+#define TEXEL_LO(i) (as_uint(texels[LANE_OF(index, i)].xy))
+#define TEXEL_HI(i) (as_uint(texels[LANE_OF(index, i)].zw))
+    uintL lo = (uintL)PER_LANE(TEXEL_LO), hi = (uintL)PER_LANE(TEXEL_HI);
+#undef TEXEL_LO
+#undef TEXEL_HI
+    lo = rotate(lo, 16u);
+    hi = rotate(hi, 16u);
+#endif
+    float4L c = {convert_floatL(lo & 0xFFFFu), convert_floatL(lo >> 16), convert_floatL(hi & 0xFFFFu),
+                 convert_floatL(hi >> 16)};
+    return c;
+}
+
+/* sample_level in every lane, each at its own level; `bilinear` per lane (magnified and minified
+ * lanes may filter differently). */
+float4L sample_level_lanes(__global const ushort4* texels, __global const TextureRecord* tex, intL level,
+                           floatL u, floatL v, intL bilinear, intL active) {
+    intL w = max((intL)(tex->width) >> level, (intL)(1)), h = max((intL)(tex->height) >> level, (intL)(1));
+    int last = (int)tex->levels - 1;
+#define LEVEL_OFFSET(i) tex->level_offset[clamp(LANE_OF(level, i), 0, last)]
+    uintL base = (uintL)PER_LANE(LEVEL_OFFSET);
+#undef LEVEL_OFFSET
+    floatL wf = convert_floatL(w), hf = convert_floatL(h);
+    float4L c = {(floatL)(0.0f), (floatL)(0.0f), (floatL)(0.0f), (floatL)(0.0f)};
+    bool nearest = any(active & ~bilinear);
+    /* Reduced coordinates give u w in [-w, 2w]: the float clamp changes none of them, but keeps a
+     * NaN or infinite lane's conversion to int defined (fmax drops NaN). */
+    floatL lo_x = -wf - 1.0f, hi_x = 2.0f * wf + 1.0f, lo_y = -hf - 1.0f, hi_y = 2.0f * hf + 1.0f;
+    if (nearest) {
+        intL x = wrap_texel_lanes(convert_intL(floor(fmin(fmax(u * wf, lo_x), hi_x))), w, tex->wrap_s);
+        intL y = wrap_texel_lanes(convert_intL(floor(fmin(fmax(v * hf, lo_y), hi_y))), h, tex->wrap_t);
+        uintL index = select(base + as_uintL(y * w + x), (uintL)(0u), !active);
+        c = scale4(fetch_texels_lanes(texels, index), CLR_TEXEL_SCALE);
+    }
+    if (any(active & bilinear)) {
+        floatL x = fmin(fmax(u * wf - 0.5f, lo_x), hi_x), y = fmin(fmax(v * hf - 0.5f, lo_y), hi_y);
+        floatL x0f = floor(x), y0f = floor(y);
+        floatL fx = x - x0f, fy = y - y0f;
+        intL xi = convert_intL(x0f), yi = convert_intL(y0f);
+        intL x0 = wrap_texel_lanes(xi, w, tex->wrap_s), x1 = wrap_texel_lanes(xi + 1, w, tex->wrap_s);
+        intL y0 = wrap_texel_lanes(yi, h, tex->wrap_t), y1 = wrap_texel_lanes(yi + 1, h, tex->wrap_t);
+        intL row0 = y0 * w, row1 = y1 * w, off = !active;
+        float4L t00 = fetch_texels_lanes(texels, select(base + as_uintL(row0 + x0), (uintL)(0u), off));
+        float4L t10 = fetch_texels_lanes(texels, select(base + as_uintL(row0 + x1), (uintL)(0u), off));
+        float4L t01 = fetch_texels_lanes(texels, select(base + as_uintL(row1 + x0), (uintL)(0u), off));
+        float4L t11 = fetch_texels_lanes(texels, select(base + as_uintL(row1 + x1), (uintL)(0u), off));
+        float4L f = scale4(lerp4(lerp4(t00, t10, fx), lerp4(t01, t11, fx), fy), CLR_TEXEL_SCALE);
+        c = nearest ? select4(c, f, bilinear) : f;
+    }
+    return c;
+}
+
+/* sample_texture_lod in every lane: the same level choice, weights and blends. */
+float4L sample_texture_lanes(__global const ushort4* texels, __global const TextureRecord* tex, floatL u,
+                             floatL v, floatL lod, intL active, __constant FrameParams* frame) {
+#ifdef CLR_FILTER_MIN
+    uint min_filter = CLR_FILTER_MIN, mag_filter = CLR_FILTER_MAG;
+#else
+    bool sampler = frame->filter_min == CLR_FILTER_FROM_SAMPLER;
+    uint min_filter = sampler ? tex->min_filter : frame->filter_min;
+    uint mag_filter = sampler ? tex->mag_filter : frame->filter_mag;
+#endif
+    /* Inactive lanes hold anything: they sample (0, 0) at LOD 0 and are discarded by the caller. */
+    intL off = !active;
+    u = select(u, (floatL)(0.0f), off);
+    v = select(v, (floatL)(0.0f), off);
+    lod = select(lod, (floatL)(0.0f), off);
+    floatL ur = reduce_coordinate_lanes(u, tex->wrap_s), vr = reduce_coordinate_lanes(v, tex->wrap_t);
+    intL magnified = !(lod > 0.0f); /* also NaN: degenerate derivatives */
+    bool min_bilinear = min_filter == CLR_FILTER_LINEAR || min_filter == CLR_FILTER_LINEAR_MIPMAP_NEAREST ||
+                        min_filter == CLR_FILTER_LINEAR_MIPMAP_LINEAR;
+    intL bilinear =
+        select((intL)(min_bilinear ? -1 : 0), (intL)(mag_filter == CLR_FILTER_LINEAR ? -1 : 0), magnified);
+    if (min_filter == CLR_FILTER_NEAREST || min_filter == CLR_FILTER_LINEAR)
+        return sample_level_lanes(texels, tex, (intL)(0), ur, vr, bilinear, active);
+    /* Mipmapped: magnified lanes take level 0 at LOD 0 (which selects level 0 with weight 0). */
+    int last = (int)tex->levels - 1;
+    floatL l = fmin(select(lod, (floatL)(0.0f), magnified), (float)last);
+    if (min_filter == CLR_FILTER_NEAREST_MIPMAP_NEAREST || min_filter == CLR_FILTER_LINEAR_MIPMAP_NEAREST) {
+        /* The nearest level as GL 4.6 8.14.3 rounds it: halves go down. */
+        intL level = select(convert_intL(ceil(l + 0.5f)) - 1, (intL)(0), l <= 0.5f);
+        return sample_level_lanes(texels, tex, level, ur, vr, bilinear, active);
+    }
+    intL level0 = convert_intL(floor(l));
+    intL level1 = min(level0 + 1, (intL)(last));
+    floatL f = select(l - convert_floatL(level0), (floatL)(0.0f), level1 == level0);
+    float4L a = sample_level_lanes(texels, tex, level0, ur, vr, bilinear, active);
+    intL blended = active & (f != 0.0f);
+    if (!any(blended)) return a;
+    /* Lanes with weight 0 keep a exactly: a * 1 + b * 0 with b finite. */
+    return lerp4(a, sample_level_lanes(texels, tex, level1, ur, vr, bilinear, blended), f);
+}
+
+/* Samples `count` (u, v, lod) points of one texture, LANES per work-item through the vector
+ * filters: the kernel the texture tests run beside sample_texture_points. */
+__kernel void sample_texture_points_lanes(__global const ushort4* texels,
+                                          __global const TextureRecord* textures, uint texture,
+                                          __global const float* uv_lod, uint count,
+                                          __constant FrameParams* frame, __global float4* out) {
+    uint first = get_global_id(0) * LANES;
+    if (first >= count) return;
+    float u[LANES], v[LANES], lod[LANES];
+    int on[LANES];
+    for (int l = 0; l < LANES; ++l) {
+        uint i = min(first + l, count - 1);
+        on[l] = first + l < count ? -1 : 0;
+        u[l] = uv_lod[3 * i];
+        v[l] = uv_lod[3 * i + 1];
+        lod[l] = uv_lod[3 * i + 2];
+    }
+    float4L c = sample_texture_lanes(texels, &textures[texture], vloadL(0, u), vloadL(0, v), vloadL(0, lod),
+                                     vloadL(0, on), frame);
+    float r[LANES], g[LANES], b[LANES], a[LANES];
+    vstoreL(c.x, 0, r);
+    vstoreL(c.y, 0, g);
+    vstoreL(c.z, 0, b);
+    vstoreL(c.w, 0, a);
+    for (int l = 0; l < LANES && first + l < count; ++l) out[first + l] = (float4)(r[l], g[l], b[l], a[l]);
+}
+
 #ifdef CLR_TEXTURES
-/* sample_slot for every active lane: UVs and their derivatives in vectors, the filter per lane. */
+/* sample_slot for every active lane: UVs, their derivatives and the LOD in vectors (texture_lod's
+ * operations), then sample_texture_lanes. */
 float4L sample_slot_lanes(const SurfaceInputs* in, const Fragment* f, const Barycentrics* b,
                           __global const TextureSlot* slot, intL active) {
     uint channel = slot->channel * 2, stride = 2 * CLR_UV_SLOTS;
@@ -145,37 +351,16 @@ float4L sample_slot_lanes(const SurfaceInputs* in, const Fragment* f, const Bary
     uv2 -= shift;
     floatL u = (uv0.x * b->b0 + uv1.x * b->b1) + uv2.x * b->b2,
            v = (uv0.y * b->b0 + uv1.y * b->b1) + uv2.y * b->b2;
-    floatL du_dx = (uv0.x * b->dx0 + uv1.x * b->dx1) + uv2.x * b->dx2;
-    floatL dv_dx = (uv0.y * b->dx0 + uv1.y * b->dx1) + uv2.y * b->dx2;
-    floatL du_dy = (uv0.x * b->dy0 + uv1.x * b->dy1) + uv2.x * b->dy2;
-    floatL dv_dy = (uv0.y * b->dy0 + uv1.y * b->dy1) + uv2.y * b->dy2;
     __global const TextureRecord* tex = &in->textures[slot->texture];
+    float sw = (float)tex->width, sh = (float)tex->height;
+    floatL ax = ((uv0.x * b->dx0 + uv1.x * b->dx1) + uv2.x * b->dx2) * sw;
+    floatL ay = ((uv0.y * b->dx0 + uv1.y * b->dx1) + uv2.y * b->dx2) * sh;
+    floatL bx = ((uv0.x * b->dy0 + uv1.x * b->dy1) + uv2.x * b->dy2) * sw;
+    floatL by = ((uv0.y * b->dy0 + uv1.y * b->dy1) + uv2.y * b->dy2) * sh;
+    floatL lod = 0.5f * log2(fmax(ax * ax + ay * ay, bx * bx + by * by));
     if (tex->wrap_s == CLR_WRAP_CLAMP) u += shift.x;
     if (tex->wrap_t == CLR_WRAP_CLAMP) v += shift.y;
-    float lu[LANES], lv[LANES], lux[LANES], lvx[LANES], luy[LANES], lvy[LANES], r[LANES], g[LANES], bl[LANES],
-        al[LANES];
-    int on[LANES];
-    vstoreL(u, 0, lu);
-    vstoreL(v, 0, lv);
-    vstoreL(du_dx, 0, lux);
-    vstoreL(dv_dx, 0, lvx);
-    vstoreL(du_dy, 0, luy);
-    vstoreL(dv_dy, 0, lvy);
-    vstoreL(active, 0, on);
-    for (int l = 0; l < LANES; ++l) {
-        /* Inactive lanes may hold any value: they must not index the texels. */
-        float4 c =
-            on[l] ? sample_texture_lod(in->texels, tex, lu[l], lv[l],
-                                       texture_lod(tex, (float2)(lux[l], lvx[l]), (float2)(luy[l], lvy[l])),
-                                       in->srgb_decode, in->frame)
-                  : (float4)(0.0f);
-        r[l] = c.x;
-        g[l] = c.y;
-        bl[l] = c.z;
-        al[l] = c.w;
-    }
-    float4L out = {vloadL(0, r), vloadL(0, g), vloadL(0, bl), vloadL(0, al)};
-    return out;
+    return sample_texture_lanes(in->texels, tex, u, v, lod, active, in->frame);
 }
 #endif
 
@@ -309,7 +494,8 @@ float3L mapped_normal_lanes(const SurfaceInputs* in, const Fragment* f, const Ba
     float3L bt = {(n.y * t.z - n.z * t.y) * w, (n.z * t.x - n.x * t.z) * w, (n.x * t.y - n.y * t.x) * w};
     float4L texel = sample_slot_lanes(in, f, b, &f->material->normal_texture, active & usable);
     float scale = f->material->normal_scale;
-    floatL mx = (2.0f * texel.x - 1.0f) * scale, my = (2.0f * texel.y - 1.0f) * scale, mz = 2.0f * texel.z - 1.0f;
+    floatL mx = (2.0f * texel.x - 1.0f) * scale, my = (2.0f * texel.y - 1.0f) * scale,
+           mz = 2.0f * texel.z - 1.0f;
     float3L p = add3(add3(scale3(t, mx), scale3(bt, my)), scale3(n, mz));
     floatL pl = length3(p);
     usable &= (pl > 1e-20f) & isfinite(pl);
@@ -408,29 +594,38 @@ float3L shade_lanes(const SurfaceInputs* in, const Fragment* f, const Barycentri
     return min_max3(color, 0.0f, 3.0e38f);
 }
 
+/* The smallest value of the lanes. */
+uint min_of_lanes(uintL v) {
+#if LANES == 16
+    uint8 m8 = min(v.lo, v.hi);
+#else
+    uint8 m8 = v;
+#endif
+    uint4 m4 = min(m8.lo, m8.hi);
+    uint2 m2 = min(m4.lo, m4.hi);
+    return min(m2.x, m2.y);
+}
+
 /* The linear colours of the run of LANES pixels from (x0, py); lanes beyond the row's end hold
- * the background. */
+ * the background. Each pass shades the lowest triangle id still pending in every lane showing
+ * it: a run showing one triangle, the common case, is one pass. */
 float3L shade_run(const SurfaceInputs* in, __global const ulong* visibility, int x0, int py) {
     __constant FrameParams* frame = in->frame;
     int width = frame->width, count = min(LANES, width - x0);
     __global const ulong* keys = visibility + (size_t)py * width + x0;
-    uint ids[LANES];
+    uintL tri; /* the keys' low 32 bits: the triangle */
     if (count == LANES) {
-        vstoreL(convert_uintL(vloadL(0, keys)), 0, ids); /* the low 32 bits: the triangle */
+        tri = convert_uintL(vloadL(0, keys));
     } else {
-        for (int l = 0; l < LANES; ++l) ids[l] = l < count ? (uint)keys[l] : CLR_NO_TRIANGLE;
+#define TAIL_TRIANGLE(i) ((i) < count ? (uint)keys[i] : CLR_NO_TRIANGLE)
+        tri = (uintL)PER_LANE(TAIL_TRIANGLE);
+#undef TAIL_TRIANGLE
     }
-    uintL tri = vloadL(0, ids);
     intL todo = tri < frame->triangle_count; /* CLR_NO_TRIANGLE: the background */
     float3L color = splat3(vload3(0, frame->background));
     intL px = x0 + LANE_INDEX;
     while (any(todo)) {
-        /* The triangle of the first lane still to shade, then every lane showing it. */
-        int pending[LANES];
-        vstoreL(todo, 0, pending);
-        uint t = CLR_NO_TRIANGLE;
-        for (int l = LANES - 1; l >= 0; --l)
-            if (pending[l]) t = ids[l];
+        uint t = min_of_lanes(select((uintL)(CLR_NO_TRIANGLE), tri, todo));
         intL lanes = todo & (tri == t);
         Fragment f = fragment_of(in, t);
         Barycentrics b = barycentrics_at(&in->tri_attrib[t], px, py);
@@ -463,17 +658,46 @@ __kernel void shade_spans(SURFACE_PARAMS, __global const ulong* visibility, __gl
     for (int l = 0, count = min(LANES, frame->width - x0); l < count; ++l) out[l] = (float4)(rgb[l], 1.0f);
 }
 
-/* Shading and the 8-bit encode fused, as shade_pixels_srgb8: the same codes. The encode's two
- * table reads are per lane anyway: the scalar encode, lane by lane. */
+/* srgb8_from_linear (raster_common.cl) in every lane: the same tables and comparisons, the two
+ * table reads one per lane, everything around them vector-wide. */
+uintL srgb8_lanes(floatL c, __constant const float* thresholds, __constant const uchar* first_code) {
+    intL coded = (c >= 0x1p-13f) & (c < 1.0f); /* false for NaN too */
+    uintL interval = select((uintL)(0u), (as_uintL(c) - CLR_SRGB8_FIRST_BITS) >> 15, coded);
+#define FIRST_CODE(i) ((uint)first_code[LANE_OF(interval, i)])
+    uintL code = (uintL)PER_LANE(FIRST_CODE);
+#undef FIRST_CODE
+#define NEXT_THRESHOLD(i) thresholds[LANE_OF(code, i) + 1]
+    floatL next = (floatL)PER_LANE(NEXT_THRESHOLD);
+#undef NEXT_THRESHOLD
+    code = select(code, code + 1u, c >= next);
+    code = select((uintL)(0u), code, coded);
+    return select(code, (uintL)(255u), c >= 1.0f);
+}
+
+/* Shading and the 8-bit encode fused, as shade_pixels_srgb8: the same codes, encoded and packed
+ * into RGBA8 words in vectors, a whole run stored at once. */
 __kernel void shade_spans_srgb8(SURFACE_PARAMS, __global const ulong* visibility,
                                 __constant const float* srgb8_thresholds,
                                 __constant const uchar* srgb8_first_code, __global uchar4* rgba8) {
     int x0 = get_global_id(0) * LANES, py = get_global_id(1);
     if (x0 >= frame->width || py >= frame->height) return;
     SurfaceInputs in = SURFACE_INPUTS;
-    float3 rgb[LANES];
-    shade_run_lanes(&in, visibility, x0, py, rgb);
+    float3L c = shade_run(&in, visibility, x0, py);
+    uintL r = srgb8_lanes(c.x, srgb8_thresholds, srgb8_first_code),
+          g = srgb8_lanes(c.y, srgb8_thresholds, srgb8_first_code),
+          b = srgb8_lanes(c.z, srgb8_thresholds, srgb8_first_code);
+#ifdef __ENDIAN_LITTLE__
+    uintL words = ((r | (g << 8)) | (b << 16)) | 0xFF000000u; /* uchar4 (r, g, b, 255) */
+#else
+    uintL words = (((r << 24) | (g << 16)) | (b << 8)) | 0xFFu;
+#endif
     __global uchar4* out = rgba8 + (size_t)(frame->height - 1 - py) * frame->width + x0;
-    for (int l = 0, count = min(LANES, frame->width - x0); l < count; ++l)
-        out[l] = rgba8_from_linear(rgb[l], srgb8_thresholds, srgb8_first_code);
+    int count = min(LANES, frame->width - x0);
+    if (count == LANES) {
+        vstoreL(words, 0, (__global uint*)out);
+    } else {
+        uint w[LANES];
+        vstoreL(words, 0, w);
+        for (int l = 0; l < count; ++l) ((__global uint*)out)[l] = w[l];
+    }
 }

@@ -19,8 +19,7 @@ void create_pipeline(Pipeline& p, const DeviceInfo& device) {
     }
     p.coverage_path = device.int64_atomics ? CoveragePath::Atomic64 : CoveragePath::Atomic32;
     p.frame = make_buffer(p, CL_MEM_READ_ONLY, sizeof(FrameParams), "frame parameters");
-    std::vector<float> decode = srgb_decode_table(), thresholds = srgb8_thresholds();
-    p.srgb_decode = make_buffer(p, CL_MEM_READ_ONLY, decode.size() * 4, "sRGB decode table", decode.data());
+    std::vector<float> thresholds = srgb8_thresholds();
     std::vector<uint8_t> first_codes = srgb8_first_codes(thresholds);
     p.srgb8_thresholds =
         make_buffer(p, CL_MEM_READ_ONLY, thresholds.size() * 4, "sRGB table", thresholds.data());
@@ -59,6 +58,7 @@ constexpr KernelSlot kKernelSlots[] = {
     {&Pipeline::shade_spans_srgb8, "shade_spans_srgb8", false},
     {&Pipeline::blend_pixels, "blend_pixels", false},
     {&Pipeline::sample_texture_points, "sample_texture_points", false},
+    {&Pipeline::sample_texture_points_lanes, "sample_texture_points_lanes", false},
     {&Pipeline::encode_srgb8, "encode_srgb8", false},
     {&Pipeline::resolve_samples, "resolve_samples", false},
     {&Pipeline::resolve_samples_srgb8, "resolve_samples_srgb8", false},
@@ -158,7 +158,6 @@ uint64_t Pipeline::device_bytes() const {
                                 &frame,
                                 &lights,
                                 &blend_list,
-                                &srgb_decode,
                                 &srgb8_thresholds,
                                 &srgb8_first_code,
                                 &clip_pos,

@@ -106,7 +106,8 @@ class Renderer {
     uint64_t line_and_point_count() const { return pipeline_.line_count; }
     uint64_t vertex_count() const { return pipeline_.params.vertex_count; }  // transformed vertices
     uint64_t device_bytes() const { return pipeline_.device_bytes(); }       // every buffer held now
-    int output_width() const { return settings_.width; }                     // the image read_rgba8 returns
+    uint64_t texel_bytes() const { return texel_bytes_; }  // the scene's texels (every mip level)
+    int output_width() const { return settings_.width; }   // the image read_rgba8 returns
     int output_height() const { return settings_.height; }
     int samples() const { return settings_.samples; }
 
@@ -129,6 +130,7 @@ class Renderer {
     std::vector<DrawRecord> draw_records_;               // as uploaded, for set_pose
     std::vector<float> joint_matrices_, morph_weights_;  // the pose uploaded last
     double upload_ms_ = 0.0, pose_ms_ = 0.0;
+    uint64_t texel_bytes_ = 0;
     std::vector<ProgramBuild> program_builds_;
     std::string specialised_options_;
     std::string vertex_options_;  // the vertex program's skin and morph options (vertex_program_options)
