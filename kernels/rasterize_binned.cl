@@ -283,7 +283,8 @@ __kernel void rasterize_tiles(SURFACE_PARAMS, __constant BinGrid* grid, __global
 /* After rasterize_tiles: the small triangles the bins left out, one work-item each, every covered
  * pixel of its box (at most CLR_SMALL_TRIANGLE^2) an atomic min into the visibility buffer the
  * tiles wrote. The minimum over all keys is the same whichever kernel contributed a key. */
-__kernel void rasterize_small_triangles(SURFACE_PARAMS, __global const int4* tri_bounds, __global ulong* visibility) {
+__kernel void rasterize_small_triangles(SURFACE_PARAMS, __global const int4* tri_bounds,
+                                        __global ulong* visibility) {
     uint t = get_global_id(0);
     if (t >= frame->triangle_count) return;
     int4 box = tri_bounds[t];
@@ -294,8 +295,7 @@ __kernel void rasterize_small_triangles(SURFACE_PARAMS, __global const int4* tri
     for (int py = box.y; py <= box.w; ++py)
         for (int px = box.x; px <= box.z; ++px) {
             bool inside = true;
-            for (int e = 0; e < 4; ++e)
-                inside &= EDGE_FUNCTION(s, e, px, py) >= 0;
+            for (int e = 0; e < 4; ++e) inside &= EDGE_FUNCTION(s, e, px, py) >= 0;
             float z = depth_at(&s, px, py);
             if (inside && z < 1.0f && !(alpha_tested && !alpha_test_passes(&in, t, px, py)))
                 atom_min(visibility + (size_t)py * frame->width + px, ((ulong)as_uint(z) << 32) | t);

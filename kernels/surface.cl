@@ -35,8 +35,8 @@ typedef struct {
 
 /* One triangle at one pixel centre. */
 typedef struct {
-    uint3 v;   /* transformed vertices */
-    uint3 src; /* the same vertices in the mesh's attribute arrays */
+    uint3 v;                /* transformed vertices */
+    uint3 src;              /* the same vertices in the mesh's attribute arrays */
     float3 b, db_dx, db_dy; /* barycentrics and their change per pixel */
     __global const DrawRecord* draw;
     __global const MaterialRecord* material;
@@ -82,7 +82,8 @@ Fragment fragment_from_clip(const SurfaceInputs* in, uint t, int px, int py) {
     __constant FrameParams* frame = in->frame;
     float sx = 2.0f / (float)frame->width, sy = 2.0f / (float)frame->height;
     float3 p = (float3)(((float)px + 0.5f) * sx - 1.0f, ((float)py + 0.5f) * sy - 1.0f, 1.0f);
-    float4 c0 = vload4(f.v.x, in->clip_pos), c1 = vload4(f.v.y, in->clip_pos), c2 = vload4(f.v.z, in->clip_pos);
+    float4 c0 = vload4(f.v.x, in->clip_pos), c1 = vload4(f.v.y, in->clip_pos),
+           c2 = vload4(f.v.z, in->clip_pos);
     float3 r0 = (float3)(c0.x, c0.y, c0.w), r1 = (float3)(c1.x, c1.y, c1.w), r2 = (float3)(c2.x, c2.y, c2.w);
     float3 k0 = cross(r1, r2), k1 = cross(r2, r0), k2 = cross(r0, r1);
     float3 w = (float3)(dot(p, k0), dot(p, k1), dot(p, k2));
@@ -121,7 +122,8 @@ float4 sample_slot(const SurfaceInputs* in, const Fragment* f, __global const Te
 float4 base_color_at(const SurfaceInputs* in, const Fragment* f) {
     float4 base = vload4(0, f->material->base_color);
 #ifdef CLR_TEXTURES
-    if (f->material->base_color_texture.texture >= 0) base *= sample_slot(in, f, &f->material->base_color_texture);
+    if (f->material->base_color_texture.texture >= 0)
+        base *= sample_slot(in, f, &f->material->base_color_texture);
 #endif
 #ifdef CLR_USE_VERTEX_COLORS
     if (VERTEX_COLORS(in->frame)) {
@@ -151,7 +153,8 @@ float3 mapped_normal(const SurfaceInputs* in, const Fragment* f, float3 n) {
     float3 b = cross(n, t) * (t4.w < 0.0f ? -1.0f : 1.0f);
     float4 texel = sample_slot(in, f, &f->material->normal_texture);
     float scale = f->material->normal_scale;
-    float3 m = (float3)((2.0f * texel.x - 1.0f) * scale, (2.0f * texel.y - 1.0f) * scale, 2.0f * texel.z - 1.0f);
+    float3 m =
+        (float3)((2.0f * texel.x - 1.0f) * scale, (2.0f * texel.y - 1.0f) * scale, 2.0f * texel.z - 1.0f);
     float3 p = (t * m.x + b * m.y) + n * m.z;
     float pl = length(p);
     return pl > 1e-20f && isfinite(pl) ? p * (1.0f / pl) : n;
@@ -205,13 +208,15 @@ float3 shade_fragment(const SurfaceInputs* in, const Fragment* f, float4 base) {
 #ifdef CLR_TEXTURES
         if (SCENE_LIGHTING(frame) && material->metallic_roughness_texture.texture >= 0) {
             /* roughness = factor x G of the metallicRoughness texture, then CONVENTIONS.md's mapping */
-            float r = clamp(material->roughness * sample_slot(in, f, &material->metallic_roughness_texture).y, 0.0f, 1.0f);
+            float r = clamp(material->roughness * sample_slot(in, f, &material->metallic_roughness_texture).y,
+                            0.0f, 1.0f);
             ks = 0.04f * (1.0f - r);
             shininess = clamp(2.0f / fmax(r * r * r * r, 1e-8f) - 2.0f, 1.0f, 10000.0f);
         }
 #endif
         float3 diffuse, specular;
-        accumulate_lights(in->lights, frame, n, pos, view_direction(frame, pos, n), shininess, &diffuse, &specular);
+        accumulate_lights(in->lights, frame, n, pos, view_direction(frame, pos, n), shininess, &diffuse,
+                          &specular);
         color = base.xyz * (ambient + diffuse) + ks * specular;
     } else {
         /* Per-vertex lighting from vertex_transform: (ambient + diffuse, specular) for the front
@@ -235,7 +240,8 @@ float3 shade_fragment(const SurfaceInputs* in, const Fragment* f, float4 base) {
     if (SCENE_LIGHTING(frame)) {
         float3 emissive = vload3(0, material->emissive);
 #ifdef CLR_TEXTURES
-        if (material->emissive_texture.texture >= 0) emissive *= sample_slot(in, f, &material->emissive_texture).xyz;
+        if (material->emissive_texture.texture >= 0)
+            emissive *= sample_slot(in, f, &material->emissive_texture).xyz;
 #endif
         color += emissive;
     }
@@ -249,7 +255,8 @@ float3 shade_fragment(const SurfaceInputs* in, const Fragment* f, float4 base) {
 #define SURFACE_PARAM(qualifiers, type, name) qualifiers type* name
 #define SURFACE_NAME(qualifiers, type, name) name
 #define SURFACE_PARAMS CLR_SURFACE_BUFFERS(SURFACE_PARAM, CLR_LIST_COMMA)
-#define SURFACE_INPUTS {CLR_SURFACE_BUFFERS(SURFACE_NAME, CLR_LIST_COMMA)}
+#define SURFACE_INPUTS \
+    { CLR_SURFACE_BUFFERS(SURFACE_NAME, CLR_LIST_COMMA) }
 
 /* Alpha MASK with a texture or vertex colours: does the fragment survive the alpha test? */
 bool alpha_test_passes(const SurfaceInputs* in, uint t, int px, int py) {

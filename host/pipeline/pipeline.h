@@ -38,8 +38,7 @@ struct Pipeline {
         pack_visibility, count_coverage, shade_pixels, shade_pixels_srgb8, shade_spans, shade_spans_srgb8,
         blend_pixels, encode_srgb8, sample_texture_points, sample_texture_points_lanes, count_bins,
         scan_bin_chunks, scan_tiles, scatter_bins, rasterize_tiles, rasterize_small_triangles,
-        clear_keys_outside_grid,
-        fill_background_srgb8;
+        clear_keys_outside_grid, fill_background_srgb8;
     // Segments and points (kernels/rasterize_lines.cl); rasterize_lines needs 64-bit atomics.
     cl::Kernel setup_lines, rasterize_lines, split_visibility, rasterize_lines_depth32, drop_superseded_ids,
         rasterize_lines_id32;

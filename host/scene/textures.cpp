@@ -45,16 +45,31 @@ uint8_t linear_to_srgb8_by_table(double c) {
     return uint8_t(std::upper_bound(t.begin() + 1, t.end(), c) - t.begin() - 1);
 }
 
-}  // namespace
-
-uint16_t linear16_from_byte(uint8_t b, bool srgb) {
+// 8-bit sRGB code -> 16-bit linear, rounded to nearest.
+const std::array<uint16_t, 256>& srgb8_to_linear16() {
     static const std::array<uint16_t, 256> decoded = [] {
         std::array<uint16_t, 256> t{};
         for (int k = 0; k < 256; ++k)
             t[size_t(k)] = uint16_t(std::floor(srgb_decode(k / 255.0) * 65535.0 + 0.5));
         return t;
     }();
-    return srgb ? decoded[b] : uint16_t(b * 257);
+    return decoded;
+}
+
+// One level's RGBA8 bytes as 16-bit texels (alpha is always linear).
+void decode_level(const std::vector<uint8_t>& bytes, bool srgb, uint16_t* out) {
+    const std::array<uint16_t, 256>& decoded = srgb8_to_linear16();
+    for (size_t i = 0; i + 3 < bytes.size(); i += 4) {
+        for (size_t c = 0; c < 3; ++c)
+            out[i + c] = srgb ? decoded[bytes[i + c]] : uint16_t(bytes[i + c] * 257);
+        out[i + 3] = uint16_t(bytes[i + 3] * 257);
+    }
+}
+
+}  // namespace
+
+uint16_t linear16_from_byte(uint8_t b, bool srgb) {
+    return srgb ? srgb8_to_linear16()[b] : uint16_t(b * 257);
 }
 
 uint32_t wrap_code(WrapMode wrap) {
@@ -123,10 +138,14 @@ TextureUpload build_texture_upload(const Scene& scene, const std::vector<std::pa
             std::async(std::launch::async, [&texture = scene.textures.at(size_t(index)), srgb = srgb] {
                 return build_mip_chain(texture, srgb);
             }));
+    // The records and level offsets first, then every level decoded into its place in parallel:
+    // the texels are sized once, not grown level by level.
+    std::vector<std::vector<MipLevel>> levels_of(uses.size());
+    size_t total = 0;
     for (size_t u = 0; u < uses.size(); ++u) {
         const auto& [index, srgb] = uses[u];
         const Texture& texture = scene.textures.at(size_t(index));
-        std::vector<MipLevel> levels = chains[u].get();
+        std::vector<MipLevel>& levels = levels_of[u] = chains[u].get();
         if (levels.size() > CLR_MAX_MIP_LEVELS)
             throw Error(scene.source + ": texture '" + texture.name + "' is " +
                         std::to_string(texture.width) + "x" + std::to_string(texture.height) +
@@ -141,17 +160,23 @@ TextureUpload build_texture_upload(const Scene& scene, const std::vector<std::pa
         r.mag_filter = texture.mag_filter == Filter::Nearest ? CLR_FILTER_NEAREST : CLR_FILTER_LINEAR;
         r.srgb = srgb ? 1u : 0u;
         for (size_t l = 0; l < levels.size(); ++l) {
-            if (upload.texels.size() / 4 + levels[l].rgba.size() / 4 > 0xFFFFFFFFull)
+            if (total / 4 + levels[l].rgba.size() / 4 > 0xFFFFFFFFull)
                 throw Error(scene.source + ": the scene's textures exceed 2^32 texels");
-            r.level_offset[l] = uint32_t(upload.texels.size() / 4);
-            const std::vector<uint8_t>& bytes = levels[l].rgba;
-            const size_t first = upload.texels.size();
-            upload.texels.resize(first + bytes.size());
-            for (size_t i = 0; i < bytes.size(); ++i)
-                upload.texels[first + i] = linear16_from_byte(bytes[i], srgb && i % 4 != 3);
+            r.level_offset[l] = uint32_t(total / 4);
+            total += levels[l].rgba.size();
         }
         upload.records.push_back(r);
     }
+    upload.texels.resize(total);
+    std::vector<std::future<void>> decodes;
+    for (size_t u = 0; u < uses.size(); ++u)
+        decodes.push_back(std::async(std::launch::async, [&, u] {
+            const std::vector<MipLevel>& levels = levels_of[u];
+            for (size_t l = 0; l < levels.size(); ++l)
+                decode_level(levels[l].rgba, uses[u].second,
+                             &upload.texels[size_t(upload.records[u].level_offset[l]) * 4]);
+        }));
+    for (std::future<void>& d : decodes) d.get();
     return upload;
 }
 
