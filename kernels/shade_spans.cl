@@ -271,13 +271,7 @@ float4L sample_level_lanes(__global const ushort4* texels, __global const Textur
 /* sample_texture_lod in every lane: the same level choice, weights and blends. */
 float4L sample_texture_lanes(__global const ushort4* texels, __global const TextureRecord* tex, floatL u,
                              floatL v, floatL lod, intL active, __constant FrameParams* frame) {
-#ifdef CLR_FILTER_MIN
-    uint min_filter = CLR_FILTER_MIN, mag_filter = CLR_FILTER_MAG;
-#else
-    bool sampler = frame->filter_min == CLR_FILTER_FROM_SAMPLER;
-    uint min_filter = sampler ? tex->min_filter : frame->filter_min;
-    uint mag_filter = sampler ? tex->mag_filter : frame->filter_mag;
-#endif
+    uint min_filter = texture_min_filter(tex, frame), mag_filter = texture_mag_filter(tex, frame);
     /* Inactive lanes hold anything: they sample (0, 0) at LOD 0 and are discarded by the caller. */
     intL off = !active;
     u = select(u, (floatL)(0.0f), off);
