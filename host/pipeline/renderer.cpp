@@ -441,6 +441,9 @@ void Renderer::upload_scene(const PackedScene& packed, const TextureUpload& text
                                settings_.height, uint32_t(std::max<size_t>(packed.lights.size(), 1)),
                                settings_.shading != ShadingMode::Phong || general_program_,
                                samples_per_axis(settings_.samples));
+        // A new load may bring another background colour: neither colour buffer's is known.
+        p.background_known = false;
+        spare_background_known_ = false;
         p.queue.finish();
     } catch (const cl::Error& e) {
         throw Error(source + ": upload: " + describe_cl_error(e, p.device));
@@ -607,9 +610,13 @@ cl::Event Renderer::start_read_rgba8(std::vector<uint8_t>& out) {
         readback_queue_.enqueueReadBuffer(p.rgba8, CL_FALSE, 0, bytes, out.data(), &after, &read);
         readback_queue_.flush();
         if (rgba8_read_()) rgba8_read_.wait();  // it read the buffer the next frame writes
-        if (!spare_rgba8_() || spare_rgba8_.getInfo<CL_MEM_SIZE>() != p.rgba8.getInfo<CL_MEM_SIZE>())
+        if (!spare_rgba8_() || spare_rgba8_.getInfo<CL_MEM_SIZE>() != p.rgba8.getInfo<CL_MEM_SIZE>()) {
             spare_rgba8_ = make_buffer(p, CL_MEM_WRITE_ONLY, bytes, "8-bit colour buffer");
+            spare_background_known_ = false;
+        }
         std::swap(p.rgba8, spare_rgba8_);
+        std::swap(p.background_known, spare_background_known_);
+        std::swap(p.background_outside, spare_background_outside_);
     });
     rgba8_read_ = read;
     return read;

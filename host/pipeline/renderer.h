@@ -143,6 +143,10 @@ class Renderer {
     cl::CommandQueue readback_queue_;
     cl::Buffer spare_rgba8_;
     cl::Event rgba8_read_;
+    // What the spare buffer holds of the background (Pipeline::background_known, _outside): it
+    // travels with the buffer when the two swap, so the fill of a frame knows its own buffer.
+    bool spare_background_known_ = false;
+    Pipeline::PixelRect spare_background_outside_;
     // World-space box around every triangle of the scene, when the vertex stage places vertices by
     // draw matrices alone (no skins, no morph targets, triangles only): frames shade only the
     // pixels it projects to.
