@@ -271,7 +271,8 @@ float4L sample_level_lanes(__global const ushort4* texels, __global const Textur
 /* sample_texture_lod in every lane: the same level choice, weights and blends. */
 float4L sample_texture_lanes(__global const ushort4* texels, __global const TextureRecord* tex, floatL u,
                              floatL v, floatL lod, intL active, __constant FrameParams* frame) {
-    uint min_filter = texture_min_filter(tex, frame), mag_filter = texture_mag_filter(tex, frame);
+    uint2 filters = texture_filters(tex, frame);
+    uint min_filter = filters.x, mag_filter = filters.y;
     /* Inactive lanes hold anything: they sample (0, 0) at LOD 0 and are discarded by the caller. */
     intL off = !active;
     u = select(u, (floatL)(0.0f), off);

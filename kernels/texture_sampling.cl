@@ -68,20 +68,14 @@ float texture_lod(__global const TextureRecord* tex, float2 duv_dx, float2 duv_d
     return 0.5f * log2(rho2); /* -inf for a zero footprint: magnification */
 }
 
-/* The filters a texture is sampled with: its sampler's, or the --filter override (a build option,
- * or FrameParams in the general program). */
-uint texture_min_filter(__global const TextureRecord* tex, __constant FrameParams* frame) {
+/* The filters a texture is sampled with, (minification, magnification): its sampler's, or the
+ * --filter override (a build option, or FrameParams in the general program). */
+uint2 texture_filters(__global const TextureRecord* tex, __constant FrameParams* frame) {
 #ifdef CLR_FILTER_MIN
-    return CLR_FILTER_MIN;
+    return (uint2)(CLR_FILTER_MIN, CLR_FILTER_MAG);
 #else
-    return frame->filter_min == CLR_FILTER_FROM_SAMPLER ? tex->min_filter : frame->filter_min;
-#endif
-}
-uint texture_mag_filter(__global const TextureRecord* tex, __constant FrameParams* frame) {
-#ifdef CLR_FILTER_MIN
-    return CLR_FILTER_MAG;
-#else
-    return frame->filter_min == CLR_FILTER_FROM_SAMPLER ? tex->mag_filter : frame->filter_mag;
+    if (frame->filter_min == CLR_FILTER_FROM_SAMPLER) return (uint2)(tex->min_filter, tex->mag_filter);
+    return (uint2)(frame->filter_min, frame->filter_mag);
 #endif
 }
 
@@ -89,7 +83,8 @@ uint texture_mag_filter(__global const TextureRecord* tex, __constant FrameParam
  * --filter override (a build option, or FrameParams in the general program) says. */
 float4 sample_texture_lod(__global const ushort4* texels, __global const TextureRecord* tex, float u, float v,
                           float lod, __constant FrameParams* frame) {
-    uint min_filter = texture_min_filter(tex, frame), mag_filter = texture_mag_filter(tex, frame);
+    uint2 filters = texture_filters(tex, frame);
+    uint min_filter = filters.x, mag_filter = filters.y;
     float ur = reduce_coordinate(u, tex->wrap_s), vr = reduce_coordinate(v, tex->wrap_t);
     if (!(lod > 0.0f)) /* magnification (also NaN: degenerate derivatives) */
         return sample_level(texels, tex, 0, ur, vr, mag_filter == CLR_FILTER_LINEAR);

@@ -56,14 +56,8 @@ TEST_CASE("shaded rectangle: shading only where the geometry projects gives the 
     const std::string duck = std::string(CLRASTER_SOURCE_DIR) + "/scenes/Duck/Duck.gltf";
     clr::Scene scene = clr::load_gltf(duck);
     const clr::Scene reference_scene = with_far_triangle(scene);
-    // The scene's world box, from its draws.
-    glm::vec3 lo(1e30f), hi(-1e30f);
-    for (const clr::Draw& d : scene.draws)
-        for (const glm::vec3& v : scene.meshes[size_t(d.mesh)].positions) {
-            glm::vec3 p = glm::vec3(d.world * glm::vec4(v, 1.0f));
-            lo = glm::min(lo, p);
-            hi = glm::max(hi, p);
-        }
+    glm::vec3 lo, hi;
+    REQUIRE(scene.bounds(lo, hi));
     const glm::vec3 centre = 0.5f * (lo + hi), side(hi.x - lo.x, 0.0f, 0.0f);
     const float size = glm::length(hi - lo);
     const glm::vec3 up(0.0f, 1.0f, 0.0f), toward(0.0f, 0.0f, 1.0f);
@@ -128,13 +122,8 @@ TEST_CASE("shaded rectangle: one renderer through changing views gives each view
     const std::string duck = std::string(CLRASTER_SOURCE_DIR) + "/scenes/Duck/Duck.gltf";
     clr::Scene scene = clr::load_gltf(duck);
     const clr::View auto_view = clr::make_view(scene, clr::kAutoCamera, w, h);
-    glm::vec3 lo(1e30f), hi(-1e30f);
-    for (const clr::Draw& d : scene.draws)
-        for (const glm::vec3& v : scene.meshes[size_t(d.mesh)].positions) {
-            glm::vec3 p = glm::vec3(d.world * glm::vec4(v, 1.0f));
-            lo = glm::min(lo, p);
-            hi = glm::max(hi, p);
-        }
+    glm::vec3 lo, hi;
+    REQUIRE(scene.bounds(lo, hi));
     const glm::vec3 middle = 0.5f * (lo + hi), side(hi.x - lo.x, 0.0f, 0.0f);
     const float size = glm::length(hi - lo);
     const glm::vec3 up(0.0f, 1.0f, 0.0f), toward(0.0f, 0.0f, 1.0f);
