@@ -53,12 +53,13 @@
  *                                 and point slots)   R rasterize_*, shade_pixels   T counts every
  *                                 primitive: the primitive ids of triangles, segments and points
  *                                 in draw order. Of a culled triangle setup_triangle_groups writes
- *                                 only vertex, draw and flags (kernels read nothing else of it);
- *                                 the host completes such records when it reads them back
+ *                                 nothing (its empty tri_bounds entry says it is culled, and the
+ *                                 frame's kernels read that first); complete_culled_records writes
+ *                                 such records for host readback and count_coverage
  *   tri_attrib  TriAttributes[T]  W setup_triangle_groups or setup_attributes, setup_lines   R shade_pixels,
  *                                 blend_pixels, rasterize_* (alpha test)   barycentric planes; not
  *                                 written for culled triangles, nor the padding
- *   tri_bounds  int4[T]           W setup_triangles*   R count_bins, scatter_bins   pixel box
+ *   tri_bounds  int4[T]           W setup_triangles*   R count_bins, scatter_bins, rasterize_*   pixel box
  *                                 (min_x, min_y, max_x, max_y) of what the opaque pass draws,
  *                                 empty (1, 1, 0, 0) for culled and blended triangles
  *   visibility  ulong[P]          W rasterize_* (atomic min)  R shade_pixels   cleared to CLR_EMPTY_KEY

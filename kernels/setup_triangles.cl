@@ -362,6 +362,21 @@ __kernel void setup_triangles(__global const uint* indices, __global const DrawR
                          tri_setup, tri_bounds);
 }
 
+/* setup_triangle_groups writes no record for a triangle it culls: this fills in those records,
+ * setup_triangle's culled result, for host readback and count_coverage (the frame's kernels never
+ * read them). Records of drawn triangles, and the slots of segments and points (setup_lines'),
+ * stay as they are. */
+__kernel void complete_culled_records(__global const uint* indices, __global const DrawRecord* draws,
+                                      __global const MaterialRecord* materials,
+                                      __global const float* clip_pos, __global const WindowVertex* window_pos,
+                                      __constant FrameParams* frame, __global TriSetup* tri_setup) {
+    uint t = get_global_id(0);
+    if (t >= frame->triangle_count) return;
+    TriSetup s = setup_triangle(t, indices, draws, materials, clip_pos, window_pos, frame);
+    if ((s.flags & CLR_TRI_CULLED) && !(draws[s.draw].flags & (CLR_DRAW_LINES | CLR_DRAW_POINTS)))
+        tri_setup[t] = s;
+}
+
 /* ---- Setup at SIMD width (CPU devices) ----
  * project_vertex_groups and setup_triangle_groups give each work-item CLR_SETUP_LANES consecutive
  * vertices or triangles in explicit vector types, a lane each: PoCL's work-item loop vectoriser
@@ -369,7 +384,7 @@ __kernel void setup_triangles(__global const uint* indices, __global const DrawR
  * vectors. Every lane evaluates project_vertex's and setup_triangle's operations on the same
  * values (exact integers after snapping; the same uncontracted, correctly rounded float
  * operations), so window_pos, tri_setup and tri_bounds are bit-identical to the scalar kernels'
- * (a culled record holds only vertex, draw and flags; host/pipeline/setup_records.h).
+ * (except that the records of culled triangles are not written: complete_culled_records).
  * Lanes that need clipping, groups that span two draws or lie in a line or point draw, and the
  * last, partial group take the scalar functions. */
 #ifndef CLR_SETUP_LANES
@@ -475,6 +490,49 @@ __kernel void project_vertex_groups(__global const float* clip_pos, __constant F
     for (int i = 0; i < SETUP_LANES; ++i) vstore4((int4)(sx[i], sy[i], sz[i], (int)outside[i]), i, out);
 }
 
+/* The indices of SETUP_LANES consecutive triangles from `base`, by corner: lane i of *k0, *k1,
+ * *k2 is triangle i's first, second and third index. */
+void load_index_group(__global const uint* base, uintS* k0, uintS* k1, uintS* k2) {
+#if SETUP_LANES == 16
+    uint16 a = vload16(0, base), b = vload16(1, base), c = vload16(2, base);
+    *k0 = (uint16)(a.s0369, a.scf, b.s258b, b.se, c.s147a, c.sd);
+    *k1 = (uint16)(a.s147a, a.sd, b.s0369, b.scf, c.s258b, c.se);
+    *k2 = (uint16)(a.s258b, a.se, b.s147a, b.sd, c.s0369, c.scf);
+#else
+    uint16 a = vload16(0, base);
+    uint8 b = vload8(2, base);
+    *k0 = (uint8)(a.s0369, a.scf, b.s25);
+    *k1 = (uint8)(a.s147a, a.sd, b.s036);
+    *k2 = (uint8)(a.s258b, a.se, b.s147);
+#endif
+}
+
+/* The window vertices vertex[0..SETUP_LANES) as x, y, z and outcode vectors: gathered 16 bytes
+ * at a time and transposed in registers, as load_clip_group does. */
+void gather_window_group(__global const WindowVertex* window_pos, const uint* vertex, intS* x, intS* y,
+                         floatS* z, uintS* outside) {
+    __global const int* words = (__global const int*)window_pos;
+    int16 a = (int16)(vload4(vertex[0], words), vload4(vertex[1], words), vload4(vertex[2], words),
+                      vload4(vertex[3], words));
+    int16 b = (int16)(vload4(vertex[4], words), vload4(vertex[5], words), vload4(vertex[6], words),
+                      vload4(vertex[7], words));
+#if SETUP_LANES == 16
+    int16 c = (int16)(vload4(vertex[8], words), vload4(vertex[9], words), vload4(vertex[10], words),
+                      vload4(vertex[11], words));
+    int16 d = (int16)(vload4(vertex[12], words), vload4(vertex[13], words), vload4(vertex[14], words),
+                      vload4(vertex[15], words));
+    *x = (int16)(a.s048c, b.s048c, c.s048c, d.s048c);
+    *y = (int16)(a.s159d, b.s159d, c.s159d, d.s159d);
+    *z = as_float16((int16)(a.s26ae, b.s26ae, c.s26ae, d.s26ae));
+    *outside = as_uint16((int16)(a.s37bf, b.s37bf, c.s37bf, d.s37bf));
+#else
+    *x = (int8)(a.s048c, b.s048c);
+    *y = (int8)(a.s159d, b.s159d);
+    *z = as_float8((int8)(a.s26ae, b.s26ae));
+    *outside = as_uint8((int8)(a.s37bf, b.s37bf));
+#endif
+}
+
 /* setup_triangle for SETUP_LANES triangles of one draw per work-item. Without clipping a triangle
  * is its three snapped vertices: setup_triangle's zero-length-edge step then culls exactly the
  * triangles of zero area, edges are slots 0..2 in vertex order, and the fan of the depth plane
@@ -496,36 +554,26 @@ __kernel void setup_triangle_groups(__global const uint* indices, __global const
         return;
     }
 
-    /* Indices and window vertices, lane by lane (gathers). */
+    /* Indices as vectors (corner k of every lane), window vertices gathered lane by lane. */
     __global const uint* tri_indices =
         indices + draw->src_index_offset + 3 * (first - draw->dst_triangle_offset);
     const uint vertex_count = draw->vertex_count, vertex_offset = draw->dst_vertex_offset;
-    uint vertex[3][SETUP_LANES], bad_index[SETUP_LANES], outside[3][SETUP_LANES];
-    int wx[3][SETUP_LANES], wy[3][SETUP_LANES];
-    float wz[3][SETUP_LANES];
-    for (int i = 0; i < SETUP_LANES; ++i) {
-        uint bad = 0;
-        for (int k = 0; k < 3; ++k) {
-            uint local_index = tri_indices[3 * i + k];
-            bad |= local_index >= vertex_count;
-            uint v = vertex_offset + min(local_index, vertex_count - 1);
-            vertex[k][i] = v;
-            int4 wv = vload4(v, (__global const int*)window_pos);
-            wx[k][i] = wv.x;
-            wy[k][i] = wv.y;
-            wz[k][i] = as_float(wv.z);
-            outside[k][i] = (uint)wv.w;
-        }
-        bad_index[i] = bad;
-    }
-    intS X0 = vloadS(0, wx[0]), X1 = vloadS(0, wx[1]), X2 = vloadS(0, wx[2]);
-    intS Y0 = vloadS(0, wy[0]), Y1 = vloadS(0, wy[1]), Y2 = vloadS(0, wy[2]);
-    floatS Z0 = vloadS(0, wz[0]), Z1 = vloadS(0, wz[1]), Z2 = vloadS(0, wz[2]);
-    uintS o0 = vloadS(0, outside[0]), o1 = vloadS(0, outside[1]), o2 = vloadS(0, outside[2]);
+    uintS local0, local1, local2;
+    load_index_group(tri_indices, &local0, &local1, &local2);
+    intS invalid = (local0 >= vertex_count) | (local1 >= vertex_count) | (local2 >= vertex_count);
+    uint vertex[3][SETUP_LANES];
+    vstoreS(vertex_offset + min(local0, vertex_count - 1), 0, vertex[0]);
+    vstoreS(vertex_offset + min(local1, vertex_count - 1), 0, vertex[1]);
+    vstoreS(vertex_offset + min(local2, vertex_count - 1), 0, vertex[2]);
+    intS X0, X1, X2, Y0, Y1, Y2;
+    floatS Z0, Z1, Z2;
+    uintS o0, o1, o2;
+    gather_window_group(window_pos, vertex[0], &X0, &Y0, &Z0, &o0);
+    gather_window_group(window_pos, vertex[1], &X1, &Y1, &Z1, &o1);
+    gather_window_group(window_pos, vertex[2], &X2, &Y2, &Z2, &o2);
     uintS any_outside = o0 | o1 | o2, all_outside = o0 & o1 & o2;
 
     /* setup_triangle's early returns, in its order. */
-    intS invalid = vloadS(0, bad_index) != 0;
     intS nonfinite = ~invalid & ((any_outside & CLR_VERTEX_NONFINITE) != 0);
     intS rejected = invalid | nonfinite | ((all_outside & CLR_VERTEX_FRUSTUM) != 0);
     intS clipped = ~rejected & ((any_outside & CLR_VERTEX_CLIP) != 0);
@@ -606,17 +654,17 @@ __kernel void setup_triangle_groups(__global const uint* indices, __global const
                                             tri_setup, tri_bounds, tri_attrib);
             continue;
         }
-        /* A culled record gets only what its readers look at: the flags (and the empty bounds),
-         * with the vertices and the draw; the host fills in the rest when it reads records back
-         * (setup_records.h). Most of a closed mesh is culled: its back half, and at a fine
-         * tessellation the many triangles snapped to zero area or covering no pixel centre. */
-        __global int* record = (__global int*)(tri_setup + t);
+        /* A culled triangle gets its empty bounds and nothing in tri_setup: every kernel that
+         * reads a record after this one reads its bounds first, or only records of drawn
+         * triangles. Most of a closed mesh is culled (its back half, and at a fine tessellation
+         * the many triangles snapped to zero area or covering no pixel centre), and even 20 bytes
+         * of a 112-byte slot make the cache read and write back whole lines of it. Readers of
+         * whole records have complete_culled_records write the culled ones first. */
         if (!lane_drawn[i]) {
-            record[23] = (int)vertex[0][i];
-            vstore4((int4)((int)vertex[1][i], (int)vertex[2][i], (int)d, (int)flags[i]), 6, record);
             tri_bounds[t] = (int4)(1, 1, 0, 0);
             continue;
         }
+        __global int* record = (__global int*)(tri_setup + t);
         /* TriSetup in four vector stores: edge_c, edge_a and edge_b, min_x to vertex[0], the rest. */
         vstore4((long4)(edge_c[0][i], edge_c[1][i], edge_c[2][i], 0), 0, (__global long*)record);
         vstore8(

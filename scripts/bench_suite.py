@@ -407,8 +407,8 @@ KERNEL_COSTS = {
     "project_vertices": ("vertex", lambda vt: 16 + 16, 45),         # clip -> window vertex
     "project_vertex_groups": ("vertex", lambda vt: 16 + 16, 45),
     "setup_triangles": ("triangle", lambda vt: 12 + 16 * vt + 112 + 16, 75),  # indices, window -> TriSetup, box
-    # + the planes (clip -> TriAttributes) as for a drawn triangle; a culled one writes 20 of the
-    # 112 bytes of its record and no planes
+    # + the planes (clip -> TriAttributes) as for a drawn triangle; a culled one writes only its
+    # 16-byte box: no record, no planes
     "setup_triangle_groups": ("triangle", lambda vt: 12 + 16 * vt + 112 + 16 + 16 * vt + 56, 135),
     "setup_attributes": ("triangle", lambda vt: 64 + 16 * vt + 64, 60),        # TriSetup, clip -> planes
     "count_bins": ("triangle", lambda vt: 16, 10),

@@ -272,3 +272,66 @@ TEST_CASE("setup widths: auto takes SIMD groups on CPU devices and one per work-
     CHECK_THROWS_WITH(renderer.load(clr::make_synthetic_scene("sphere:64", 32, 32), bad),
                       Catch::Contains("setup width 4"));
 }
+
+// setup_triangle_groups writes no record for a triangle it culls, so after a frame in which a
+// triangle was drawn its slot still holds that frame's record when a later frame culls it. A
+// second frame whose camera has turned away from most of the sphere (its triangles drawn in the
+// first frame now outside the view) must give, on every coverage path, the visibility and coverage
+// counts of a renderer that saw only that frame, and read back the records width 1 writes.
+TEST_CASE("setup widths: culled triangles' stale records are never read, and read back complete",
+          "[setup-width][coverage][pipeline]") {
+    const bool simulator = running_on_simulator();
+    const int w = simulator ? 48 : 160, h = simulator ? 40 : 96;
+    const std::string spec = simulator ? "sphere:400" : "sphere:20000";
+    clr::Scene scene = clr::make_synthetic_scene(spec, w, h);
+    const clr::View first = clr::make_view(scene, clr::kAutoCamera, w, h);
+    // The camera moved sideways in its own plane until the sphere's centre lies beyond the edge
+    // of the view (a view-space x of 1.3 half-widths at its depth): a slice of it stays inside.
+    glm::vec3 lo, hi;
+    REQUIRE(scene.bounds(lo, hi));
+    const float depth = glm::dot(0.5f * (lo + hi) - first.eye, first.forward);
+    clr::View second = first;
+    second.view =
+        glm::translate(glm::mat4(1.0f), glm::vec3(1.3f * depth / first.proj[0][0], 0.0f, 0.0f)) * first.view;
+    second.eye = glm::vec3(glm::inverse(second.view) * glm::vec4(0.0f, 0.0f, 0.0f, 1.0f));
+    std::vector<clr::CoverageChoice> paths = {clr::CoverageChoice::Binned, clr::CoverageChoice::Atomic32};
+    if (test_device().int64_atomics) paths.push_back(clr::CoverageChoice::Atomic);
+    for (clr::CoverageChoice path : paths) {
+        clr::RenderSettings settings;
+        settings.width = w;
+        settings.height = h;
+        settings.light = clr::LightMode::Headlight;
+        settings.coverage = path;
+        settings.setup_width = 1;
+        clr::Renderer fresh(test_device());
+        fresh.load(scene, settings);
+        fresh.render(second);
+        const std::vector<TriSetup> want_setup = fresh.read_tri_setup();
+        const std::vector<uint64_t> want_keys = fresh.read_visibility();
+        const std::vector<uint32_t> want_counts = fresh.read_coverage_counts();
+        // The case occurs: some triangles drawn in the second view, fewer than in the first.
+        clr::Renderer whole(test_device());
+        whole.load(scene, settings);
+        whole.render(first);
+        const FlagCounts in_first = count_flags(whole.read_tri_setup()), in_second = count_flags(want_setup);
+        INFO("coverage path " << int(path) << ", drawn in the first view " << in_first.drawn
+                              << ", in the second " << in_second.drawn);
+        REQUIRE(in_second.drawn > 0);
+        REQUIRE(in_second.drawn * 2 < in_first.drawn);
+        for (int width : kSetupWidths) {
+            if (width == 1) continue;
+            INFO("setup width " << width);
+            settings.setup_width = width;
+            clr::Renderer twice(test_device());
+            twice.load(scene, settings);
+            twice.render(first);
+            twice.render(second);
+            REQUIRE(twice.pipeline().setup_lanes == width);
+            CHECK(twice.read_visibility() == want_keys);
+            const std::vector<TriSetup> setup = twice.read_tri_setup();
+            INFO("first difference: " << first_difference(want_setup, setup));
+            CHECK(same_bytes(setup, want_setup));
+            CHECK(twice.read_coverage_counts() == want_counts);
+        }
+    }
+}

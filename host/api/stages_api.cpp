@@ -182,6 +182,7 @@ std::vector<TriangleSetup> StageRunner::setup_triangles(const std::vector<float>
         if (!clip.empty()) p.queue.enqueueWriteBuffer(p.clip_pos, CL_TRUE, 0, clip.size() * 4, clip.data());
         impl_->set_frame(width, height, uint32_t(vertices), uint32_t(triangles), uint32_t(records.size()));
         clr::enqueue_setup_triangles(p);
+        clr::enqueue_culled_record_completion(p);
         std::vector<TriSetup> setups = impl_->read<TriSetup>(p.tri_setup, triangles);
         clr::canonicalize_culled_records(setups);
         std::vector<TriangleSetup> out(setups.size());
@@ -231,6 +232,7 @@ CoverageBuffers StageRunner::coverage(const std::vector<TriangleSetup>& setups, 
         impl_->set_materials(std::vector<bool>(draws, true));
         clr::allocate_frame_buffers(p, 3, uint32_t(setups.size()), width, height, 1, false);
         p.queue.enqueueWriteBuffer(p.tri_setup, CL_TRUE, 0, setups.size() * sizeof(TriSetup), setups.data());
+        p.culled_records_pending = false;  // the records are the caller's, whole
         p.queue.enqueueWriteBuffer(p.tri_bounds, CL_TRUE, 0, bounds.size() * sizeof(cl_int4), bounds.data());
         impl_->set_frame(width, height, 3, uint32_t(setups.size()), draws);
         do {  // as Renderer::render: the binned path runs again when its bins had to grow

@@ -46,6 +46,7 @@ constexpr KernelSlot kKernelSlots[] = {
     {&Pipeline::setup_triangles, "setup_triangles", false},
     {&Pipeline::project_vertex_groups, "project_vertex_groups", false},
     {&Pipeline::setup_triangle_groups, "setup_triangle_groups", false},
+    {&Pipeline::complete_culled_records, "complete_culled_records", false},
     {&Pipeline::setup_attributes, "setup_attributes", false},
     {&Pipeline::rasterize_atomic, "rasterize_atomic", true},
     {&Pipeline::rasterize_depth32, "rasterize_depth32", false},

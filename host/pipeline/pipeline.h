@@ -39,6 +39,7 @@ struct Pipeline {
         blend_pixels, encode_srgb8, sample_texture_points, sample_texture_points_lanes, count_bins,
         scan_bin_chunks, scan_tiles, scatter_bins, rasterize_tiles, rasterize_small_triangles,
         clear_keys_outside_grid, fill_background_srgb8;
+    cl::Kernel complete_culled_records;  // the records setup_triangle_groups leaves out, for readback
     // Segments and points (kernels/rasterize_lines.cl); rasterize_lines needs 64-bit atomics.
     cl::Kernel setup_lines, rasterize_lines, split_visibility, rasterize_lines_depth32, drop_superseded_ids,
         rasterize_lines_id32;
@@ -80,6 +81,10 @@ struct Pipeline {
     // Vertices and triangles per work-item in setup: 1 runs project_vertices and setup_triangles,
     // 8 or 16 the SIMD project_vertex_groups and setup_triangle_groups (CLR_SETUP_LANES = 16 for 16).
     int setup_lanes = 1;
+    // setup_triangle_groups left the records of the triangles it culled unwritten this frame (the
+    // frame's kernels read their empty bounds instead): readers of whole records complete them
+    // first (enqueue_culled_record_completion).
+    bool culled_records_pending = false;
     // The window pixels (inclusive; rows bottom first) that the fused 8-bit shading visits: where
     // the frame's geometry can reach; the rest is the background (fill_background_srgb8). Set per
     // frame by the renderer; the whole frame unless it knows better.
@@ -194,6 +199,9 @@ cl::Event launch_pixels(Pipeline& p, cl::Kernel& kernel, size_t width, size_t he
 // Stage launchers; each returns the events of the commands it enqueued, in order.
 std::vector<cl::Event> enqueue_vertex_transform(Pipeline& p);
 std::vector<cl::Event> enqueue_setup_triangles(Pipeline& p);
+// Before reading every TriSetup record (host readback, count_coverage): writes the culled
+// triangles' records that setup_triangle_groups left out, if it did; nothing otherwise.
+std::vector<cl::Event> enqueue_culled_record_completion(Pipeline& p);
 // After setup: the barycentric planes of every drawn triangle (tri_attrib), which shading reads.
 std::vector<cl::Event> enqueue_setup_attributes(Pipeline& p);
 std::vector<cl::Event> enqueue_coverage(Pipeline& p);  // clear + rasterize into `visibility`

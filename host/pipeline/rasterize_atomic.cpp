@@ -13,7 +13,7 @@ std::vector<cl::Event> enqueue_coverage(Pipeline& p) {
     if (p.coverage_path == CoveragePath::Atomic64) {
         p.queue.enqueueFillBuffer(p.visibility, cl_ulong(CLR_EMPTY_KEY), 0, pixels * 8, nullptr, &events[0]);
         cl::Kernel& k = p.rasterize_atomic;
-        k.setArg(set_surface_args(p, k), p.visibility);
+        set_args(k, set_surface_args(p, k), p.tri_bounds, p.visibility);
         events.push_back(launch_1d(p, k, triangles, true));
         return events;
     }
@@ -25,10 +25,10 @@ std::vector<cl::Event> enqueue_coverage(Pipeline& p) {
     p.queue.enqueueFillBuffer(p.depth32, cl_uint(CLR_EMPTY_KEY >> 32), 0, pixels * 4, nullptr, &events[0]);
     p.queue.enqueueFillBuffer(p.ids32, cl_uint(CLR_NO_TRIANGLE), 0, pixels * 4, nullptr, &events[1]);
     cl::Kernel& depth = p.rasterize_depth32;
-    depth.setArg(set_surface_args(p, depth), p.depth32);
+    set_args(depth, set_surface_args(p, depth), p.tri_bounds, p.depth32);
     events.push_back(launch_1d(p, depth, triangles, true));
     cl::Kernel& ids = p.rasterize_id32;
-    set_args(ids, set_surface_args(p, ids), p.depth32, p.ids32);
+    set_args(ids, set_surface_args(p, ids), p.tri_bounds, p.depth32, p.ids32);
     events.push_back(launch_1d(p, ids, triangles, true));
     cl::Kernel& pack = p.pack_visibility;
     set_args(pack, 0, p.depth32, p.ids32, p.frame, p.visibility);
@@ -39,8 +39,9 @@ std::vector<cl::Event> enqueue_coverage(Pipeline& p) {
 std::vector<cl::Event> enqueue_coverage_count(Pipeline& p) {
     const size_t pixels = p.pixel_count();
     if (!p.coverage()) p.coverage = make_buffer(p, CL_MEM_READ_WRITE, pixels * 4, "coverage count buffer");
-    std::vector<cl::Event> events(1);
-    p.queue.enqueueFillBuffer(p.coverage, cl_uint(0), 0, pixels * 4, nullptr, &events[0]);
+    std::vector<cl::Event> events = enqueue_culled_record_completion(p);
+    events.emplace_back();
+    p.queue.enqueueFillBuffer(p.coverage, cl_uint(0), 0, pixels * 4, nullptr, &events.back());
     cl::Kernel& k = p.count_coverage;
     set_args(k, 0, p.tri_setup, p.frame, p.coverage);
     events.push_back(launch_1d(p, k, p.params.triangle_count, true));

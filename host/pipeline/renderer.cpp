@@ -695,6 +695,7 @@ std::vector<uint32_t> Renderer::read_coverage_counts() {
 }
 
 std::vector<TriSetup> Renderer::read_tri_setup() {
+    with_device_errors(pipeline_, "triangle setup", [&] { enqueue_culled_record_completion(pipeline_); });
     std::vector<TriSetup> records =
         read_buffer<TriSetup>(pipeline_, pipeline_.tri_setup, pipeline_.params.triangle_count);
     canonicalize_culled_records(records);

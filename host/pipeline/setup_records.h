@@ -1,7 +1,7 @@
 // setup_records.h: what host code reading TriSetup records back needs. setup_triangle_groups
-// writes of a culled triangle's record only what its readers look at (vertex, draw, flags; the
-// binned path reads its empty tri_bounds entry), so the rest of the slot may hold an earlier
-// frame's values; records read back are given culled_tri_setup's fields (setup_triangles.cl).
+// writes no record for a triangle it culls (its readers see the empty tri_bounds entry), so the
+// slot may hold an earlier frame's values until enqueue_culled_record_completion writes it; the
+// host then gives every culled record culled_tri_setup's fields (setup_triangles.cl).
 #pragma once
 
 #include <vector>
