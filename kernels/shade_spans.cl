@@ -3,11 +3,13 @@
  * work-item loop vectoriser gives up on the per-pixel kernels of shade_pixels.cl and runs them
  * scalar, while explicit vectors reach LLVM as vectors (as in rasterize_tiles).
  *
- * A run usually shows one triangle: its vertices, material and planes are fetched once, and
- * every lane evaluates the same operations as surface.cl does for one pixel, so lanes agree with
- * the per-pixel kernels to a few roundings (length and sqrt may round differently). A run that
- * shows several triangles shades once per distinct triangle, each time keeping the lanes that
- * show it with selects; lanes showing the background or beyond the row keep the background.
+ * A run usually shows a few small triangles of one material. Each triangle interpolates what
+ * shading reads (barycentrics, UVs and their screen derivatives, normal, position, tangent,
+ * vertex colour) into the lanes that show it, with selects; texturing and lighting then run once
+ * over all lanes of that material (gather_surface_lanes, shade_surface_lanes). Every lane
+ * evaluates the same operations as surface.cl does for one pixel, so lanes agree with the
+ * per-pixel kernels to a few roundings (length and sqrt may round differently). Lanes showing the
+ * background or beyond the row keep the background.
  * Texture filtering runs in vectors too (sample_texture_lanes): LOD, wraps, addresses, weights
  * and blends lane-wise; the texel loads and the 8-bit encode's table reads are one per lane, each
  * put straight into a vector lane (PER_LANE), never through a private array. */
@@ -331,60 +333,6 @@ __kernel void sample_texture_points_lanes(__global const ushort4* texels,
     for (int l = 0; l < LANES && first + l < count; ++l) out[first + l] = (float4)(r[l], g[l], b[l], a[l]);
 }
 
-#ifdef CLR_TEXTURES
-/* sample_slot for every active lane: UVs, their derivatives and the LOD in vectors (texture_lod's
- * operations), then sample_texture_lanes. */
-float4L sample_slot_lanes(const SurfaceInputs* in, const Fragment* f, const Barycentrics* b,
-                          __global const TextureSlot* slot, intL active) {
-    uint channel = slot->channel * 2, stride = 2 * CLR_UV_SLOTS;
-    float2 uv0 = vload2(0, in->texcoords + stride * f->src.x + channel),
-           uv1 = vload2(0, in->texcoords + stride * f->src.y + channel),
-           uv2 = vload2(0, in->texcoords + stride * f->src.z + channel);
-    float2 shift = 2.0f * floor(0.5f * uv0);
-    uv0 -= shift;
-    uv1 -= shift;
-    uv2 -= shift;
-    floatL u = (uv0.x * b->b0 + uv1.x * b->b1) + uv2.x * b->b2,
-           v = (uv0.y * b->b0 + uv1.y * b->b1) + uv2.y * b->b2;
-    __global const TextureRecord* tex = &in->textures[slot->texture];
-    float sw = (float)tex->width, sh = (float)tex->height;
-    floatL ax = ((uv0.x * b->dx0 + uv1.x * b->dx1) + uv2.x * b->dx2) * sw;
-    floatL ay = ((uv0.y * b->dx0 + uv1.y * b->dx1) + uv2.y * b->dx2) * sh;
-    floatL bx = ((uv0.x * b->dy0 + uv1.x * b->dy1) + uv2.x * b->dy2) * sw;
-    floatL by = ((uv0.y * b->dy0 + uv1.y * b->dy1) + uv2.y * b->dy2) * sh;
-    floatL lod = 0.5f * log2(fmax(ax * ax + ay * ay, bx * bx + by * by));
-    if (tex->wrap_s == CLR_WRAP_CLAMP) u += shift.x;
-    if (tex->wrap_t == CLR_WRAP_CLAMP) v += shift.y;
-    return sample_texture_lanes(in->texels, tex, u, v, lod, active, in->frame);
-}
-#endif
-
-/* base_color_at in every lane. */
-float4L base_color_lanes(const SurfaceInputs* in, const Fragment* f, const Barycentrics* b, intL active) {
-    float4 factor = vload4(0, f->material->base_color);
-    float4L base = {(floatL)(factor.x), (floatL)(factor.y), (floatL)(factor.z), (floatL)(factor.w)};
-#ifdef CLR_TEXTURES
-    if (f->material->base_color_texture.texture >= 0) {
-        float4L t = sample_slot_lanes(in, f, b, &f->material->base_color_texture, active);
-        base.x *= t.x;
-        base.y *= t.y;
-        base.z *= t.z;
-        base.w *= t.w;
-    }
-#endif
-#ifdef CLR_USE_VERTEX_COLORS
-    if (VERTEX_COLORS(in->frame)) {
-        __global const float* c = in->colors;
-        float4 c0 = vload4(f->src.x, c), c1 = vload4(f->src.y, c), c2 = vload4(f->src.z, c);
-        base.x *= (c0.x * b->b0 + c1.x * b->b1) + c2.x * b->b2;
-        base.y *= (c0.y * b->b0 + c1.y * b->b1) + c2.y * b->b2;
-        base.z *= (c0.z * b->b0 + c1.z * b->b1) + c2.z * b->b2;
-        base.w *= (c0.w * b->b0 + c1.w * b->b1) + c2.w * b->b2;
-    }
-#endif
-    return base;
-}
-
 /* pow_unit (lighting.cl) in every lane, with selects for its early returns. */
 floatL pow_unit_lanes(floatL x, floatL y) {
     uintL bits = as_uintL(x);
@@ -472,23 +420,208 @@ float3L view_direction_lanes(__constant FrameParams* frame, float3L p, float3L n
     return select3(n, scale3(v, 1.0f / vl), vl > 0.0f);
 }
 
+/* ---- What a material's shading reads, lane by lane. A run usually shows a few small triangles of
+ * one material: each triangle interpolates only its inputs into the lanes showing it (a few
+ * multiply-adds and selects), and texturing and lighting, the costly part, then run once for all
+ * of those lanes. Every lane's values are the same floats as surface.cl's for its pixel. */
+
+#define SLOT_BASE_COLOR 0
+#define SLOT_EMISSIVE 1
+#define SLOT_METALLIC_ROUGHNESS 2
+#define SLOT_NORMAL 3
+#define SLOT_OCCLUSION 4
+
+#ifdef CLR_TEXTURES
+/* One texture slot in every lane: its coordinates (clamp's shift added back, as sample_slot) and
+ * the larger squared screen derivative in texels, whose log is the LOD (texture_lod). */
+typedef struct {
+    floatL u, v, footprint;
+} SlotLanes;
+#endif
+
+typedef struct {
+    intL back;                     /* lanes showing a back face of a double-sided material */
+    float4L vertex_color;          /* COLOR_0 */
+    float3L position, normal;      /* Phong: world position and normal, not yet normalised */
+    floatL normal_length;          /* |normal|: the front face's geometric one where it is broken */
+    float4L tangent;               /* normal maps: tangent and handedness, interpolated */
+    float3L lit_diffuse, lit_spec; /* Gouraud and flat: the lit side's per-vertex lighting */
+#ifdef CLR_TEXTURES
+    SlotLanes slot[5]; /* SLOT_* */
+#endif
+} SurfaceLanes;
+
+/* Whether the material's surface is lit (shade_fragment's early returns): lines, points and
+ * unlit materials show their base colour. */
+bool surface_is_lit(__constant FrameParams* frame, __global const MaterialRecord* material, uint tri_flags) {
+    if (tri_flags & CLR_TRI_LINE) return false;
+#ifdef CLR_GENERAL
+    if (SCENE_LIGHTING(frame) && (material->flags & CLR_MATERIAL_UNLIT)) return false;
+#elif defined(CLR_UNLIT)
+    if (material->flags & CLR_MATERIAL_UNLIT) return false;
+#endif
+    return true;
+}
+
+#ifdef CLR_TEXTURES
+/* Which slots shading samples: the base colour always, the rest only when the surface is lit, and
+ * occlusion, metallic-roughness and emissive only with the scene's lighting. */
+bool slot_sampled(__constant FrameParams* frame, __global const MaterialRecord* material, bool lit,
+                  int slot) {
+    switch (slot) {
+        case SLOT_BASE_COLOR:
+            return material->base_color_texture.texture >= 0;
+        case SLOT_EMISSIVE:
+#ifdef CLR_USE_EMISSIVE
+            return lit && SCENE_LIGHTING(frame) && material->emissive_texture.texture >= 0;
+#else
+            return false;
+#endif
+        case SLOT_METALLIC_ROUGHNESS:
+            return lit && SHADING_MODE(frame) == CLR_SHADING_PHONG && SCENE_LIGHTING(frame) &&
+                   material->metallic_roughness_texture.texture >= 0;
+        case SLOT_NORMAL:
+#ifdef CLR_NORMAL_MAPS
+            return lit && SHADING_MODE(frame) == CLR_SHADING_PHONG && material->normal_texture.texture >= 0;
+#else
+            return false;
+#endif
+        default:
+            return lit && SCENE_LIGHTING(frame) && material->occlusion_texture.texture >= 0;
+    }
+}
+
+__global const TextureSlot* material_slot(__global const MaterialRecord* material, int slot) {
+    switch (slot) {
+        case SLOT_BASE_COLOR:
+            return &material->base_color_texture;
+        case SLOT_EMISSIVE:
+            return &material->emissive_texture;
+        case SLOT_METALLIC_ROUGHNESS:
+            return &material->metallic_roughness_texture;
+        case SLOT_NORMAL:
+            return &material->normal_texture;
+        default:
+            return &material->occlusion_texture;
+    }
+}
+
+/* sample_slot's coordinates and derivatives for the lanes `take` of one triangle. */
+void gather_slot_lanes(const SurfaceInputs* in, const Fragment* f, const Barycentrics* b,
+                       __global const TextureSlot* slot, intL take, SlotLanes* s) {
+    uint channel = slot->channel * 2, stride = 2 * CLR_UV_SLOTS;
+    float2 uv0 = vload2(0, in->texcoords + stride * f->src.x + channel),
+           uv1 = vload2(0, in->texcoords + stride * f->src.y + channel),
+           uv2 = vload2(0, in->texcoords + stride * f->src.z + channel);
+    float2 shift = 2.0f * floor(0.5f * uv0);
+    uv0 -= shift;
+    uv1 -= shift;
+    uv2 -= shift;
+    floatL u = (uv0.x * b->b0 + uv1.x * b->b1) + uv2.x * b->b2,
+           v = (uv0.y * b->b0 + uv1.y * b->b1) + uv2.y * b->b2;
+    __global const TextureRecord* tex = &in->textures[slot->texture];
+    float sw = (float)tex->width, sh = (float)tex->height;
+    floatL ax = ((uv0.x * b->dx0 + uv1.x * b->dx1) + uv2.x * b->dx2) * sw;
+    floatL ay = ((uv0.y * b->dx0 + uv1.y * b->dx1) + uv2.y * b->dx2) * sh;
+    floatL bx = ((uv0.x * b->dy0 + uv1.x * b->dy1) + uv2.x * b->dy2) * sw;
+    floatL by = ((uv0.y * b->dy0 + uv1.y * b->dy1) + uv2.y * b->dy2) * sh;
+    floatL footprint = fmax(ax * ax + ay * ay, bx * bx + by * by);
+    if (tex->wrap_s == CLR_WRAP_CLAMP) u += shift.x;
+    if (tex->wrap_t == CLR_WRAP_CLAMP) v += shift.y;
+    s->u = select(s->u, u, take);
+    s->v = select(s->v, v, take);
+    s->footprint = select(s->footprint, footprint, take);
+}
+
+/* sample_slot in every active lane, from the gathered coordinates. */
+float4L sample_slot_lanes(const SurfaceInputs* in, __global const TextureSlot* slot, const SlotLanes* s,
+                          intL active) {
+    return sample_texture_lanes(in->texels, &in->textures[slot->texture], s->u, s->v,
+                                0.5f * log2(s->footprint), active, in->frame);
+}
+#endif
+
+/* Interpolates into the lanes `take` what the material's shading reads, from triangle f, whose
+ * own lanes are `lanes` (take is every lane for a run's first triangle, so that no lane holds an
+ * undefined value). */
+void gather_surface_lanes(const SurfaceInputs* in, const Fragment* f, const Barycentrics* b, intL lanes,
+                          intL take, SurfaceLanes* s) {
+    __constant FrameParams* frame = in->frame;
+    __global const MaterialRecord* material = f->material;
+    bool lit = surface_is_lit(frame, material, f->flags);
+    s->back = select(s->back, (intL)((f->flags & CLR_TRI_BACKFACE) ? -1 : 0), take);
+#ifdef CLR_USE_VERTEX_COLORS
+    if (VERTEX_COLORS(frame)) {
+        __global const float* c = in->colors;
+        float4 c0 = vload4(f->src.x, c), c1 = vload4(f->src.y, c), c2 = vload4(f->src.z, c);
+        float4L color = {
+            (c0.x * b->b0 + c1.x * b->b1) + c2.x * b->b2, (c0.y * b->b0 + c1.y * b->b1) + c2.y * b->b2,
+            (c0.z * b->b0 + c1.z * b->b1) + c2.z * b->b2, (c0.w * b->b0 + c1.w * b->b1) + c2.w * b->b2};
+        s->vertex_color = select4(s->vertex_color, color, take);
+    }
+#endif
+#ifdef CLR_TEXTURES
+    for (int k = 0; k < 5; ++k)
+        if (slot_sampled(frame, material, lit, k))
+            gather_slot_lanes(in, f, b, material_slot(material, k), take, &s->slot[k]);
+#endif
+    if (!lit) return;
+    if (SHADING_MODE(frame) == CLR_SHADING_PHONG) {
+        float3L n = interpolate3_lanes(in->world_nrm, f->v, b);
+        floatL nl = length3(n);
+        intL broken = !(nl > 1e-20f) | !isfinite(nl);
+        if (any(broken & lanes)) {
+            /* Zero or broken normals: the geometric normal of the front face instead. */
+            float3 p0 = vload3(f->v.x, in->world_pos);
+            float3 g = cross(vload3(f->v.y, in->world_pos) - p0, vload3(f->v.z, in->world_pos) - p0);
+            float gl = length(g);
+            if (f->draw->flags & CLR_DRAW_MIRRORED) g = -g;
+            n = select3(n, splat3(g), broken);
+            nl = select(nl, (floatL)(gl), broken);
+        }
+        s->normal = select3(s->normal, n, take);
+        s->normal_length = select(s->normal_length, nl, take);
+        s->position = select3(s->position, interpolate3_lanes(in->world_pos, f->v, b), take);
 #if defined(CLR_NORMAL_MAPS) && defined(CLR_TEXTURES)
-/* mapped_normal (surface.cl) in every lane. */
-float3L mapped_normal_lanes(const SurfaceInputs* in, const Fragment* f, const Barycentrics* b, float3L n,
-                            intL active) {
-    __global const float* wt = in->world_tan;
-    float4 t0 = vload4(f->v.x, wt), t1 = vload4(f->v.y, wt), t2 = vload4(f->v.z, wt);
-    float3L t = {(t0.x * b->b0 + t1.x * b->b1) + t2.x * b->b2, (t0.y * b->b0 + t1.y * b->b1) + t2.y * b->b2,
-                 (t0.z * b->b0 + t1.z * b->b1) + t2.z * b->b2};
-    floatL tw = (t0.w * b->b0 + t1.w * b->b1) + t2.w * b->b2;
+        if (material->normal_texture.texture >= 0) {
+            __global const float* wt = in->world_tan;
+            float4 t0 = vload4(f->v.x, wt), t1 = vload4(f->v.y, wt), t2 = vload4(f->v.z, wt);
+            float4L t = {
+                (t0.x * b->b0 + t1.x * b->b1) + t2.x * b->b2, (t0.y * b->b0 + t1.y * b->b1) + t2.y * b->b2,
+                (t0.z * b->b0 + t1.z * b->b1) + t2.z * b->b2, (t0.w * b->b0 + t1.w * b->b1) + t2.w * b->b2};
+            s->tangent = select4(s->tangent, t, take);
+        }
+#endif
+    } else {
+        /* Per-vertex lighting from vertex_transform, as shade_fragment reads it. */
+        uint side = (f->flags & CLR_TRI_BACKFACE) ? 6 : 0;
+        float3L diffuse, specular;
+        if (SHADING_MODE(frame) == CLR_SHADING_FLAT) {
+            diffuse = splat3(vload3(0, in->vtx_light + 12 * f->v.x + side));
+            specular = splat3(vload3(0, in->vtx_light + 12 * f->v.x + side + 3));
+        } else {
+            diffuse = interpolate3_strided(in->vtx_light + side, f->v, 12, b);
+            specular = interpolate3_strided(in->vtx_light + side + 3, f->v, 12, b);
+        }
+        s->lit_diffuse = select3(s->lit_diffuse, diffuse, take);
+        s->lit_spec = select3(s->lit_spec, specular, take);
+    }
+}
+
+#if defined(CLR_NORMAL_MAPS) && defined(CLR_TEXTURES)
+/* mapped_normal (surface.cl) in every lane, from the gathered tangent and normal-map coordinates. */
+float3L mapped_normal_lanes(const SurfaceInputs* in, __global const MaterialRecord* material,
+                            const SurfaceLanes* s, float3L n, intL active) {
+    float3L t = {s->tangent.x, s->tangent.y, s->tangent.z};
+    floatL tw = s->tangent.w;
     t = sub3(t, scale3(n, dot3(n, t)));
     floatL tl = length3(t);
     intL usable = (tl > 1e-20f) & isfinite(tl);
     t = scale3(t, 1.0f / tl);
     floatL w = select((floatL)(1.0f), (floatL)(-1.0f), tw < 0.0f);
     float3L bt = {(n.y * t.z - n.z * t.y) * w, (n.z * t.x - n.x * t.z) * w, (n.x * t.y - n.y * t.x) * w};
-    float4L texel = sample_slot_lanes(in, f, b, &f->material->normal_texture, active & usable);
-    float scale = f->material->normal_scale;
+    float4L texel = sample_slot_lanes(in, &material->normal_texture, &s->slot[SLOT_NORMAL], active & usable);
+    float scale = material->normal_scale;
     floatL mx = (2.0f * texel.x - 1.0f) * scale, my = (2.0f * texel.y - 1.0f) * scale,
            mz = 2.0f * texel.z - 1.0f;
     float3L p = add3(add3(scale3(t, mx), scale3(bt, my)), scale3(n, mz));
@@ -498,53 +631,62 @@ float3L mapped_normal_lanes(const SurfaceInputs* in, const Fragment* f, const Ba
 }
 #endif
 
-/* shade_fragment in every lane. */
-float3L shade_lanes(const SurfaceInputs* in, const Fragment* f, const Barycentrics* b, float4L base,
-                    intL active) {
+/* base_color_at and shade_fragment in every active lane, for one material and kind of primitive
+ * (`tri_flags`' CLR_TRI_LINE), from what gather_surface_lanes interpolated. */
+float3L shade_surface_lanes(const SurfaceInputs* in, __global const MaterialRecord* material, uint tri_flags,
+                            const SurfaceLanes* s, intL active) {
     __constant FrameParams* frame = in->frame;
-    __global const MaterialRecord* material = f->material;
-    float3L base3 = {base.x, base.y, base.z};
-    if (f->flags & CLR_TRI_LINE) return base3; /* lines and points are unlit */
-#ifdef CLR_GENERAL
-    if (SCENE_LIGHTING(frame) && (material->flags & CLR_MATERIAL_UNLIT)) return base3;
-#elif defined(CLR_UNLIT)
-    if (material->flags & CLR_MATERIAL_UNLIT) return base3;
+    bool lit = surface_is_lit(frame, material, tri_flags);
+    float4 factor = vload4(0, material->base_color);
+    float4L base = {(floatL)(factor.x), (floatL)(factor.y), (floatL)(factor.z), (floatL)(factor.w)};
+#ifdef CLR_TEXTURES
+    if (slot_sampled(frame, material, lit, SLOT_BASE_COLOR)) {
+        float4L t = sample_slot_lanes(in, &material->base_color_texture, &s->slot[SLOT_BASE_COLOR], active);
+        base.x *= t.x;
+        base.y *= t.y;
+        base.z *= t.z;
+        base.w *= t.w;
+    }
 #endif
+#ifdef CLR_USE_VERTEX_COLORS
+    if (VERTEX_COLORS(frame)) {
+        base.x *= s->vertex_color.x;
+        base.y *= s->vertex_color.y;
+        base.z *= s->vertex_color.z;
+        base.w *= s->vertex_color.w;
+    }
+#endif
+    float3L base3 = {base.x, base.y, base.z};
+    if (!lit) return base3;
     floatL ks = (floatL)(material->specular);
     float3L color;
-    bool back = (f->flags & CLR_TRI_BACKFACE) != 0;
     /* The occlusion map's factor on the ambient term, as occlusion_at. */
     floatL ambient = (floatL)(frame->ambient);
 #ifdef CLR_TEXTURES
-    if (SCENE_LIGHTING(frame) && material->occlusion_texture.texture >= 0)
-        ambient *= 1.0f + material->occlusion_strength *
-                              (sample_slot_lanes(in, f, b, &material->occlusion_texture, active).x - 1.0f);
+    if (slot_sampled(frame, material, lit, SLOT_OCCLUSION))
+        ambient *=
+            1.0f +
+            material->occlusion_strength *
+                (sample_slot_lanes(in, &material->occlusion_texture, &s->slot[SLOT_OCCLUSION], active).x -
+                 1.0f);
 #endif
     if (SHADING_MODE(frame) == CLR_SHADING_PHONG) {
-        float3L pos = interpolate3_lanes(in->world_pos, f->v, b);
-        float3L n = interpolate3_lanes(in->world_nrm, f->v, b);
-        floatL nl = length3(n);
-        intL broken = !(nl > 1e-20f) | !isfinite(nl);
-        if (any(broken & active)) {
-            /* Zero or broken normals: the geometric normal of the front face instead. */
-            float3 p0 = vload3(f->v.x, in->world_pos);
-            float3 g = cross(vload3(f->v.y, in->world_pos) - p0, vload3(f->v.z, in->world_pos) - p0);
-            float gl = length(g);
-            if (f->draw->flags & CLR_DRAW_MIRRORED) g = -g;
-            n = select3(n, splat3(g), broken);
-            nl = select(nl, (floatL)(gl), broken);
-        }
-        n = select3(splat3((float3)(0.0f, 0.0f, 1.0f)), scale3(n, 1.0f / nl), nl > 0.0f);
+        float3L pos = s->position;
+        floatL nl = s->normal_length;
+        float3L n = select3(splat3((float3)(0.0f, 0.0f, 1.0f)), scale3(s->normal, 1.0f / nl), nl > 0.0f);
 #if defined(CLR_NORMAL_MAPS) && defined(CLR_TEXTURES)
-        if (material->normal_texture.texture >= 0) n = mapped_normal_lanes(in, f, b, n, active);
+        if (slot_sampled(frame, material, lit, SLOT_NORMAL))
+            n = mapped_normal_lanes(in, material, s, n, active);
 #endif
-        if (back) n = scale3(n, (floatL)(-1.0f));
+        n = select3(n, scale3(n, (floatL)(-1.0f)), s->back);
         floatL shininess = (floatL)(material->shininess);
 #ifdef CLR_TEXTURES
-        if (SCENE_LIGHTING(frame) && material->metallic_roughness_texture.texture >= 0) {
-            floatL r = clamp(material->roughness *
-                                 sample_slot_lanes(in, f, b, &material->metallic_roughness_texture, active).y,
-                             0.0f, 1.0f);
+        if (slot_sampled(frame, material, lit, SLOT_METALLIC_ROUGHNESS)) {
+            floatL r =
+                clamp(material->roughness * sample_slot_lanes(in, &material->metallic_roughness_texture,
+                                                              &s->slot[SLOT_METALLIC_ROUGHNESS], active)
+                                                .y,
+                      0.0f, 1.0f);
             ks = 0.04f * (1.0f - r);
             shininess = clamp(2.0f / fmax(r * r * r * r, 1e-8f) - 2.0f, 1.0f, 10000.0f);
         }
@@ -556,28 +698,18 @@ float3L shade_lanes(const SurfaceInputs* in, const Fragment* f, const Barycentri
         color.y = base.y * (ambient + diffuse.y) + ks * specular.y;
         color.z = base.z * (ambient + diffuse.z) + ks * specular.z;
     } else {
-        /* Per-vertex lighting from vertex_transform, as shade_fragment reads it. */
-        uint side = back ? 6 : 0;
-        float3L diffuse, specular;
-        if (SHADING_MODE(frame) == CLR_SHADING_FLAT) {
-            diffuse = splat3(vload3(0, in->vtx_light + 12 * f->v.x + side));
-            specular = splat3(vload3(0, in->vtx_light + 12 * f->v.x + side + 3));
-        } else {
-            diffuse = interpolate3_strided(in->vtx_light + side, f->v, 12, b);
-            specular = interpolate3_strided(in->vtx_light + side + 3, f->v, 12, b);
-        }
         /* The stored sums hold the unoccluded ambient: replace it, as shade_fragment. */
         floatL occluded = ambient - frame->ambient;
-        color.x = base.x * (diffuse.x + occluded) + ks * specular.x;
-        color.y = base.y * (diffuse.y + occluded) + ks * specular.y;
-        color.z = base.z * (diffuse.z + occluded) + ks * specular.z;
+        color.x = base.x * (s->lit_diffuse.x + occluded) + ks * s->lit_spec.x;
+        color.y = base.y * (s->lit_diffuse.y + occluded) + ks * s->lit_spec.y;
+        color.z = base.z * (s->lit_diffuse.z + occluded) + ks * s->lit_spec.z;
     }
 #ifdef CLR_USE_EMISSIVE
     if (SCENE_LIGHTING(frame)) {
         float3L emissive = splat3(vload3(0, material->emissive));
 #ifdef CLR_TEXTURES
-        if (material->emissive_texture.texture >= 0) {
-            float4L t = sample_slot_lanes(in, f, b, &material->emissive_texture, active);
+        if (slot_sampled(frame, material, lit, SLOT_EMISSIVE)) {
+            float4L t = sample_slot_lanes(in, &material->emissive_texture, &s->slot[SLOT_EMISSIVE], active);
             emissive.x *= t.x;
             emissive.y *= t.y;
             emissive.z *= t.z;
@@ -602,8 +734,9 @@ uint min_of_lanes(uintL v) {
 }
 
 /* The linear colours of the run of LANES pixels from (x0, py); lanes beyond the row's end hold
- * the background. Each pass shades the lowest triangle id still pending in every lane showing
- * it: a run showing one triangle, the common case, is one pass. */
+ * the background. Each pass takes the material of the lowest triangle id still pending, gathers
+ * every pending triangle of that material (and kind) into its lanes, and shades those lanes once:
+ * a run showing one material, the common case, is one pass however many triangles it shows. */
 float3L shade_run(const SurfaceInputs* in, __global const ulong* visibility, int x0, int py) {
     __constant FrameParams* frame = in->frame;
     int width = frame->width, count = min(LANES, width - x0);
@@ -620,13 +753,28 @@ float3L shade_run(const SurfaceInputs* in, __global const ulong* visibility, int
     float3L color = splat3(vload3(0, frame->background));
     intL px = x0 + LANE_INDEX;
     while (any(todo)) {
-        uint t = min_of_lanes(select((uintL)(CLR_NO_TRIANGLE), tri, todo));
-        intL lanes = todo & (tri == t);
-        Fragment f = fragment_of(in, t);
-        Barycentrics b = barycentrics_at(&in->tri_attrib[t], px, py);
-        float3L c = shade_lanes(in, &f, &b, base_color_lanes(in, &f, &b, lanes), lanes);
-        color = select3(color, c, lanes);
-        todo &= ~lanes;
+        SurfaceLanes s;
+        __global const MaterialRecord* material = 0;
+        uint kind = 0;
+        intL group = (intL)(0), pending = todo;
+        while (any(pending)) {
+            uint t = min_of_lanes(select((uintL)(CLR_NO_TRIANGLE), tri, pending));
+            intL lanes = pending & (tri == t);
+            pending &= ~lanes;
+            Fragment f = fragment_of(in, t);
+            bool first = material == 0;
+            if (first) {
+                material = f.material;
+                kind = f.flags & CLR_TRI_LINE;
+            } else if (f.material != material || (f.flags & CLR_TRI_LINE) != kind) {
+                continue; /* a later pass */
+            }
+            Barycentrics b = barycentrics_at(&in->tri_attrib[t], px, py);
+            gather_surface_lanes(in, &f, &b, lanes, first ? (intL)(-1) : lanes, &s);
+            group |= lanes;
+        }
+        color = select3(color, shade_surface_lanes(in, material, kind, &s, group), group);
+        todo &= ~group;
     }
     return color;
 }
