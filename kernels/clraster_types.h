@@ -81,8 +81,8 @@
  *   rgba8       uchar[4 * O]      W encode_srgb8, resolve_samples_srgb8, shade_*_srgb8,
  *                                 fill_background_srgb8 (outside the shaded rectangle)   R host readback
  *   resolved    float[4 * O]      W resolve_samples    R host readback   (samples > 1 only)
- *   srgb8_thresholds float[257]   host, once       R encode_srgb8   exact linear -> sRGB8 code
- *   srgb8_first_code uchar[3328]  host, once       R encode_srgb8   (see srgb8_from_linear)
+ *   srgb8_codes uint[3328]        host, once       R encode_srgb8, shade_*_srgb8, fill_background_srgb8,
+ *                                 resolve_samples_srgb8   exact linear -> sRGB8 code (srgb8_from_linear)
  */
 #ifndef CLRASTER_TYPES_H
 #define CLRASTER_TYPES_H
@@ -114,7 +114,7 @@ typedef float clr_f32;
 #define CLR_MAX_VIEWPORT 16384
 
 /* sRGB8 encoding tables (kernels/raster_common.cl, srgb8_from_linear). */
-#define CLR_SRGB8_FIRST_BITS 0x39000000u /* 2^-13: every code below thresholds[1] ~ 2^-12.7 is 0 */
+#define CLR_SRGB8_FIRST_BITS 0x39000000u /* 2^-13: every code below code 1's threshold ~ 2^-12.7 is 0 */
 #define CLR_SRGB8_INTERVALS 3328u         /* (bits(1.0f) - bits(2^-13)) >> 15 */
 
 /* Visibility key: (float bits of window depth << 32) | primitive index (triangles, segments and

@@ -4,12 +4,11 @@
 /* Linear colour -> 8-bit sRGB (exact curve, round to nearest), alpha 255. Rows are written top
  * row first (image row 0 = window row height - 1), the order image files use. */
 __kernel void encode_srgb8(__global const float4* color, __constant FrameParams* frame,
-                           __constant const float* srgb8_thresholds, __constant const uchar* srgb8_first_code,
-                           __global uchar4* rgba8) {
+                           __constant const uint* srgb8_codes, __global uchar4* rgba8) {
     int px = get_global_id(0), py = get_global_id(1), width = frame->width, height = frame->height;
     if (px >= width || py >= height) return;
     rgba8[(size_t)(height - 1 - py) * width + px] =
-        rgba8_from_linear(color[(size_t)py * width + px].xyz, srgb8_thresholds, srgb8_first_code);
+        rgba8_from_linear(color[(size_t)py * width + px].xyz, srgb8_codes);
 }
 
 /* The background's code where a frame shaded only the window pixels `shaded` (x0, y0, x1, y1,
@@ -17,14 +16,13 @@ __kernel void encode_srgb8(__global const float4* color, __constant FrameParams*
  * encode frame->background there, so the same encode, once per work-item. A 2D launch: x = run of
  * CLR_FILL_RUN columns, y = window row; runs wholly inside the rectangle return at once. */
 __kernel void fill_background_srgb8(__constant FrameParams* frame, int4 shaded,
-                                    __constant const float* srgb8_thresholds,
-                                    __constant const uchar* srgb8_first_code, __global uchar4* rgba8) {
+                                    __constant const uint* srgb8_codes, __global uchar4* rgba8) {
     int x0 = get_global_id(0) * CLR_FILL_RUN, py = get_global_id(1), width = frame->width,
         height = frame->height;
     if (x0 >= width || py >= height) return;
     bool row_shaded = py >= shaded.y && py <= shaded.w;
     if (row_shaded && x0 >= shaded.x && x0 + CLR_FILL_RUN - 1 <= shaded.z) return;
-    uchar4 background = rgba8_from_linear(vload3(0, frame->background), srgb8_thresholds, srgb8_first_code);
+    uchar4 background = rgba8_from_linear(vload3(0, frame->background), srgb8_codes);
     __global uchar4* row = rgba8 + (size_t)(height - 1 - py) * width;
     for (int x = x0, end = min(x0 + CLR_FILL_RUN, width); x < end; ++x)
         if (!row_shaded || x < shaded.x || x > shaded.z) row[x] = background;
@@ -56,10 +54,9 @@ __kernel void resolve_samples(__global const float4* samples, __constant FramePa
 
 /* resolve_samples and encode_srgb8 fused: 8-bit sRGB at output size, image rows (top first). */
 __kernel void resolve_samples_srgb8(__global const float4* samples, __constant FrameParams* frame, int k,
-                                    __constant const float* srgb8_thresholds,
-                                    __constant const uchar* srgb8_first_code, __global uchar4* rgba8) {
+                                    __constant const uint* srgb8_codes, __global uchar4* rgba8) {
     int px = get_global_id(0), py = get_global_id(1), width = frame->width / k, height = frame->height / k;
     if (px >= width || py >= height) return;
-    rgba8[(size_t)(height - 1 - py) * width + px] = rgba8_from_linear(
-        resolved_color(samples, frame->width, k, px, py), srgb8_thresholds, srgb8_first_code);
+    rgba8[(size_t)(height - 1 - py) * width + px] =
+        rgba8_from_linear(resolved_color(samples, frame->width, k, px, py), srgb8_codes);
 }

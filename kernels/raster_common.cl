@@ -16,7 +16,10 @@ uint find_draw_by_vertex(__global const DrawRecord* draws, uint draw_count, uint
     uint lo = 0, hi = draw_count;
     while (hi - lo > 1) {
         uint mid = (lo + hi) / 2;
-        if (draws[mid].dst_vertex_offset <= item) lo = mid; else hi = mid;
+        if (draws[mid].dst_vertex_offset <= item)
+            lo = mid;
+        else
+            hi = mid;
     }
     return lo;
 }
@@ -25,7 +28,10 @@ uint find_draw_by_triangle(__global const DrawRecord* draws, uint draw_count, ui
     uint lo = 0, hi = draw_count;
     while (hi - lo > 1) {
         uint mid = (lo + hi) / 2;
-        if (draws[mid].dst_triangle_offset <= item) lo = mid; else hi = mid;
+        if (draws[mid].dst_triangle_offset <= item)
+            lo = mid;
+        else
+            hi = mid;
     }
     return lo;
 }
@@ -58,7 +64,10 @@ void covered_span(const TriSetup* s, int py, int* lo_out, int* hi_out) {
         if (step > 0) {
             if (e0 < 0) lo = max(lo, (long)s->min_x + (-e0 + step - 1) / step);
         } else if (step < 0) {
-            if (e0 < 0) { hi = lo - 1; break; }
+            if (e0 < 0) {
+                hi = lo - 1;
+                break;
+            }
             hi = min(hi, (long)s->min_x + e0 / (-step));
         } else if (e0 < 0) {
             hi = lo - 1;
@@ -70,28 +79,30 @@ void covered_span(const TriSetup* s, int py, int* lo_out, int* hi_out) {
 }
 
 /* Linear value -> 8-bit sRGB code, exactly round(255 * srgb(c)) for the exact curve, without a
- * pow: thresholds[k] (k = 1..255) is the smallest float whose code is k, and first_code[i] is the
- * code at the start of the i-th interval of floats sharing exponent and top 8 mantissa bits
- * (relative width 1/256, narrower than any gap between thresholds above 2^-13), so at most one
- * threshold lies inside an interval and one comparison settles it (host/pipeline/frame_buffer.cpp builds
- * both tables in double). NaN and values below 2^-13 give 0, values >= 1 give 255. */
-uchar srgb8_from_linear(float c, __constant const float* thresholds, __constant const uchar* first_code) {
+ * pow. The floats from 2^-13 to 1 fall in intervals sharing exponent and top 8 mantissa bits
+ * (relative width 1/256, narrower than any gap between the codes' thresholds there), so at most
+ * one threshold (the smallest float of the next code) lies inside an interval. codes[i] holds the
+ * code at the start of interval i in its low 8 bits and, above them, the low 15 bits of that
+ * threshold (0x8000 when it lies beyond the interval): one table read and one integer comparison
+ * give the code (host/pipeline/frame_buffer.cpp builds the table from thresholds found in double).
+ * NaN and values below 2^-13 give 0, values >= 1 give 255. */
+uchar srgb8_from_linear(float c, __constant const uint* codes) {
     if (!(c >= 1.0f)) {
         if (!(c >= 0x1p-13f)) return 0; /* also NaN, negatives and -0 */
-        uint code = first_code[(as_uint(c) - CLR_SRGB8_FIRST_BITS) >> 15];
-        return (uchar)(c >= thresholds[code + 1] ? code + 1 : code);
+        uint bits = as_uint(c), entry = codes[(bits - CLR_SRGB8_FIRST_BITS) >> 15];
+        return (uchar)((entry & 0xFFu) + ((bits & 0x7FFFu) >= (entry >> 8) ? 1u : 0u));
     }
     return 255;
 }
 
 /* Linear RGB -> 8-bit sRGB, alpha 255 (the 8-bit outputs are opaque). */
-uchar4 rgba8_from_linear(float3 c, __constant const float* thresholds, __constant const uchar* first_code) {
-    return (uchar4)(srgb8_from_linear(c.x, thresholds, first_code), srgb8_from_linear(c.y, thresholds, first_code),
-                    srgb8_from_linear(c.z, thresholds, first_code), (uchar)255);
+uchar4 rgba8_from_linear(float3 c, __constant const uint* codes) {
+    return (uchar4)(srgb8_from_linear(c.x, codes), srgb8_from_linear(c.y, codes),
+                    srgb8_from_linear(c.z, codes), (uchar)255);
 }
 
 /* Visits every pixel (px, py) whose centre triangle s covers, row by row. */
-#define FOR_EACH_COVERED_PIXEL(s, px, py)                                        \
+#define FOR_EACH_COVERED_PIXEL(s, px, py)                                      \
     for (int py = (s).min_y, span_lo = 0, span_hi = -1; py <= (s).max_y; ++py) \
-        if (covered_span(&(s), py, &span_lo, &span_hi), span_lo <= span_hi)      \
+        if (covered_span(&(s), py, &span_lo, &span_hi), span_lo <= span_hi)    \
             for (int px = span_lo; px <= span_hi; ++px)

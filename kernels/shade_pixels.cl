@@ -24,8 +24,7 @@ __kernel void shade_pixels(SURFACE_PARAMS, __global const ulong* visibility, __g
  * linear colour per pixel is never written nor read back. Same codes as encode_srgb8 of
  * shade_pixels' output (the same functions on the same floats). */
 __kernel void shade_pixels_srgb8(SURFACE_PARAMS, __global const ulong* visibility,
-                                 __constant const float* srgb8_thresholds, __constant const uchar* srgb8_first_code,
-                                 __global uchar4* rgba8) {
+                                 __constant const uint* srgb8_codes, __global uchar4* rgba8) {
     int px = get_global_id(0), py = get_global_id(1);
     if (px >= frame->width || py >= frame->height) return;
     __global uchar4* out = rgba8 + (size_t)(frame->height - 1 - py) * frame->width + px;
@@ -37,7 +36,7 @@ __kernel void shade_pixels_srgb8(SURFACE_PARAMS, __global const ulong* visibilit
         Fragment f = fragment_at(&in, t, px, py);
         c = shade_fragment(&in, &f, base_color_at(&in, &f));
     }
-    *out = rgba8_from_linear(c, srgb8_thresholds, srgb8_first_code);
+    *out = rgba8_from_linear(c, srgb8_codes);
 }
 
 /* Alpha BLEND: every triangle of blend_list (sorted back to front by the host: draws by distance
@@ -56,11 +55,11 @@ __kernel void blend_pixels(SURFACE_PARAMS, __global const ulong* visibility, __g
     for (uint i = 0; i < frame->blend_count; ++i) {
         uint t = blend_list[i];
         __global const TriSetup* g = &tri_setup[t];
-        if (px < g->min_x || px > g->max_x || py < g->min_y || py > g->max_y || (g->flags & CLR_TRI_CULLED)) continue;
+        if (px < g->min_x || px > g->max_x || py < g->min_y || py > g->max_y || (g->flags & CLR_TRI_CULLED))
+            continue;
         TriSetup s = *g;
         bool inside = true;
-        for (int e = 0; e < 4; ++e)
-            inside &= EDGE_FUNCTION(s, e, px, py) >= 0;
+        for (int e = 0; e < 4; ++e) inside &= EDGE_FUNCTION(s, e, px, py) >= 0;
         float z = depth_at(&s, px, py);
         if (!inside || !(z < 1.0f) || as_uint(z) >= opaque_bits) continue;
         Fragment f = fragment_at(&in, t, px, py);

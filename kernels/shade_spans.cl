@@ -801,18 +801,16 @@ __kernel void shade_spans(SURFACE_PARAMS, __global const ulong* visibility, __gl
     for (int l = 0, count = min(LANES, frame->width - x0); l < count; ++l) out[l] = (float4)(rgb[l], 1.0f);
 }
 
-/* srgb8_from_linear (raster_common.cl) in every lane: the same tables and comparisons, the two
- * table reads one per lane, everything around them vector-wide. */
-uintL srgb8_lanes(floatL c, __constant const float* thresholds, __constant const uchar* first_code) {
+/* srgb8_from_linear (raster_common.cl) in every lane: the same table and comparison, the table
+ * read one per lane, everything around it vector-wide. */
+uintL srgb8_lanes(floatL c, __constant const uint* codes) {
     intL coded = (c >= 0x1p-13f) & (c < 1.0f); /* false for NaN too */
-    uintL interval = select((uintL)(0u), (as_uintL(c) - CLR_SRGB8_FIRST_BITS) >> 15, coded);
-#define FIRST_CODE(i) ((uint)first_code[LANE_OF(interval, i)])
-    uintL code = (uintL)PER_LANE(FIRST_CODE);
-#undef FIRST_CODE
-#define NEXT_THRESHOLD(i) thresholds[LANE_OF(code, i) + 1]
-    floatL next = (floatL)PER_LANE(NEXT_THRESHOLD);
-#undef NEXT_THRESHOLD
-    code = select(code, code + 1u, c >= next);
+    uintL bits = as_uintL(c);
+    uintL interval = select((uintL)(0u), (bits - CLR_SRGB8_FIRST_BITS) >> 15, coded);
+#define CODE_ENTRY(i) codes[LANE_OF(interval, i)]
+    uintL entry = (uintL)PER_LANE(CODE_ENTRY);
+#undef CODE_ENTRY
+    uintL code = (entry & 0xFFu) + select((uintL)(0u), (uintL)(1u), (bits & 0x7FFFu) >= (entry >> 8));
     code = select((uintL)(0u), code, coded);
     return select(code, (uintL)(255u), c >= 1.0f);
 }
@@ -820,15 +818,13 @@ uintL srgb8_lanes(floatL c, __constant const float* thresholds, __constant const
 /* Shading and the 8-bit encode fused, as shade_pixels_srgb8: the same codes, encoded and packed
  * into RGBA8 words in vectors, a whole run stored at once. */
 __kernel void shade_spans_srgb8(SURFACE_PARAMS, __global const ulong* visibility,
-                                __constant const float* srgb8_thresholds,
-                                __constant const uchar* srgb8_first_code, __global uchar4* rgba8) {
+                                __constant const uint* srgb8_codes, __global uchar4* rgba8) {
     int x0 = get_global_id(0) * LANES, py = get_global_id(1);
     if (x0 >= frame->width || py >= frame->height) return;
     SurfaceInputs in = SURFACE_INPUTS;
     float3L c = shade_run(&in, visibility, x0, py);
-    uintL r = srgb8_lanes(c.x, srgb8_thresholds, srgb8_first_code),
-          g = srgb8_lanes(c.y, srgb8_thresholds, srgb8_first_code),
-          b = srgb8_lanes(c.z, srgb8_thresholds, srgb8_first_code);
+    uintL r = srgb8_lanes(c.x, srgb8_codes), g = srgb8_lanes(c.y, srgb8_codes),
+          b = srgb8_lanes(c.z, srgb8_codes);
 #ifdef __ENDIAN_LITTLE__
     uintL words = ((r | (g << 8)) | (b << 16)) | 0xFF000000u; /* uchar4 (r, g, b, 255) */
 #else

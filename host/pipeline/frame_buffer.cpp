@@ -1,8 +1,10 @@
 // frame_buffer.cpp: launches kernels/frame_buffer.cl (linear colour -> 8-bit sRGB, and the
 // supersampling resolve).
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <stdexcept>
 #include <vector>
 
 #include "common/srgb.h"
@@ -26,22 +28,31 @@ std::vector<float> srgb8_thresholds() {
     return t;
 }
 
-std::vector<uint8_t> srgb8_first_codes(const std::vector<float>& thresholds) {
-    std::vector<uint8_t> first(CLR_SRGB8_INTERVALS);
+std::vector<uint32_t> srgb8_codes(const std::vector<float>& thresholds) {
+    auto bits_of = [](float f) {
+        uint32_t b;
+        std::memcpy(&b, &f, 4);
+        return b;
+    };
+    std::vector<uint32_t> codes(CLR_SRGB8_INTERVALS);
     for (uint32_t i = 0; i < CLR_SRGB8_INTERVALS; ++i) {
-        uint32_t bits = CLR_SRGB8_FIRST_BITS + (i << 15);
+        const uint32_t start = CLR_SRGB8_FIRST_BITS + (i << 15), end = start + 0x8000u;
         float c;
-        std::memcpy(&c, &bits, 4);
-        int code = 0;
+        std::memcpy(&c, &start, 4);
+        uint32_t code = 0;
         while (code < 255 && thresholds[size_t(code + 1)] <= c) ++code;
-        first[i] = uint8_t(code);
+        // The next code's threshold: inside the interval (its offset there) or beyond it.
+        const uint32_t next = code < 255 ? bits_of(thresholds[size_t(code + 1)]) : end;
+        if (code < 254 && bits_of(thresholds[size_t(code + 2)]) < end)
+            throw std::logic_error("sRGB table: two thresholds in one interval");
+        codes[i] = code | (std::min(next, end) - start) << 8;
     }
-    return first;
+    return codes;
 }
 
 std::vector<cl::Event> enqueue_encode_srgb8(Pipeline& p) {
     cl::Kernel& k = p.encode_srgb8;
-    set_args(k, 0, p.color, p.frame, p.srgb8_thresholds, p.srgb8_first_code, p.rgba8);
+    set_args(k, 0, p.color, p.frame, p.srgb8_codes, p.rgba8);
     return {launch_pixels(p, k)};
 }
 
@@ -59,8 +70,7 @@ std::vector<cl::Event> enqueue_fill_background_srgb8(Pipeline& p) {
     p.background_outside = r;
     if (empty(todo) || inside_shaded) return {};
     cl::Kernel& k = p.fill_background_srgb8;
-    set_args(k, 0, p.frame, cl_int4{{r.x0, r.y0, r.x1, r.y1}}, p.srgb8_thresholds, p.srgb8_first_code,
-             p.rgba8);
+    set_args(k, 0, p.frame, cl_int4{{r.x0, r.y0, r.x1, r.y1}}, p.srgb8_codes, p.rgba8);
     const size_t first_run = size_t(todo.x0) / CLR_FILL_RUN,
                  runs = size_t(todo.x1) / CLR_FILL_RUN + 1 - first_run;
     return {launch_pixels(p, k, runs, size_t(todo.y1 - todo.y0 + 1), first_run, size_t(todo.y0))};
@@ -80,8 +90,7 @@ std::vector<cl::Event> enqueue_resolve_samples(Pipeline& p) {
 
 std::vector<cl::Event> enqueue_resolve_samples_srgb8(Pipeline& p) {
     cl::Kernel& k = p.resolve_samples_srgb8;
-    set_args(k, 0, p.color, p.frame, cl_int(p.samples_per_axis), p.srgb8_thresholds, p.srgb8_first_code,
-             p.rgba8);
+    set_args(k, 0, p.color, p.frame, cl_int(p.samples_per_axis), p.srgb8_codes, p.rgba8);
     return {launch_resolve(p, k)};
 }
 

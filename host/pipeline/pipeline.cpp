@@ -19,12 +19,8 @@ void create_pipeline(Pipeline& p, const DeviceInfo& device) {
     }
     p.coverage_path = device.int64_atomics ? CoveragePath::Atomic64 : CoveragePath::Atomic32;
     p.frame = make_buffer(p, CL_MEM_READ_ONLY, sizeof(FrameParams), "frame parameters");
-    std::vector<float> thresholds = srgb8_thresholds();
-    std::vector<uint8_t> first_codes = srgb8_first_codes(thresholds);
-    p.srgb8_thresholds =
-        make_buffer(p, CL_MEM_READ_ONLY, thresholds.size() * 4, "sRGB table", thresholds.data());
-    p.srgb8_first_code =
-        make_buffer(p, CL_MEM_READ_ONLY, first_codes.size(), "sRGB table", first_codes.data());
+    std::vector<uint32_t> codes = srgb8_codes(srgb8_thresholds());
+    p.srgb8_codes = make_buffer(p, CL_MEM_READ_ONLY, codes.size() * 4, "sRGB table", codes.data());
     for (cl::Buffer* placeholder : {&p.texcoords, &p.colors, &p.textures, &p.texels, &p.blend_list,
                                     &p.vtx_light, &p.tangents, &p.world_tan, &p.skin_joints, &p.skin_weights,
                                     &p.morph_deltas, &p.joint_matrices, &p.morph_weights})
@@ -146,40 +142,12 @@ static std::string mib(uint64_t bytes) {
 
 uint64_t Pipeline::device_bytes() const {
     uint64_t total = 0;
-    for (const cl::Buffer* b : {&positions,
-                                &normals,
-                                &texcoords,
-                                &colors,
-                                &indices,
-                                &draws,
-                                &materials,
-                                &textures,
-                                &texels,
-                                &frame,
-                                &lights,
-                                &blend_list,
-                                &srgb8_thresholds,
-                                &srgb8_first_code,
-                                &clip_pos,
-                                &world_pos,
-                                &world_nrm,
-                                &vtx_light,
-                                &window_pos,
-                                &tri_setup,
-                                &tri_attrib,
-                                &tri_bounds,
-                                &visibility,
-                                &depth32,
-                                &ids32,
-                                &coverage,
-                                &color,
-                                &rgba8,
-                                &resolved,
-                                &bin_grid,
-                                &bin_counts,
-                                &tile_totals,
-                                &tile_offsets,
-                                &bins})
+    for (const cl::Buffer* b :
+         {&positions,  &normals,    &texcoords,   &colors,       &indices,    &draws,       &materials,
+          &textures,   &texels,     &frame,       &lights,       &blend_list, &srgb8_codes, &clip_pos,
+          &world_pos,  &world_nrm,  &vtx_light,   &window_pos,   &tri_setup,  &tri_attrib,  &tri_bounds,
+          &visibility, &depth32,    &ids32,       &coverage,     &color,      &rgba8,       &resolved,
+          &bin_grid,   &bin_counts, &tile_totals, &tile_offsets, &bins})
         if ((*b)()) total += b->getInfo<CL_MEM_SIZE>();
     for (const cl::Buffer* b : {&tangents, &world_tan})  // normal maps
         if ((*b)()) total += b->getInfo<CL_MEM_SIZE>();

@@ -56,7 +56,7 @@ struct Pipeline {
     // Per-frame inputs. joint_matrices and morph_weights are the pose (Renderer::set_pose).
     cl::Buffer frame, lights, blend_list, joint_matrices, morph_weights;
     // Written once per pipeline: the linear -> byte tables of the output encode.
-    cl::Buffer srgb8_thresholds, srgb8_first_code;
+    cl::Buffer srgb8_codes;
     // Stage outputs.
     cl::Buffer clip_pos, world_pos, world_nrm, vtx_light, window_pos, tri_setup, tri_attrib, tri_bounds,
         visibility, depth32, ids32, coverage, color, rgba8, line_setup;
@@ -228,8 +228,9 @@ std::vector<cl::Event> enqueue_resolve_samples_srgb8(Pipeline& p);
 // thresholds[k]: the smallest float whose exact sRGB encoding rounds to code k (k = 1..255;
 // thresholds[256] = +inf).
 std::vector<float> srgb8_thresholds();
-// The code at the start of each interval of kernels/raster_common.cl's srgb8_from_linear.
-std::vector<uint8_t> srgb8_first_codes(const std::vector<float>& thresholds);
+// kernels/raster_common.cl's srgb8_from_linear table: per interval, the code at its start and the
+// offset of the next code's threshold in it.
+std::vector<uint32_t> srgb8_codes(const std::vector<float>& thresholds);
 
 // Uploads p.params to the `frame` buffer.
 void write_frame_params(Pipeline& p);

@@ -43,7 +43,7 @@ std::vector<cl::Event> enqueue_shade_pixels_shaded_rect(Pipeline& p) {
 
 std::vector<cl::Event> enqueue_shade_pixels_srgb8(Pipeline& p) {
     cl::Kernel& k = p.shading_lanes > 1 ? p.shade_spans_srgb8 : p.shade_pixels_srgb8;
-    set_args(k, set_surface_args(p, k), p.visibility, p.srgb8_thresholds, p.srgb8_first_code, p.rgba8);
+    set_args(k, set_surface_args(p, k), p.visibility, p.srgb8_codes, p.rgba8);
     if (p.shade_whole_frame) return {launch_shading(p, k)};
     // Only the pixels the geometry can reach; the background elsewhere, stored without shading.
     std::vector<cl::Event> events = enqueue_fill_background_srgb8(p);
