@@ -32,8 +32,10 @@
  *                                                   xyz object space, w = handedness
  *   colors      float[4 * Vsrc]   host upload      R shade_pixels   (only with COLOR_0)
  *   textures    TextureRecord[X]  host upload      R shade_pixels, rasterize_*
- *   texels      ushort4[...]      host upload      R shade_pixels, rasterize_*  all mip levels,
- *                                 16-bit linear RGBA (sRGB colour decoded on the host)
+ *   texels      uchar[...]        host upload      R shade_pixels, rasterize_*  all mip levels of
+ *                                 every record in its TextureRecord.format: 16-bit linear RGBA
+ *                                 for sRGB colour (decoded on the host), 8-bit UNORM R, RG or RGBA
+ *                                 for linear data; records 8-byte aligned, a multiple of 8 bytes
  *   indices     uint[...]         host upload      R setup_triangles, setup_lines   mesh-local indices:
  *                                 3 per triangle, 2 per line segment, 1 per point
  *   draws       DrawRecord[D]     host upload      R vertex_transform, setup_triangles, shade_pixels
@@ -233,15 +235,25 @@ typedef struct {
 #define CLR_FILTER_LINEAR_MIPMAP_LINEAR 5u
 #define CLR_MAX_MIP_LEVELS 16 /* textures up to 32768 texels a side */
 
-/* One texture and its mip chain in the shared `texels` buffer (16-bit linear RGBA, rows top
- * first as in the image file, so v = 0 is the first row, as glTF defines). */
+/* TextureRecord.format: how its texels are stored (host/scene/textures.h chooses). */
+#define CLR_TEXELS_RGBA16 0u /* 16-bit linear RGBA, 8 bytes: sRGB colour decoded on the host */
+#define CLR_TEXELS_RGBA8 1u  /* 8-bit UNORM RGBA, 4 bytes: linear data */
+#define CLR_TEXELS_RG8 2u    /* 8-bit UNORM, 2 bytes: channels first_channel and the next */
+#define CLR_TEXELS_R8 3u     /* 8-bit UNORM, 1 byte: channel first_channel */
+
+/* One texture and its mip chain in the shared `texels` buffer (rows top first as in the image
+ * file, so v = 0 is the first row, as glTF defines). Channels a format does not store read 0: the
+ * host stores every channel some material slot reads from the record. */
 typedef struct {
-    clr_u32 level_offset[CLR_MAX_MIP_LEVELS]; /* first texel of each level */
+    clr_u32 level_offset[CLR_MAX_MIP_LEVELS]; /* first texel of each level, counted in texels of
+                                                 this record's format from the buffer's start */
     clr_i32 width, height;                    /* level 0 */
     clr_u32 levels;
     clr_u32 wrap_s, wrap_t;
     clr_u32 min_filter, mag_filter;
-    clr_u32 srgb; /* 1: the image's RGB was sRGB-encoded (its texels hold the decoded values) */
+    clr_u32 srgb;          /* 1: the image's RGB was sRGB-encoded (its texels hold the decoded values) */
+    clr_u32 format;        /* CLR_TEXELS_* */
+    clr_u32 first_channel; /* the RGBA channel (0..3) of the first stored byte: R8 and RG8 */
 } TextureRecord;
 
 /* LightRecord.type */
@@ -397,7 +409,7 @@ typedef struct {
     X(__global const, float, texcoords) S()          \
     X(__global const, float, colors) S()             \
     X(__global const, TextureRecord, textures) S()   \
-    X(__global const, ushort4, texels) S()           \
+    X(__global const, uchar, texels) S()             \
     X(__global const, LightRecord, lights) S()       \
     X(__constant, FrameParams, frame)
 #define CLR_LIST_COMMA() ,

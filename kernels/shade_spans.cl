@@ -205,39 +205,113 @@ intL wrap_texel_lanes(intL i, intL n, uint mode) {
     return max(min(i, n - 1), (intL)(0));
 }
 
-/* The raw 16-bit texels at `index` (inactive lanes load texel 0): one 8-byte load per lane put
- * straight into a vector (no private arrays: their narrow stores then a wide load stall the
- * store buffer), the channels split and converted vector-wide. */
-float4L fetch_texels_lanes(__global const ushort4* texels, uintL index) {
+/* The raw stored values at `index`, counted in texels of `format` (inactive lanes load texel 0),
+ * x the first stored channel, channels not stored 0: place_channels_lanes puts them in place.
+ * One aligned load per lane put straight into a vector (no private arrays: their narrow stores
+ * then a wide load stall the store buffer), the channels split and converted vector-wide: 16-bit
+ * RGBA an 8-byte word per texel; the 8-bit formats the 32-bit word holding the texel (RG8 two
+ * texels a word, R8 four), shifted down to it. */
+float4L fetch_texels_lanes(__global const uchar* texels, uint format, uintL index) {
+    floatL zero = (floatL)(0.0f);
+    float4L c = {zero, zero, zero, zero};
+    if (format == CLR_TEXELS_RGBA16) {
 #ifdef __ENDIAN_LITTLE__
-    __global const ulong* words = (__global const ulong*)texels; /* x in the low 16 bits */
+        __global const ulong* words = (__global const ulong*)texels; /* x in the low 16 bits */
 #define TEXEL_WORD(i) words[LANE_OF(index, i)]
-    ulongL t = (ulongL)PER_LANE(TEXEL_WORD);
+        ulongL t = (ulongL)PER_LANE(TEXEL_WORD);
 #undef TEXEL_WORD
-    uintL lo = convert_uintL(t), hi = convert_uintL(t >> 32);
+        uintL lo = convert_uintL(t), hi = convert_uintL(t >> 32);
 #else
-#define TEXEL_LO(i) (as_uint(texels[LANE_OF(index, i)].xy))
-#define TEXEL_HI(i) (as_uint(texels[LANE_OF(index, i)].zw))
-    uintL lo = (uintL)PER_LANE(TEXEL_LO), hi = (uintL)PER_LANE(TEXEL_HI);
+        __global const ushort4* rgba = (__global const ushort4*)texels;
+#define TEXEL_LO(i) (as_uint(rgba[LANE_OF(index, i)].xy))
+#define TEXEL_HI(i) (as_uint(rgba[LANE_OF(index, i)].zw))
+        uintL lo = (uintL)PER_LANE(TEXEL_LO), hi = (uintL)PER_LANE(TEXEL_HI);
 #undef TEXEL_LO
 #undef TEXEL_HI
-    lo = rotate(lo, 16u);
-    hi = rotate(hi, 16u);
+        lo = rotate(lo, 16u);
+        hi = rotate(hi, 16u);
 #endif
-    float4L c = {convert_floatL(lo & 0xFFFFu), convert_floatL(lo >> 16), convert_floatL(hi & 0xFFFFu),
-                 convert_floatL(hi >> 16)};
+        c.x = convert_floatL(lo & 0xFFFFu);
+        c.y = convert_floatL(lo >> 16);
+        c.z = convert_floatL(hi & 0xFFFFu);
+        c.w = convert_floatL(hi >> 16);
+        return c;
+    }
+    /* log2 of the texels a 32-bit word holds: RGBA8 1, RG8 2, R8 4. */
+    uint per_word_log2 = format == CLR_TEXELS_R8 ? 2u : format == CLR_TEXELS_RG8 ? 1u : 0u;
+    uintL word_index = index >> per_word_log2;
+#ifdef __ENDIAN_LITTLE__
+    __global const uint* words = (__global const uint*)texels; /* byte k in bits 8k .. 8k + 7 */
+#define TEXEL_WORD(i) words[LANE_OF(word_index, i)]
+    uintL t = (uintL)PER_LANE(TEXEL_WORD);
+#undef TEXEL_WORD
+#else
+    __global const uchar4* bytes = (__global const uchar4*)texels;
+#define TEXEL_WORD(i) as_uint(bytes[LANE_OF(word_index, i)].wzyx)
+    uintL t = (uintL)PER_LANE(TEXEL_WORD);
+#undef TEXEL_WORD
+#endif
+    t >>= (index & ((1u << per_word_log2) - 1u)) * (32u >> per_word_log2);
+    c.x = convert_floatL(t & 0xFFu);
+    if (format == CLR_TEXELS_R8) return c;
+    c.y = convert_floatL((t >> 8) & 0xFFu);
+    if (format == CLR_TEXELS_RG8) return c;
+    c.z = convert_floatL((t >> 16) & 0xFFu);
+    c.w = convert_floatL(t >> 24);
+    return c;
+}
+
+/* lerp4 and scale4 of the channels a format stores: the others stay 0 and cost nothing. */
+float4L lerp_stored_lanes(float4L a, float4L b, floatL t, uint channels) {
+    float4L r = a;
+    r.x = a.x * (1.0f - t) + b.x * t;
+    if (channels > 1) r.y = a.y * (1.0f - t) + b.y * t;
+    if (channels > 2) {
+        r.z = a.z * (1.0f - t) + b.z * t;
+        r.w = a.w * (1.0f - t) + b.w * t;
+    }
+    return r;
+}
+float4L scale_stored_lanes(float4L a, float s, uint channels) {
+    float4L r = a;
+    r.x = a.x * s;
+    if (channels > 1) r.y = a.y * s;
+    if (channels > 2) {
+        r.z = a.z * s;
+        r.w = a.w * s;
+    }
+    return r;
+}
+
+/* place_channels in every lane. */
+float4L place_channels_lanes(float4L stored, __global const TextureRecord* tex) {
+    uint channels = stored_channels(tex), first = tex->first_channel;
+    if (channels == 4 || first == 0) return stored; /* R8 and RG8 from R: already in place */
+    floatL zero = (floatL)(0.0f);
+    float4L c = {zero, zero, zero, zero};
+    if (first == 1) {
+        c.y = stored.x;
+        if (channels == 2) c.z = stored.y;
+    } else if (first == 2) {
+        c.z = stored.x;
+        if (channels == 2) c.w = stored.y;
+    } else {
+        c.w = stored.x;
+    }
     return c;
 }
 
 /* sample_level in every lane, each at its own level; `bilinear` per lane (magnified and minified
  * lanes may filter differently). */
-float4L sample_level_lanes(__global const ushort4* texels, __global const TextureRecord* tex, intL level,
+float4L sample_level_lanes(__global const uchar* texels, __global const TextureRecord* tex, intL level,
                            floatL u, floatL v, intL bilinear, intL active) {
     intL w = max((intL)(tex->width) >> level, (intL)(1)), h = max((intL)(tex->height) >> level, (intL)(1));
     int last = (int)tex->levels - 1;
 #define LEVEL_OFFSET(i) tex->level_offset[clamp(LANE_OF(level, i), 0, last)]
     uintL base = (uintL)PER_LANE(LEVEL_OFFSET);
 #undef LEVEL_OFFSET
+    uint format = tex->format, channels = stored_channels(tex);
+    float scale = texel_scale(tex);
     floatL wf = convert_floatL(w), hf = convert_floatL(h);
     float4L c = {(floatL)(0.0f), (floatL)(0.0f), (floatL)(0.0f), (floatL)(0.0f)};
     bool nearest = any(active & ~bilinear);
@@ -248,7 +322,7 @@ float4L sample_level_lanes(__global const ushort4* texels, __global const Textur
         intL x = wrap_texel_lanes(convert_intL(floor(fmin(fmax(u * wf, lo_x), hi_x))), w, tex->wrap_s);
         intL y = wrap_texel_lanes(convert_intL(floor(fmin(fmax(v * hf, lo_y), hi_y))), h, tex->wrap_t);
         uintL index = select(base + as_uintL(y * w + x), (uintL)(0u), !active);
-        c = scale4(fetch_texels_lanes(texels, index), CLR_TEXEL_SCALE);
+        c = scale_stored_lanes(fetch_texels_lanes(texels, format, index), scale, channels);
     }
     if (any(active & bilinear)) {
         floatL x = fmin(fmax(u * wf - 0.5f, lo_x), hi_x), y = fmin(fmax(v * hf - 0.5f, lo_y), hi_y);
@@ -258,18 +332,25 @@ float4L sample_level_lanes(__global const ushort4* texels, __global const Textur
         intL x0 = wrap_texel_lanes(xi, w, tex->wrap_s), x1 = wrap_texel_lanes(xi + 1, w, tex->wrap_s);
         intL y0 = wrap_texel_lanes(yi, h, tex->wrap_t), y1 = wrap_texel_lanes(yi + 1, h, tex->wrap_t);
         intL row0 = y0 * w, row1 = y1 * w, off = !active;
-        float4L t00 = fetch_texels_lanes(texels, select(base + as_uintL(row0 + x0), (uintL)(0u), off));
-        float4L t10 = fetch_texels_lanes(texels, select(base + as_uintL(row0 + x1), (uintL)(0u), off));
-        float4L t01 = fetch_texels_lanes(texels, select(base + as_uintL(row1 + x0), (uintL)(0u), off));
-        float4L t11 = fetch_texels_lanes(texels, select(base + as_uintL(row1 + x1), (uintL)(0u), off));
-        float4L f = scale4(lerp4(lerp4(t00, t10, fx), lerp4(t01, t11, fx), fy), CLR_TEXEL_SCALE);
+        float4L t00 =
+            fetch_texels_lanes(texels, format, select(base + as_uintL(row0 + x0), (uintL)(0u), off));
+        float4L t10 =
+            fetch_texels_lanes(texels, format, select(base + as_uintL(row0 + x1), (uintL)(0u), off));
+        float4L t01 =
+            fetch_texels_lanes(texels, format, select(base + as_uintL(row1 + x0), (uintL)(0u), off));
+        float4L t11 =
+            fetch_texels_lanes(texels, format, select(base + as_uintL(row1 + x1), (uintL)(0u), off));
+        float4L f =
+            scale_stored_lanes(lerp_stored_lanes(lerp_stored_lanes(t00, t10, fx, channels),
+                                                 lerp_stored_lanes(t01, t11, fx, channels), fy, channels),
+                               scale, channels);
         c = nearest ? select4(c, f, bilinear) : f;
     }
-    return c;
+    return place_channels_lanes(c, tex);
 }
 
 /* sample_texture_lod in every lane: the same level choice, weights and blends. */
-float4L sample_texture_lanes(__global const ushort4* texels, __global const TextureRecord* tex, floatL u,
+float4L sample_texture_lanes(__global const uchar* texels, __global const TextureRecord* tex, floatL u,
                              floatL v, floatL lod, intL active, __constant FrameParams* frame) {
     uint2 filters = texture_filters(tex, frame);
     uint min_filter = filters.x, mag_filter = filters.y;
@@ -306,7 +387,7 @@ float4L sample_texture_lanes(__global const ushort4* texels, __global const Text
 
 /* Samples `count` (u, v, lod) points of one texture, LANES per work-item through the vector
  * filters: the kernel the texture tests run beside sample_texture_points. */
-__kernel void sample_texture_points_lanes(__global const ushort4* texels,
+__kernel void sample_texture_points_lanes(__global const uchar* texels,
                                           __global const TextureRecord* textures, uint texture,
                                           __global const float* uv_lod, uint count,
                                           __constant FrameParams* frame, __global float4* out) {

@@ -3,12 +3,32 @@
  * clamp-to-edge and mirrored-repeat wrapping per axis. The level of detail comes from analytic
  * UV derivatives (the visibility buffer has no 2x2 quads to difference).
  *
- * Texels are 16-bit linear RGBA (host/scene/textures.cpp): sRGB colour is decoded at upload, so
- * filtering converts and blends integers with no table lookup per texel. Filters blend the raw
- * 0..65535 values and scale once per level (CLR_TEXEL_SCALE); shade_spans.cl's vector filters
- * do the same operations in the same order. */
+ * Texels are stored per texture in its TextureRecord.format (host/scene/textures.h): sRGB colour
+ * as 16-bit linear RGBA (decoded at upload), linear data as 8-bit UNORM with only the channels
+ * materials read, so filtering converts and blends integers with no table lookup per texel.
+ * Filters blend the raw stored values (0..65535 or 0..255) of the stored channels and scale once
+ * per level (texel_scale), then place the channels where the record says; shade_spans.cl's vector
+ * filters do the same operations in the same order. */
 
-#define CLR_TEXEL_SCALE (1.0f / 65535.0f)
+/* What a stored value is multiplied by: 1 / (2^bits - 1). */
+float texel_scale(__global const TextureRecord* tex) {
+    return tex->format == CLR_TEXELS_RGBA16 ? 1.0f / 65535.0f : 1.0f / 255.0f;
+}
+
+/* The channels a format stores: 4, or 2 (RG8) or 1 (R8) from first_channel on. */
+uint stored_channels(__global const TextureRecord* tex) {
+    return tex->format == CLR_TEXELS_R8 ? 1u : tex->format == CLR_TEXELS_RG8 ? 2u : 4u;
+}
+
+/* Stored channels (x the first) to RGBA: the channels the format does not store read 0. */
+float4 place_channels(float4 stored, __global const TextureRecord* tex) {
+    uint count = stored_channels(tex), first = tex->first_channel;
+    if (count == 4) return stored;
+    if (first == 0) return (float4)(stored.x, count == 2 ? stored.y : 0.0f, 0.0f, 0.0f);
+    if (first == 1) return (float4)(0.0f, stored.x, count == 2 ? stored.y : 0.0f, 0.0f);
+    if (first == 2) return (float4)(0.0f, 0.0f, stored.x, count == 2 ? stored.y : 0.0f);
+    return (float4)(0.0f, 0.0f, 0.0f, stored.x);
+}
 
 int wrap_texel(int i, int n, uint mode) {
     if (mode == CLR_WRAP_CLAMP) return clamp(i, 0, n - 1);
@@ -30,20 +50,25 @@ float reduce_coordinate(float u, uint mode) {
     return clamp(u, -1.0f, 2.0f);
 }
 
-/* A texel's raw 16-bit values, 0..65535. */
-float4 fetch_texel(__global const ushort4* texels, __global const TextureRecord* tex, uint level, int x,
-                   int y, int level_width) {
-    return convert_float4(texels[tex->level_offset[level] + (uint)(y * level_width + x)]);
+/* A texel's raw stored values, x the first stored channel, those not stored 0. */
+float4 fetch_texel(__global const uchar* texels, __global const TextureRecord* tex, uint level, int x, int y,
+                   int level_width) {
+    uint i = tex->level_offset[level] + (uint)(y * level_width + x);
+    if (tex->format == CLR_TEXELS_RGBA16) return convert_float4(((__global const ushort4*)texels)[i]);
+    if (tex->format == CLR_TEXELS_RGBA8) return convert_float4(((__global const uchar4*)texels)[i]);
+    if (tex->format == CLR_TEXELS_RG8)
+        return (float4)(convert_float2(((__global const uchar2*)texels)[i]), 0.0f, 0.0f);
+    return (float4)((float)texels[i], 0.0f, 0.0f, 0.0f);
 }
 
 /* One mip level, nearest or bilinear; (u, v) already reduced by reduce_coordinate. */
-float4 sample_level(__global const ushort4* texels, __global const TextureRecord* tex, uint level, float u,
+float4 sample_level(__global const uchar* texels, __global const TextureRecord* tex, uint level, float u,
                     float v, bool bilinear) {
     int w = max(tex->width >> level, 1), h = max(tex->height >> level, 1);
     if (!bilinear) {
         int x = wrap_texel((int)floor(u * (float)w), w, tex->wrap_s);
         int y = wrap_texel((int)floor(v * (float)h), h, tex->wrap_t);
-        return fetch_texel(texels, tex, level, x, y, w) * CLR_TEXEL_SCALE;
+        return place_channels(fetch_texel(texels, tex, level, x, y, w) * texel_scale(tex), tex);
     }
     float x = u * (float)w - 0.5f, y = v * (float)h - 0.5f;
     float x0f = floor(x), y0f = floor(y);
@@ -54,8 +79,10 @@ float4 sample_level(__global const ushort4* texels, __global const TextureRecord
     float4 t10 = fetch_texel(texels, tex, level, x1, y0, w);
     float4 t01 = fetch_texel(texels, tex, level, x0, y1, w);
     float4 t11 = fetch_texel(texels, tex, level, x1, y1, w);
-    return ((t00 * (1.0f - fx) + t10 * fx) * (1.0f - fy) + (t01 * (1.0f - fx) + t11 * fx) * fy) *
-           CLR_TEXEL_SCALE;
+    return place_channels(
+        ((t00 * (1.0f - fx) + t10 * fx) * (1.0f - fy) + (t01 * (1.0f - fx) + t11 * fx) * fy) *
+            texel_scale(tex),
+        tex);
 }
 
 /* The level of detail for UV derivatives per pixel: log2 of the longer screen-axis footprint in
@@ -81,7 +108,7 @@ uint2 texture_filters(__global const TextureRecord* tex, __constant FrameParams*
 
 /* Samples texture `tex` at (u, v) with the given LOD, filtered as its sampler says or as the
  * --filter override (a build option, or FrameParams in the general program) says. */
-float4 sample_texture_lod(__global const ushort4* texels, __global const TextureRecord* tex, float u, float v,
+float4 sample_texture_lod(__global const uchar* texels, __global const TextureRecord* tex, float u, float v,
                           float lod, __constant FrameParams* frame) {
     uint2 filters = texture_filters(tex, frame);
     uint min_filter = filters.x, mag_filter = filters.y;
@@ -106,7 +133,7 @@ float4 sample_texture_lod(__global const ushort4* texels, __global const Texture
 }
 
 /* Samples `count` (u, v, lod) points of one texture: the kernel the texture tests run alone. */
-__kernel void sample_texture_points(__global const ushort4* texels, __global const TextureRecord* textures,
+__kernel void sample_texture_points(__global const uchar* texels, __global const TextureRecord* textures,
                                     uint texture, __global const float* uv_lod, uint count,
                                     __constant FrameParams* frame, __global float4* out) {
     uint i = get_global_id(0);

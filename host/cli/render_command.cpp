@@ -211,8 +211,9 @@ int run_render(const RenderArgs& args) {
         std::printf("upload       %.2f ms\n", renderer.upload_ms());
         if (renderer.texel_bytes())
             std::printf(
-                "textures     %.2f MiB of texels, every mip level (%zu bytes a texel, 16-bit linear)\n",
-                double(renderer.texel_bytes()) / (1024.0 * 1024.0), clr::kTexelBytes);
+                "textures     %.2f MiB of texels, every mip level (colour 16-bit linear RGBA, "
+                "data 8-bit with the channels read)\n",
+                double(renderer.texel_bytes()) / (1024.0 * 1024.0));
         for (const std::string& s : stage_order) {
             std::printf("  %-18s %9.3f ms (median)\n", s.c_str(), median(stage_ms[s]));
             for (const std::string& k : kernel_order[s])

@@ -367,7 +367,7 @@ double events_span_ms(const std::vector<cl::Event>& events) {
 static_assert(sizeof(DrawRecord) == 168, "DrawRecord layout");
 static_assert(sizeof(MaterialRecord) == 112, "MaterialRecord layout");
 static_assert(sizeof(TextureSlot) == 8, "TextureSlot layout");
-static_assert(sizeof(TextureRecord) == 96, "TextureRecord layout");
+static_assert(sizeof(TextureRecord) == 104, "TextureRecord layout");
 static_assert(sizeof(LightRecord) == 64, "LightRecord layout");
 static_assert(sizeof(FrameParams) == 168, "FrameParams layout");
 static_assert(sizeof(TriSetup) == 112, "TriSetup layout");

@@ -431,7 +431,7 @@ void Renderer::upload_scene(const PackedScene& packed, const TextureUpload& text
         upload(p.materials, packed.materials, "materials");
         upload(p.textures, textures.records, "texture descriptors");
         upload(p.texels, textures.texels, "texels");
-        texel_bytes_ = textures.texels.size() * sizeof(uint16_t);
+        texel_bytes_ = textures.texels.size();
         upload(p.line_draws, packed.line_draws, "line and point draws");
         p.line_draw_count = uint32_t(packed.line_draws.size());
         p.line_count = packed.line_total;

@@ -54,8 +54,16 @@ void append_vertices(const Mesh& mesh, const MeshUvSets& uv, const SceneFeatures
     }
 }
 
+// The channels of its texture each slot's shading reads (kernels/surface.cl, shade_spans.cl):
+// base colour RGBA, emissive RGB, roughness in G (metallic, B, is not read), the normal's RGB,
+// occlusion in R. Data textures store only these (scene/textures.h).
+constexpr uint32_t kSlotChannels[kSlots] = {kChannelR | kChannelG | kChannelB | kChannelA,
+                                            kChannelR | kChannelG | kChannelB, kChannelG,
+                                            kChannelR | kChannelG | kChannelB, kChannelR};
+
 // The record for `material` with only the slots in `slot_mask` textured; texture_record gives
-// the index of a (texture, sRGB) pair in the texture table.
+// the index of a texture read as colour (sRGB) or as data, and the channels the slot reads, in the
+// texture table.
 template <typename TextureRecordIndex>
 MaterialRecord material_record(const Material& material, const int slot_texture[kSlots], int slot_mask,
                                TextureRecordIndex&& texture_record) {
@@ -77,7 +85,8 @@ MaterialRecord material_record(const Material& material, const int slot_texture[
                                   &r.normal_texture, &r.occlusion_texture};
     for (int slot = 0; slot < kSlots; ++slot) {
         // Base colour and emissive are sRGB colours; the other maps are linear data.
-        slots[slot]->texture = (slot_mask >> slot & 1) ? texture_record(slot_texture[slot], slot < 2) : -1;
+        slots[slot]->texture =
+            (slot_mask >> slot & 1) ? texture_record(slot_texture[slot], slot < 2, kSlotChannels[slot]) : -1;
         slots[slot]->channel = uint32_t(slot);
     }
     return r;
@@ -119,11 +128,17 @@ void append_deformation(const Mesh& mesh, const SceneFeatures& features, MeshLay
 std::vector<MeshLayout> pack_meshes(const Scene& scene, const RenderSettings& settings,
                                     const SceneFeatures& features, bool with_vertices, PackedScene& out) {
     const bool scene_lighting = settings.light == LightMode::Scene;
-    auto texture_record = [&](int texture, bool srgb) -> int {
-        auto use = std::make_pair(texture, srgb);
-        auto found = std::find(out.texture_uses.begin(), out.texture_uses.end(), use);
-        if (found != out.texture_uses.end()) return int(found - out.texture_uses.begin());
-        out.texture_uses.push_back(use);
+    // One record per (texture, colour or data): a data record holds the channels of every slot
+    // that reads it, whichever material's.
+    auto texture_record = [&](int texture, bool srgb, uint32_t channels) -> int {
+        auto found = std::find_if(out.texture_uses.begin(), out.texture_uses.end(), [&](const TextureUse& u) {
+            return u.texture == texture && u.srgb == srgb;
+        });
+        if (found != out.texture_uses.end()) {
+            found->channels |= channels;
+            return int(found - out.texture_uses.begin());
+        }
+        out.texture_uses.push_back({texture, srgb, channels});
         return int(out.texture_uses.size() - 1);
     };
     std::vector<MeshLayout> layout(scene.meshes.size());

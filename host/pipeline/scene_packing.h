@@ -11,6 +11,7 @@
 
 #include "clraster_types.h"
 #include "scene/scene.h"
+#include "scene/textures.h"
 
 namespace clr {
 
@@ -48,8 +49,8 @@ struct PackedScene {
     std::vector<LineDraw> line_draws;
     std::vector<LightRecord> lights;  // world-space scene lights (empty: the headlight)
     std::vector<BlendDraw> blend_draws;
-    // The (texture, sRGB) pairs the material records' slots index, in record order.
-    std::vector<std::pair<int, bool>> texture_uses;
+    // The textures the material records' slots index, as colour or data, in record order.
+    std::vector<TextureUse> texture_uses;
     // Transformed vertices and primitives (triangles, segments and points: the primitive ids) of
     // all draws; line_total of those primitives are segments or points.
     uint32_t vertex_total = 0, triangle_total = 0, line_total = 0;

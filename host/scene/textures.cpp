@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstring>
 #include <future>
 #include <limits>
 
@@ -56,13 +57,15 @@ const std::array<uint16_t, 256>& srgb8_to_linear16() {
     return decoded;
 }
 
-// One level's RGBA8 bytes as 16-bit texels (alpha is always linear).
-void decode_level(const std::vector<uint8_t>& bytes, bool srgb, uint16_t* out) {
+// One level's RGBA8 bytes as 16-bit texels in host byte order (alpha is always linear); `out`
+// need not be 2-byte aligned.
+void decode_level(const std::vector<uint8_t>& bytes, bool srgb, uint8_t* out) {
     const std::array<uint16_t, 256>& decoded = srgb8_to_linear16();
     for (size_t i = 0; i + 3 < bytes.size(); i += 4) {
-        for (size_t c = 0; c < 3; ++c)
-            out[i + c] = srgb ? decoded[bytes[i + c]] : uint16_t(bytes[i + c] * 257);
-        out[i + 3] = uint16_t(bytes[i + 3] * 257);
+        uint16_t texel[4];
+        for (size_t c = 0; c < 3; ++c) texel[c] = srgb ? decoded[bytes[i + c]] : uint16_t(bytes[i + c] * 257);
+        texel[3] = uint16_t(bytes[i + 3] * 257);
+        std::memcpy(out + 2 * i, texel, sizeof texel);
     }
 }
 
@@ -129,27 +132,41 @@ std::vector<MipLevel> build_mip_chain(const Texture& texture, bool srgb) {
     return levels;
 }
 
-TextureUpload build_texture_upload(const Scene& scene, const std::vector<std::pair<int, bool>>& uses) {
+TexelFormat texel_format(const TextureUse& use) {
+    TexelFormat f;
+    if (use.srgb) return f;
+    // The smallest run of channels holding every channel read: one or two bytes, else all four.
+    const uint32_t channels = use.channels & 0xFu;
+    int first = 0, last = 3;
+    while (first < 3 && !(channels >> first & 1u)) ++first;
+    while (last > first && !(channels >> last & 1u)) --last;
+    const int count = last - first + 1;
+    if (channels != 0 && count == 1) return {CLR_TEXELS_R8, uint32_t(first), 1, 1};
+    if (channels != 0 && count == 2) return {CLR_TEXELS_RG8, uint32_t(first), 2, 2};
+    return {CLR_TEXELS_RGBA8, 0, 4, 4};
+}
+
+TextureUpload build_texture_upload(const Scene& scene, const std::vector<TextureUse>& uses) {
     TextureUpload upload;
     // The chains are independent: built on all cores (the device waits for the upload anyway).
     std::vector<std::future<std::vector<MipLevel>>> chains;
-    for (const auto& [index, srgb] : uses)
+    for (const TextureUse& use : uses)
         chains.push_back(
-            std::async(std::launch::async, [&texture = scene.textures.at(size_t(index)), srgb = srgb] {
-                return build_mip_chain(texture, srgb);
-            }));
-    // The records and level offsets first, then every level decoded into its place in parallel:
+            std::async(std::launch::async, [&texture = scene.textures.at(size_t(use.texture)),
+                                            srgb = use.srgb] { return build_mip_chain(texture, srgb); }));
+    // The records and level offsets first, then every level converted into its place in parallel:
     // the texels are sized once, not grown level by level.
     std::vector<std::vector<MipLevel>> levels_of(uses.size());
-    size_t total = 0;
+    std::vector<TexelFormat> formats(uses.size());
+    size_t total = 0;  // bytes
     for (size_t u = 0; u < uses.size(); ++u) {
-        const auto& [index, srgb] = uses[u];
-        const Texture& texture = scene.textures.at(size_t(index));
+        const Texture& texture = scene.textures.at(size_t(uses[u].texture));
         std::vector<MipLevel>& levels = levels_of[u] = chains[u].get();
         if (levels.size() > CLR_MAX_MIP_LEVELS)
             throw Error(scene.source + ": texture '" + texture.name + "' is " +
                         std::to_string(texture.width) + "x" + std::to_string(texture.height) +
                         ", larger than the 32768 texels a side supported");
+        const TexelFormat format = formats[u] = texel_format(uses[u]);
         TextureRecord r{};
         r.width = texture.width;
         r.height = texture.height;
@@ -158,25 +175,39 @@ TextureUpload build_texture_upload(const Scene& scene, const std::vector<std::pa
         r.wrap_t = wrap_code(texture.wrap_t);
         r.min_filter = filter_code(texture.min_filter);
         r.mag_filter = texture.mag_filter == Filter::Nearest ? CLR_FILTER_NEAREST : CLR_FILTER_LINEAR;
-        r.srgb = srgb ? 1u : 0u;
+        r.srgb = uses[u].srgb ? 1u : 0u;
+        r.format = format.format;
+        r.first_channel = format.first_channel;
+        // 8-byte aligned: a multiple of every format's texel size, so offsets count whole texels.
+        total = (total + 7) / 8 * 8;
         for (size_t l = 0; l < levels.size(); ++l) {
-            if (total / 4 + levels[l].rgba.size() / 4 > 0xFFFFFFFFull)
-                throw Error(scene.source + ": the scene's textures exceed 2^32 texels");
-            r.level_offset[l] = uint32_t(total / 4);
-            total += levels[l].rgba.size();
+            const size_t texels = levels[l].rgba.size() / 4;
+            if (total / format.bytes + texels > 0xFFFFFFFFull)
+                throw Error(scene.source + ": the scene's textures exceed 2^32 texels of one format");
+            r.level_offset[l] = uint32_t(total / format.bytes);
+            total += texels * format.bytes;
         }
         upload.records.push_back(r);
     }
-    upload.texels.resize(total);
-    std::vector<std::future<void>> decodes;
+    upload.texels.resize((total + 7) / 8 * 8);
+    std::vector<std::future<void>> conversions;
     for (size_t u = 0; u < uses.size(); ++u)
-        decodes.push_back(std::async(std::launch::async, [&, u] {
+        conversions.push_back(std::async(std::launch::async, [&, u] {
             const std::vector<MipLevel>& levels = levels_of[u];
-            for (size_t l = 0; l < levels.size(); ++l)
-                decode_level(levels[l].rgba, uses[u].second,
-                             &upload.texels[size_t(upload.records[u].level_offset[l]) * 4]);
+            const TexelFormat& format = formats[u];
+            for (size_t l = 0; l < levels.size(); ++l) {
+                uint8_t* out = &upload.texels[size_t(upload.records[u].level_offset[l]) * format.bytes];
+                const std::vector<uint8_t>& rgba = levels[l].rgba;
+                if (format.format == CLR_TEXELS_RGBA16) {
+                    decode_level(rgba, uses[u].srgb, out);
+                    continue;
+                }
+                for (size_t t = 0; t < rgba.size() / 4; ++t)
+                    for (uint32_t c = 0; c < format.channel_count; ++c)
+                        out[t * format.channel_count + c] = rgba[t * 4 + format.first_channel + c];
+            }
         }));
-    for (std::future<void>& d : decodes) d.get();
+    for (std::future<void>& c : conversions) c.get();
     return upload;
 }
 

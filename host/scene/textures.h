@@ -27,20 +27,46 @@ uint32_t filter_code(Filter filter);
 
 std::vector<MipLevel> build_mip_chain(const Texture& texture, bool srgb);
 
-// The texel layout the kernels filter: 16-bit linear RGBA, 8 bytes a texel. An sRGB colour byte
-// b becomes round(65535 decode(b / 255)) (off the exact decode by at most 2^-1 / 65535 = 7.6e-6);
-// alpha and linear data become b * 257, which is b / 255 exactly. Decoding here takes the
-// per-texel table lookup off the kernels' filters, which blend integers in vectors instead.
-constexpr size_t kTexelBytes = 8;
+// The texel formats the kernels filter (TextureRecord.format), chosen per record from how the
+// scene's materials read the image:
+//   sRGB colour (base colour, emissive): 16-bit linear RGBA, 8 bytes a texel. A colour byte b
+//     becomes round(65535 decode(b / 255)) (off the exact decode by at most 2^-1 / 65535 =
+//     7.6e-6); alpha becomes b * 257, which is b / 255 exactly. Decoding here takes the per-texel
+//     table lookup off the kernels' filters, which blend integers in vectors instead.
+//   linear data (normal, occlusion, metallic-roughness): the 8-bit bytes themselves (value
+//     b / 255, what the oracle samples), only the channels some slot reads: 1, 2 or 4 bytes a texel
+//     (CLR_TEXELS_R8, RG8, RGBA8), the first stored byte being channel first_channel.
+constexpr size_t kColorTexelBytes = 8;
 uint16_t linear16_from_byte(uint8_t b, bool srgb);
+
+// Bit c set: some slot reads channel c (0 R .. 3 A) of a texture.
+constexpr uint32_t kChannelR = 1, kChannelG = 2, kChannelB = 4, kChannelA = 8;
+
+// One record of the texture table: an image and how materials read it. srgb: as colour
+// (16-bit linear RGBA whatever `channels` says); otherwise as data, stored in the smallest format
+// holding every channel in `channels`.
+struct TextureUse {
+    int texture = -1;
+    bool srgb = true;
+    uint32_t channels = kChannelR | kChannelG | kChannelB | kChannelA;
+};
+
+// The format, first stored channel and bytes per texel of a use's record.
+struct TexelFormat {
+    uint32_t format = CLR_TEXELS_RGBA16;
+    uint32_t first_channel = 0, channel_count = 4;
+    size_t bytes = kColorTexelBytes;
+};
+TexelFormat texel_format(const TextureUse& use);
 
 struct TextureUpload {
     std::vector<TextureRecord> records;
-    std::vector<uint16_t> texels;  // RGBA of every level of every record, end to end (kTexelBytes)
+    // Every level of every record, end to end, each record starting on an 8-byte boundary; the
+    // total is a multiple of 8 bytes (the kernels read 8-bit formats a 32-bit word at a time).
+    std::vector<uint8_t> texels;
 };
 
-// One record per (texture, colour space) pair that materials use: uses[i] = {texture index, srgb}.
-// Returns the records in the order of `uses`.
-TextureUpload build_texture_upload(const Scene& scene, const std::vector<std::pair<int, bool>>& uses);
+// One record per use, in the order of `uses`.
+TextureUpload build_texture_upload(const Scene& scene, const std::vector<TextureUse>& uses);
 
 }  // namespace clr
