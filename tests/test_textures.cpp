@@ -5,17 +5,25 @@
 //     vectors) against a double-precision sampler of the 8-bit texels, for every wrap mode at and
 //     around the edges, every filter and many LODs, on random textures of 5x3, 1x1, 64x32 and 7x1
 //     texels (sRGB and linear);
-//   - build_mip_chain and build_texture_upload (the 16-bit linear texels) against an independent
-//     box filter and the exact sRGB decode;
+//   - build_mip_chain and build_texture_upload (16-bit linear colour texels, 8-bit data texels of
+//     only the channels read) against an independent box filter and the exact sRGB decode;
+//   - the 8-bit data formats (RGBA8, RG8, R8 from any channel): the per-pixel and vector filters
+//     give the same floats for every filter and wrap mode, within the bound of the oracle's
+//     (host/oracle) double sampler, 0 in the channels not stored;
+//   - an image used both as colour and as data: two records, and the oracle's frame;
 //   - a checkerboard plane at a grazing angle, whose LOD is worked out analytically per pixel;
 //   - UVs near +-10^6 render the image of the same UVs near 0.
 #include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <cstring>
 #include <glm/gtc/matrix_transform.hpp>
+#include <iterator>
 #include <random>
 #include <sstream>
 
+#include "oracle/reference_texture_sampling.h"
+#include "pipeline/scene_packing.h"
 #include "pipeline/specialization.h"
 #include "scene/synthetic_scenes.h"
 #include "scene/textures.h"
@@ -265,8 +273,8 @@ std::vector<SamplePoint> grid_points(int width, int height, const std::vector<fl
 // about 12 float operations on values <= 1 (2^-24 each), and the final scale by 1/65535 a few
 // more. The texels themselves are 16-bit linear: an sRGB colour byte is stored as its exact decode
 // rounded to a multiple of 1/65535, at most half of that (7.6e-6) off, and weights that sum to 1
-// keep a blend of such values within the same half step; alpha and linear bytes, b * 257 / 65535,
-// are exact.
+// keep a blend of such values within the same half step; alpha, b * 257 / 65535, and linear data
+// (8-bit, b / 255) are exact.
 double sampling_tolerance(int width, int height, bool srgb) {
     return (2.0 * std::max(width, height) + 16.0) * std::ldexp(1.0, -24) + (srgb ? 0.5 / 65535.0 : 0.0);
 }
@@ -316,12 +324,13 @@ std::vector<TestTexture> sampling_textures() {
             {random_texture(7, 1, 4), false}};
 }
 
-// The upload of one texture (one record) as the renderer builds it.
-clr::TextureUpload upload_of(const clr::Texture& texture, bool srgb) {
+// The upload of one texture (one record) as the renderer builds it, read as colour (srgb) or as
+// data of the given channels.
+clr::TextureUpload upload_of(const clr::Texture& texture, bool srgb, uint32_t channels = 0xFu) {
     clr::Scene scene;
     scene.source = "texture test";
     scene.textures.push_back(texture);
-    return clr::build_texture_upload(scene, {{0, srgb}});
+    return clr::build_texture_upload(scene, {{0, srgb, channels}});
 }
 
 const uint32_t kWraps[] = {CLR_WRAP_REPEAT, CLR_WRAP_CLAMP, CLR_WRAP_MIRROR};
@@ -478,6 +487,126 @@ TEST_CASE("repeat wraps a coordinate a hair below 0 to the last texel", "[textur
     }
 }
 
+// ---- 8-bit data formats ---------------------------------------------------------------------------
+
+TEST_CASE("8-bit data formats: per-pixel and vector filters give the same floats, within the oracle's bound",
+          "[textures][sampling][formats]") {
+    // Each channel set a material may read (scene/textures.h stores the smallest run holding it):
+    // all four (RGBA8), the normal's RGB (RGBA8), one channel (R8) from R, G and A, two (RG8) from
+    // R, G and B.
+    const uint32_t channel_sets[] = {0xFu, 0x7u, 0x1u, 0x2u, 0x8u, 0x3u, 0x6u, 0xCu};
+    const std::vector<float> lods(std::begin(kLods), std::end(kLods));
+    std::vector<KernelSampler> kernels;
+    for (int lanes : kLaneCounts) kernels.emplace_back("", lanes);
+    for (const clr::Texture& tex : {random_texture(5, 3, 41), random_texture(64, 32, 42)}) {
+        std::vector<SamplePoint> points = grid_points(tex.width, tex.height, lods);
+        const double tolerance = sampling_tolerance(tex.width, tex.height, false);
+        // The oracle's own chain and filters (host/oracle), which sample the 8-bit bytes in double.
+        clr::ReferenceTexture oracle = clr::reference_texture(tex, false);
+        size_t compared = 0, differing_lanes = 0, mismatches = 0, not_zero = 0;
+        double max_error = 0.0;
+        std::string first;
+        for (uint32_t wrap_s : kWraps)
+            for (uint32_t wrap_t : kWraps)
+                for (uint32_t min_filter : kMinFilters)
+                    for (uint32_t mag_filter : {CLR_FILTER_NEAREST, CLR_FILTER_LINEAR}) {
+                        oracle.wrap_s = wrap_s;
+                        oracle.wrap_t = wrap_t;
+                        std::vector<glm::dvec4> want(points.size());
+                        for (size_t i = 0; i < points.size(); ++i)
+                            want[i] = clr::reference_sample(oracle, points[i].u, points[i].v, points[i].lod,
+                                                            min_filter, mag_filter);
+                        for (uint32_t channels : channel_sets) {
+                            clr::TextureUpload upload = upload_of(tex, false, channels);
+                            REQUIRE(upload.records.size() == 1);
+                            TextureRecord record = upload.records[0];
+                            REQUIRE(record.format != CLR_TEXELS_RGBA16);
+                            record.wrap_s = wrap_s;
+                            record.wrap_t = wrap_t;
+                            record.min_filter = min_filter;
+                            record.mag_filter = mag_filter;
+                            const uint32_t count = record.format == CLR_TEXELS_R8    ? 1
+                                                   : record.format == CLR_TEXELS_RG8 ? 2
+                                                                                     : 4;
+                            const uint32_t first_stored = count == 4 ? 0 : record.first_channel;
+                            // Every channel read is stored.
+                            for (uint32_t c = 0; c < 4; ++c)
+                                if (channels >> c & 1u)
+                                    REQUIRE((c >= first_stored && c < first_stored + count));
+                            std::vector<std::vector<glm::vec4>> got;
+                            for (KernelSampler& k : kernels)
+                                got.push_back(k.sample(upload, record, points, sampler_filters_frame()));
+                            for (size_t g = 1; g < got.size(); ++g)
+                                for (size_t i = 0; i < points.size(); ++i)
+                                    differing_lanes +=
+                                        std::memcmp(&got[g][i], &got[0][i], sizeof(glm::vec4)) != 0;
+                            for (size_t i = 0; i < points.size(); ++i)
+                                for (uint32_t c = 0; c < 4; ++c) {
+                                    const double v = got[0][i][int(c)];
+                                    if (c < first_stored || c >= first_stored + count) {
+                                        not_zero += v != 0.0;
+                                        continue;
+                                    }
+                                    const double err = std::abs(v - want[i][int(c)]);
+                                    ++compared;
+                                    max_error = std::max(max_error, err);
+                                    if (!(err <= tolerance) && mismatches++ == 0) {
+                                        std::ostringstream o;
+                                        o.precision(9);
+                                        o << "channels " << channels << " wrap " << wrap_name(wrap_s) << "/"
+                                          << wrap_name(wrap_t) << " min " << min_filter << " mag "
+                                          << mag_filter << " at (" << points[i].u << ", " << points[i].v
+                                          << ", " << points[i].lod << ") channel " << c << ": kernel " << v
+                                          << ", oracle " << want[i][int(c)];
+                                        first = o.str();
+                                    }
+                                }
+                        }
+                    }
+        INFO(tex.name << ": " << compared << " channel samples, max error " << max_error << " (tolerance "
+                      << tolerance << "); first mismatch: " << first);
+        CHECK(mismatches == 0);
+        CHECK(differing_lanes == 0);
+        CHECK(not_zero == 0);
+        CHECK(compared > points.size() * 9 * 6 * 2 * std::size(channel_sets));
+    }
+}
+
+TEST_CASE("8-bit data texels: nearest at texel centres gives b / 255 of the oracle's level bytes",
+          "[textures][sampling][formats]") {
+    // The stored byte itself: level k's texel (x, y) at its centre, for every level, in R8 from G,
+    // as b times the float nearest 1/255 (within 2^-24 b / 255 + half an ulp < 2^-23 of b / 255).
+    const clr::Texture tex = random_texture(64, 32, 43);
+    clr::TextureUpload upload = upload_of(tex, false, 0x2u);
+    TextureRecord record = upload.records[0];
+    REQUIRE(record.format == CLR_TEXELS_R8);
+    record.min_filter = CLR_FILTER_NEAREST_MIPMAP_NEAREST;
+    record.mag_filter = CLR_FILTER_NEAREST;
+    const clr::ReferenceTexture oracle = clr::reference_texture(tex, false);
+    std::vector<SamplePoint> points;
+    std::vector<uint8_t> bytes;
+    for (size_t k = 0; k < oracle.levels.size(); ++k) {
+        const clr::ReferenceTexture::Level& level = oracle.levels[k];
+        for (int y = 0; y < level.height; ++y)
+            for (int x = 0; x < level.width; ++x) {
+                // LOD k picks level k (ceil(k + 1/2) - 1 = k); level 0 at LOD 0 (magnification).
+                points.push_back({float((x + 0.5) / level.width), float((y + 0.5) / level.height), float(k)});
+                bytes.push_back(level.rgba[(size_t(y) * size_t(level.width) + size_t(x)) * 4 + 1]);
+            }
+    }
+    for (int lanes : kLaneCounts) {
+        KernelSampler kernel("", lanes);
+        std::vector<glm::vec4> got = kernel.sample(upload, record, points, sampler_filters_frame());
+        size_t wrong = 0;
+        for (size_t i = 0; i < points.size(); ++i)
+            wrong += got[i].y != float(bytes[i]) * (1.0f / 255.0f) ||
+                     std::abs(double(got[i].y) - bytes[i] / 255.0) > std::ldexp(1.0, -23) ||
+                     got[i].x != 0.0f || got[i].z != 0.0f || got[i].w != 0.0f;
+        INFO(lanes << " lanes, " << points.size() << " texels");
+        CHECK(wrong == 0);
+    }
+}
+
 // ---- mip chains ----------------------------------------------------------------------------------
 
 TEST_CASE("build_mip_chain matches an independent box filter, in linear light for sRGB",
@@ -580,40 +709,62 @@ TEST_CASE("build_texture_upload lays out every level and maps the sampler state"
     scene.textures[0].min_filter = clr::Filter::NearestMipmapLinear;
     scene.textures[0].mag_filter = clr::Filter::Nearest;
     scene.textures[1].min_filter = clr::Filter::LinearMipmapNearest;
-    const std::vector<std::pair<int, bool>> uses = {{1, true}, {0, false}, {1, false}};
+    // Colour; data of every channel, of one (G), of two (R and G, B and A); colour again (its
+    // channels do not matter).
+    const std::vector<clr::TextureUse> uses = {{1, true, 0xFu},  {0, false, 0xFu}, {1, false, 0x2u},
+                                               {0, false, 0x3u}, {1, false, 0xCu}, {0, true, 0x1u}};
+    struct Stored {
+        uint32_t format, first, count;
+    };
+    // The smallest run of channels holding those read (GL's R8 / RG8 / RGBA8 from that channel).
+    const Stored stored[] = {{CLR_TEXELS_RGBA16, 0, 4}, {CLR_TEXELS_RGBA8, 0, 4}, {CLR_TEXELS_R8, 1, 1},
+                             {CLR_TEXELS_RG8, 0, 2},    {CLR_TEXELS_RG8, 2, 2},   {CLR_TEXELS_RGBA16, 0, 4}};
     clr::TextureUpload upload = clr::build_texture_upload(scene, uses);
-    REQUIRE(upload.records.size() == 3);
-    size_t texel = 0;  // the records' levels must lie end to end, in order
+    REQUIRE(upload.records.size() == uses.size());
+    size_t byte = 0;  // the records' levels must lie end to end, in order, each record 8-byte aligned
     for (size_t r = 0; r < uses.size(); ++r) {
         INFO("record " << r);
-        const clr::Texture& tex = scene.textures[size_t(uses[r].first)];
+        const clr::Texture& tex = scene.textures[size_t(uses[r].texture)];
         const TextureRecord& rec = upload.records[r];
-        std::vector<ReferenceLevel> chain =
-            reference_mip_chain(tex.width, tex.height, tex.rgba, uses[r].second);
+        const bool srgb = uses[r].srgb;
+        std::vector<ReferenceLevel> chain = reference_mip_chain(tex.width, tex.height, tex.rgba, srgb);
         CHECK(rec.width == tex.width);
         CHECK(rec.height == tex.height);
-        CHECK(rec.srgb == (uses[r].second ? 1u : 0u));
+        CHECK(rec.srgb == (srgb ? 1u : 0u));
+        CHECK(rec.format == stored[r].format);
+        if (stored[r].count < 4) CHECK(rec.first_channel == stored[r].first);
+        const size_t texel_bytes = srgb ? 8 : stored[r].count;
+        byte = (byte + 7) / 8 * 8;
         REQUIRE(rec.levels == chain.size());
         for (size_t k = 0; k < chain.size(); ++k) {
-            CHECK(rec.level_offset[k] == texel);
-            REQUIRE((texel + chain[k].rgba.size() / 4) * 4 <= upload.texels.size());
-            std::vector<uint16_t> stored(
-                upload.texels.begin() + std::ptrdiff_t(texel * 4),
-                upload.texels.begin() + std::ptrdiff_t(texel * 4 + chain[k].rgba.size()));
-            // 16-bit linear: sRGB colour bytes decoded exactly and rounded to 1/65535, alpha and
-            // linear bytes scaled by 65535 / 255 = 257.
-            std::vector<uint16_t> want(chain[k].rgba.size());
-            for (size_t i = 0; i < want.size(); ++i) {
-                const uint8_t b = chain[k].rgba[i];
-                want[i] = uses[r].second && i % 4 != 3
-                              ? uint16_t(std::floor(srgb_byte_to_linear(b) * 65535.0 + 0.5))
-                              : uint16_t(b * 257);
-            }
-            CHECK(stored == want);
-            texel += chain[k].rgba.size() / 4;
+            INFO("level " << k);
+            CHECK(size_t(rec.level_offset[k]) * texel_bytes == byte);
+            const size_t texels = chain[k].rgba.size() / 4;
+            REQUIRE(byte + texels * texel_bytes <= upload.texels.size());
+            std::vector<uint8_t> want;
+            for (size_t t = 0; t < texels; ++t)
+                for (uint32_t c = 0; c < 4; ++c) {
+                    const uint8_t b = chain[k].rgba[t * 4 + c];
+                    if (srgb) {
+                        // 16-bit linear, host byte order: sRGB colour bytes decoded exactly and
+                        // rounded to 1/65535, alpha scaled by 65535 / 255 = 257.
+                        const uint16_t v = c != 3
+                                               ? uint16_t(std::floor(srgb_byte_to_linear(b) * 65535.0 + 0.5))
+                                               : uint16_t(b * 257);
+                        uint8_t two[2];
+                        std::memcpy(two, &v, 2);
+                        want.insert(want.end(), {two[0], two[1]});
+                    } else if (c >= stored[r].first && c < stored[r].first + stored[r].count) {
+                        want.push_back(b);  // the byte itself: b / 255, what the oracle samples
+                    }
+                }
+            std::vector<uint8_t> got(upload.texels.begin() + std::ptrdiff_t(byte),
+                                     upload.texels.begin() + std::ptrdiff_t(byte + want.size()));
+            CHECK(got == want);
+            byte += texels * texel_bytes;
         }
     }
-    CHECK(upload.texels.size() == texel * 4);
+    CHECK(upload.texels.size() == (byte + 7) / 8 * 8);
     CHECK(upload.records[1].wrap_s == CLR_WRAP_MIRROR);
     CHECK(upload.records[1].wrap_t == CLR_WRAP_CLAMP);
     CHECK(upload.records[1].min_filter == CLR_FILTER_NEAREST_MIPMAP_LINEAR);
@@ -853,5 +1004,141 @@ TEST_CASE("UVs near +-10^6 wrap exactly: the image of the same UVs near 0", "[te
         for (size_t i = 0; i < odd.rgba8.size(); ++i)
             worst = std::max(worst, std::abs(int(odd.rgba8[i]) - int(base.rgba8[i])));
         CHECK(worst <= 1);
+    }
+}
+
+// ---- an image used as colour and as data -------------------------------------------------------
+
+namespace {
+
+// A square at x0 .. x0 + 2 facing +Z, every slot's UVs set (each slot samples its own place).
+clr::Mesh textured_square(float x0, int material) {
+    clr::Mesh mesh;
+    mesh.positions = {{x0, -1.0f, 0.0f}, {x0 + 2.0f, -1.0f, 0.0f}, {x0 + 2.0f, 1.0f, 0.0f}, {x0, 1.0f, 0.0f}};
+    mesh.normals.assign(4, glm::vec3(0.0f, 0.0f, 1.0f));
+    mesh.tangents.assign(4, glm::vec4(1.0f, 0.0f, 0.0f, 1.0f));
+    mesh.texcoords = {{0.0f, 1.0f}, {1.0f, 1.0f}, {1.0f, 0.0f}, {0.0f, 0.0f}};
+    mesh.emissive_texcoords = mesh.texcoords;
+    mesh.roughness_texcoords = {{0.2f, 1.3f}, {1.7f, 1.1f}, {1.5f, -0.4f}, {0.1f, 0.0f}};
+    mesh.normal_texcoords = {{0.1f, 0.9f}, {1.2f, 1.0f}, {0.9f, -0.1f}, {0.0f, 0.1f}};
+    mesh.occlusion_texcoords = {{-0.5f, 2.0f}, {2.0f, 2.0f}, {2.0f, -0.5f}, {-0.5f, -0.5f}};
+    mesh.indices = {0, 1, 2, 0, 2, 3};
+    mesh.material = material;
+    return mesh;
+}
+
+}  // namespace
+
+TEST_CASE("images used as colour and as data: 16-bit and 8-bit records, the oracle's frame at every width",
+          "[textures][formats][oracle]") {
+    // Square 0: image 0 as base colour (sRGB colour), occlusion (R) and roughness (G): a 16-bit
+    // record and an RG8 one. Square 1: image 1 as base colour and normal map (RGB: RGBA8), image 2
+    // as occlusion (R8 of R), image 3 as roughness (R8 of G).
+    clr::Scene scene;
+    scene.source = "colour and data";
+    clr::Material shared;
+    shared.base_color_texture = 0;
+    shared.occlusion_texture = 0;
+    shared.occlusion_strength = 0.8f;
+    shared.metallic_roughness_texture = 0;
+    shared.roughness = 0.9f;
+    clr::Material separate;
+    separate.base_color_texture = 1;
+    separate.normal_texture = 1;
+    separate.occlusion_texture = 2;
+    separate.metallic_roughness_texture = 3;
+    separate.roughness = 0.7f;
+    scene.materials = {shared, separate};
+    scene.meshes = {textured_square(-2.1f, 0), textured_square(0.1f, 1)};
+    scene.draws = {clr::Draw{0, glm::mat4(1.0f)}, clr::Draw{1, glm::mat4(1.0f)}};
+    for (uint32_t t = 0; t < 4; ++t) {
+        scene.textures.push_back(random_texture(16, 8 + 4 * int(t), 44 + t));
+        scene.textures.back().min_filter = clr::Filter::LinearMipmapLinear;
+    }
+
+    clr::RenderSettings settings;
+    settings.light = clr::LightMode::Scene;  // the data maps apply (no lights: the headlight)
+    // Not a multiple of a run of 8 or 16; smaller on the Oclgrind simulator.
+    const int w = running_on_simulator() ? 29 : 83, h = running_on_simulator() ? 21 : 61;
+    settings.width = w;
+    settings.height = h;
+    clr::SceneFeatures features;
+    features.textures = true;
+    features.normal_maps = true;
+    const clr::PackedScene packed = clr::pack_scene(scene, settings, features);
+    const clr::TextureUpload upload = clr::build_texture_upload(scene, packed.texture_uses);
+    REQUIRE(upload.records.size() == packed.texture_uses.size());
+    struct Expected {
+        int texture;
+        bool srgb;
+        uint32_t channels, format, first;
+    };
+    const Expected expected[] = {
+        {0, true, 0xFu, CLR_TEXELS_RGBA16, 0},
+        {0, false, clr::kChannelR | clr::kChannelG, CLR_TEXELS_RG8, 0},
+        {1, true, 0xFu, CLR_TEXELS_RGBA16, 0},
+        {1, false, clr::kChannelR | clr::kChannelG | clr::kChannelB, CLR_TEXELS_RGBA8, 0},
+        {2, false, clr::kChannelR, CLR_TEXELS_R8, 0},
+        {3, false, clr::kChannelG, CLR_TEXELS_R8, 1}};
+    CHECK(packed.texture_uses.size() == std::size(expected));
+    for (const Expected& e : expected) {
+        INFO("texture " << e.texture << (e.srgb ? " as colour" : " as data"));
+        auto use = std::find_if(
+            packed.texture_uses.begin(), packed.texture_uses.end(),
+            [&](const clr::TextureUse& u) { return u.texture == e.texture && u.srgb == e.srgb; });
+        REQUIRE(use != packed.texture_uses.end());
+        if (!e.srgb) CHECK(use->channels == e.channels);
+        const TextureRecord& record = upload.records[size_t(use - packed.texture_uses.begin())];
+        CHECK(record.format == e.format);
+        if (e.format == CLR_TEXELS_R8 || e.format == CLR_TEXELS_RG8) CHECK(record.first_channel == e.first);
+    }
+
+    // What --stats reports as texel_bytes: every level of every record at its format's bytes a
+    // texel (16-bit RGBA 8, RGBA8 4, RG8 2, R8 1), each record 8-byte aligned.
+    size_t want_texel_bytes = 0;
+    for (const clr::TextureUse& u : packed.texture_uses) {
+        const clr::Texture& tex = scene.textures[size_t(u.texture)];
+        size_t texels = 0;
+        for (const ReferenceLevel& level : reference_mip_chain(tex.width, tex.height, tex.rgba, u.srgb))
+            texels += size_t(level.width) * size_t(level.height);
+        const Expected* e = std::find_if(std::begin(expected), std::end(expected), [&](const Expected& x) {
+            return x.texture == u.texture && x.srgb == u.srgb;
+        });
+        REQUIRE(e != std::end(expected));
+        const size_t bytes = e->format == CLR_TEXELS_RGBA16  ? 8
+                             : e->format == CLR_TEXELS_RGBA8 ? 4
+                             : e->format == CLR_TEXELS_RG8   ? 2
+                                                             : 1;
+        want_texel_bytes = (want_texel_bytes + 7) / 8 * 8 + texels * bytes;
+    }
+    want_texel_bytes = (want_texel_bytes + 7) / 8 * 8;
+
+    // Tilted away, so the squares span magnified and minified texels.
+    clr::View view = clr::make_look_at_view({0.3f, -3.2f, 2.0f}, {0.0f, 0.0f, 0.0f}, {0.0f, 0.0f, 1.0f},
+                                            glm::radians(50.0f), w, h, 0.05f, 50.0f);
+    const clr::ReferenceFrame ref = clr::reference_render(scene, view, settings);
+    std::vector<uint64_t> first_visibility;
+    std::vector<uint8_t> first_codes;
+    for (int width : {1, 8, 16}) {
+        settings.shading_width = width;
+        clr::Renderer renderer(test_device());
+        renderer.load(scene, settings);
+        renderer.render(view);
+        const OracleComparison c = compare_with_oracle(renderer, ref, 1.5e-2);  // the whole-scene bound
+        std::vector<uint64_t> visibility = renderer.read_visibility();
+        std::vector<uint8_t> codes = renderer.read_rgba8();
+        if (width == 1) {
+            first_visibility = visibility;
+            first_codes = codes;
+        }
+        CHECK(renderer.texel_bytes() == want_texel_bytes);
+        INFO("shading width " << width << ": " << c.summary());
+        CHECK(c.id_mismatches == 0);
+        CHECK(c.color_mismatches == 0);
+        CHECK(c.color_checked > size_t(w * h / 4));
+        CHECK(c.nonfinite == 0);
+        CHECK(visibility == first_visibility);
+        // The 8-bit images of every width are byte-identical.
+        CHECK(codes == first_codes);
     }
 }
