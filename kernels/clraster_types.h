@@ -338,6 +338,35 @@ typedef struct {
     clr_u32 flags;
 } TriSetup;
 
+/* A culled triangle's record. Kernels read only its vertex, draw and flags, so
+ * setup_triangle_groups stores only those: the record's last CLR_CULLED_TRI_SETUP_WORDS 32-bit
+ * words, from word CLR_CULLED_TRI_SETUP_FIRST_WORD (vertex[0]). The other members of a complete
+ * culled record hold what complete_culled_tri_setup writes: triangle and line setup start from it
+ * on the device, and the host applies it to every culled record it reads back, so a record read
+ * back is the same whichever setup kernel wrote it. */
+#define CLR_CULLED_TRI_SETUP_FIRST_WORD 23
+#define CLR_CULLED_TRI_SETUP_WORDS 5 /* vertex[3], draw, flags */
+/* The empty pixel box of a culled triangle (min > max), in its record and its tri_bounds entry. */
+#define CLR_CULLED_BOX_MIN 1
+#define CLR_CULLED_BOX_MAX 0
+
+/* Zero edges, the empty box, depth 1 with no slope: all of a culled record but vertex, draw and
+ * flags. */
+static inline void complete_culled_tri_setup(TriSetup* s) {
+    for (int e = 0; e < 4; ++e) {
+        s->edge_c[e] = 0;
+        s->edge_a[e] = 0;
+        s->edge_b[e] = 0;
+    }
+    s->min_x = CLR_CULLED_BOX_MIN;
+    s->min_y = CLR_CULLED_BOX_MIN;
+    s->max_x = CLR_CULLED_BOX_MAX;
+    s->max_y = CLR_CULLED_BOX_MAX;
+    s->z_ref = 1.0f;
+    s->z_dx = 0.0f;
+    s->z_dy = 0.0f;
+}
+
 /* The perspective-correct barycentrics of one triangle as planes in pixel coordinates, set up once
  * per triangle (kernels/setup_attributes.cl). At pixel (px, py), with dx = px - origin_x and
  * dy = py - origin_y, the unnormalised weights are

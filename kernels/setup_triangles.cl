@@ -152,21 +152,11 @@ uint material_alpha_flags(__global const MaterialRecord* material, __constant Fr
     return alpha_flags;
 }
 
-/* A slot that no triangle path draws: zero edges, an empty box, depth 1, CLR_TRI_CULLED. */
+/* A slot that no triangle path draws: CLR_TRI_CULLED, the rest as complete_culled_tri_setup
+ * (clraster_types.h) makes it. */
 TriSetup culled_tri_setup(void) {
     TriSetup s;
-    for (int e = 0; e < 4; ++e) {
-        s.edge_a[e] = 0;
-        s.edge_b[e] = 0;
-        s.edge_c[e] = 0;
-    }
-    s.min_x = 1;
-    s.max_x = 0;
-    s.min_y = 1;
-    s.max_y = 0;
-    s.z_ref = 1.0f;
-    s.z_dx = 0.0f;
-    s.z_dy = 0.0f;
+    complete_culled_tri_setup(&s);
     s.flags = CLR_TRI_CULLED;
     return s;
 }
@@ -608,13 +598,15 @@ __kernel void setup_triangle_groups(__global const uint* indices, __global const
         }
         /* A culled record gets only what its readers look at: the flags (and the empty bounds),
          * with the vertices and the draw; the host fills in the rest when it reads records back
-         * (setup_records.h). Most of a closed mesh is culled: its back half, and at a fine
-         * tessellation the many triangles snapped to zero area or covering no pixel centre. */
+         * (complete_culled_tri_setup, clraster_types.h). Most of a closed mesh is culled: its back half, and
+         * at a fine tessellation the many triangles snapped to zero area or covering no pixel centre. */
         __global int* record = (__global int*)(tri_setup + t);
         if (!lane_drawn[i]) {
-            record[23] = (int)vertex[0][i];
-            vstore4((int4)((int)vertex[1][i], (int)vertex[2][i], (int)d, (int)flags[i]), 6, record);
-            tri_bounds[t] = (int4)(1, 1, 0, 0);
+            __global int* written = record + CLR_CULLED_TRI_SETUP_FIRST_WORD;
+            written[0] = (int)vertex[0][i];
+            vstore4((int4)((int)vertex[1][i], (int)vertex[2][i], (int)d, (int)flags[i]), 0, written + 1);
+            tri_bounds[t] =
+                (int4)(CLR_CULLED_BOX_MIN, CLR_CULLED_BOX_MIN, CLR_CULLED_BOX_MAX, CLR_CULLED_BOX_MAX);
             continue;
         }
         /* TriSetup in four vector stores: edge_c, edge_a and edge_b, min_x to vertex[0], the rest. */

@@ -1,7 +1,7 @@
 // setup_records.h: what host code reading TriSetup records back needs. setup_triangle_groups
 // writes of a culled triangle's record only what its readers look at (vertex, draw, flags; the
 // binned path reads its empty tri_bounds entry), so the rest of the slot may hold an earlier
-// frame's values; records read back are given culled_tri_setup's fields (setup_triangles.cl).
+// frame's values; records read back are completed as clraster_types.h defines a culled record.
 #pragma once
 
 #include <vector>
@@ -10,8 +10,8 @@
 
 namespace clr {
 
-// Zero edges, an empty box and depth 1 in every culled triangle record (line and point slots,
-// written whole by setup_lines, are left as they are).
+// complete_culled_tri_setup (clraster_types.h) on every culled triangle record (line and point
+// slots, written whole by setup_lines, are left as they are).
 void canonicalize_culled_records(std::vector<TriSetup>& records);
 
 }  // namespace clr

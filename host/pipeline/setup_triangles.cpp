@@ -2,6 +2,8 @@
 // transformed vertex, then setup_triangles, one per triangle; or, with setup lanes 8 or 16 (CPU
 // devices), project_vertex_groups and setup_triangle_groups, that many per work-item, which also
 // write the drawn triangles' barycentric planes (setup_attributes.cl) while they hold the vertices.
+#include <cstddef>
+
 #include "pipeline/pipeline.h"
 #include "pipeline/setup_records.h"
 
@@ -23,22 +25,14 @@ std::vector<cl::Event> enqueue_setup_triangles(Pipeline& p) {
     return events;
 }
 
+// What setup_triangle_groups writes of a culled record ends the record.
+static_assert(offsetof(TriSetup, vertex) == 4 * CLR_CULLED_TRI_SETUP_FIRST_WORD &&
+                  sizeof(TriSetup) == 4 * (CLR_CULLED_TRI_SETUP_FIRST_WORD + CLR_CULLED_TRI_SETUP_WORDS),
+              "a culled record's written words: vertex, draw, flags");
+
 void canonicalize_culled_records(std::vector<TriSetup>& records) {
-    for (TriSetup& s : records) {
-        if (!(s.flags & CLR_TRI_CULLED) || (s.flags & CLR_TRI_LINE)) continue;
-        for (int e = 0; e < 4; ++e) {
-            s.edge_c[e] = 0;
-            s.edge_a[e] = 0;
-            s.edge_b[e] = 0;
-        }
-        s.min_x = 1;
-        s.min_y = 1;
-        s.max_x = 0;
-        s.max_y = 0;
-        s.z_ref = 1.0f;
-        s.z_dx = 0.0f;
-        s.z_dy = 0.0f;
-    }
+    for (TriSetup& s : records)
+        if ((s.flags & CLR_TRI_CULLED) && !(s.flags & CLR_TRI_LINE)) complete_culled_tri_setup(&s);
 }
 
 }  // namespace clr
