@@ -12,6 +12,7 @@
 #include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/quaternion.hpp>
 #include <random>
+#include <sstream>
 
 #include "common/error.h"
 #include "oracle/reference_renderer.h"
@@ -458,42 +459,85 @@ void append(std::vector<uint8_t>& bin, std::initializer_list<T> values) {
     std::memcpy(&bin[at], values.begin(), values.size() * sizeof(T));
 }
 
-// One triangle with NORMAL (no de-indexing) or without (flat, de-indexed), the attributes JSON
-// given, over one buffer: [0, 36) positions, [36, 72) normals, [72, 78) indices 0 1 2 (padded),
-// [80, ...) `extra` bytes. Accessors 0 positions, 1 normals, 2 indices, then `accessors`.
-clr::Scene load_triangle(const std::string& attributes, const std::string& targets,
-                         const std::string& accessors, const std::vector<uint8_t>& extra,
-                         const std::string& mesh_members = "", bool with_normals = true) {
-    std::vector<uint8_t> bin;
-    append<float>(bin, {0, 0, 0, 1, 0, 0, 0, 1, 0});
+// One triangle over one buffer: [0, 36) positions, [36, 72) normals (0, 0, 1), [72, 78) indices
+// 0 1 2 (padded), [80, ...) `extra` bytes. Accessors 0 positions (min and max from them), 1
+// normals, 2 indices, then `accessors`. Without NORMAL the loader generates flat normals
+// (de-indexed vertices).
+struct TriangleGltf {
+    std::vector<float> positions{0, 0, 0, 1, 0, 0, 0, 1, 0};
+    bool with_normals = true;
+    std::string attributes;  // the primitive's other attributes: ",\"JOINTS_0\":3" ...
+    std::string targets;     // its morph targets, the members of "targets"
+    std::string accessors;   // accessors 3 on: ",{...}" each
+    std::vector<uint8_t> extra;
+    std::string mesh_members;  // ",\"weights\":[...]" ...
+    std::string material;      // the one material, the primitive's; none when empty
+    std::string animations;    // the members of "animations"
+    std::string file_name = "triangle.gltf";
+};
+
+// A JSON array of the three coordinates' minimum (or maximum) over `positions`.
+std::string position_bound(const std::vector<float>& positions, bool maximum) {
+    std::ostringstream out;
+    out << '[';
+    for (size_t c = 0; c < 3; ++c) {
+        float bound = positions[c];
+        for (size_t i = c; i < positions.size(); i += 3)
+            bound = maximum ? std::max(bound, positions[i]) : std::min(bound, positions[i]);
+        out << (c ? "," : "") << bound;
+    }
+    out << ']';
+    return out.str();
+}
+
+clr::Scene load_triangle(const TriangleGltf& gltf) {
+    std::vector<uint8_t> bin(36);
+    std::memcpy(bin.data(), gltf.positions.data(), 36);
     append<float>(bin, {0, 0, 1, 0, 0, 1, 0, 0, 1});
     append<uint16_t>(bin, {0, 1, 2, 0});
-    bin.insert(bin.end(), extra.begin(), extra.end());
+    bin.insert(bin.end(), gltf.extra.begin(), gltf.extra.end());
     const std::string json =
         "{\"asset\":{\"version\":\"2.0\"},\"buffers\":[{\"byteLength\":" + std::to_string(bin.size()) +
         ",\"uri\":\"data:application/octet-stream;base64," + base64(bin) +
         "\"}],\"bufferViews\":[{\"buffer\":0,\"byteOffset\":0,\"byteLength\":" + std::to_string(bin.size()) +
         "}],\"accessors\":[{\"bufferView\":0,\"componentType\":5126,\"count\":3,\"type\":\"VEC3\","
-        "\"min\":[0,0,0],\"max\":[1,1,0]},{\"bufferView\":0,\"byteOffset\":36,\"componentType\":5126,"
-        "\"count\":3,\"type\":\"VEC3\"},{\"bufferView\":0,\"byteOffset\":72,\"componentType\":5123,"
-        "\"count\":3,\"type\":\"SCALAR\"}" +
-        accessors + "],\"meshes\":[{\"primitives\":[{\"attributes\":{\"POSITION\":0" +
-        (with_normals ? ",\"NORMAL\":1" : "") + attributes + "}" +
-        (targets.empty() ? "" : ",\"targets\":[" + targets + "]") + ",\"indices\":2}]" + mesh_members +
-        "}],\"nodes\":[{\"mesh\":0}],\"scenes\":[{\"nodes\":[0]}],\"scene\":0}";
-    return clr::load_gltf_from_memory(std::vector<unsigned char>(json.begin(), json.end()), "triangle.gltf",
+        "\"min\":" +
+        position_bound(gltf.positions, false) + ",\"max\":" + position_bound(gltf.positions, true) +
+        "},{\"bufferView\":0,\"byteOffset\":36,\"componentType\":5126,\"count\":3,\"type\":\"VEC3\"},"
+        "{\"bufferView\":0,\"byteOffset\":72,\"componentType\":5123,\"count\":3,\"type\":\"SCALAR\"}" +
+        gltf.accessors + "]" + (gltf.material.empty() ? "" : ",\"materials\":[" + gltf.material + "]") +
+        ",\"meshes\":[{\"primitives\":[{\"attributes\":{\"POSITION\":0" +
+        (gltf.with_normals ? ",\"NORMAL\":1" : "") + gltf.attributes + "}" +
+        (gltf.targets.empty() ? "" : ",\"targets\":[" + gltf.targets + "]") + ",\"indices\":2" +
+        (gltf.material.empty() ? "" : ",\"material\":0") + "}]" + gltf.mesh_members +
+        "}],\"nodes\":[{\"mesh\":0}]" +
+        (gltf.animations.empty() ? "" : ",\"animations\":[" + gltf.animations + "]") +
+        ",\"scenes\":[{\"nodes\":[0]}],\"scene\":0}";
+    return clr::load_gltf_from_memory(std::vector<unsigned char>(json.begin(), json.end()), gltf.file_name,
                                       ".");
 }
 
-std::string load_error(const std::string& attributes, const std::string& targets,
-                       const std::string& accessors, const std::vector<uint8_t>& extra,
-                       const std::string& mesh_members = "") {
+std::string load_error(const TriangleGltf& gltf) {
     try {
-        load_triangle(attributes, targets, accessors, extra, mesh_members);
+        load_triangle(gltf);
     } catch (const clr::Error& e) {
         return e.what();
     }
     return "";
+}
+
+// The skin and morph attributes' test triangle: `attributes` and `targets` with `accessors` over
+// `extra`.
+TriangleGltf skin_triangle(const std::string& attributes, const std::string& targets,
+                           const std::string& accessors, const std::vector<uint8_t>& extra,
+                           const std::string& mesh_members = "") {
+    TriangleGltf gltf;
+    gltf.attributes = attributes;
+    gltf.targets = targets;
+    gltf.accessors = accessors;
+    gltf.extra = extra;
+    gltf.mesh_members = mesh_members;
+    return gltf;
 }
 
 }  // namespace
@@ -516,9 +560,10 @@ TEST_CASE("loader: JOINTS/WEIGHTS of every allowed type, morph targets dense and
         "\"byteOffset\":156}}}";
     for (bool with_normals : {true, false}) {
         INFO("with NORMAL " << with_normals);
-        const clr::Scene scene =
-            load_triangle(",\"JOINTS_0\":3,\"WEIGHTS_0\":4", "{\"POSITION\":5,\"NORMAL\":1}", accessors,
-                          extra, ",\"weights\":[0.75]", with_normals);
+        TriangleGltf gltf = skin_triangle(",\"JOINTS_0\":3,\"WEIGHTS_0\":4", "{\"POSITION\":5,\"NORMAL\":1}",
+                                          accessors, extra, ",\"weights\":[0.75]");
+        gltf.with_normals = with_normals;
+        const clr::Scene scene = load_triangle(gltf);
         REQUIRE(scene.meshes.size() == 1);
         const clr::Mesh& mesh = scene.meshes[0];
         CHECK(mesh.flat_normals == !with_normals);
@@ -544,19 +589,19 @@ TEST_CASE("loader: bad skin and morph attributes are one clear error each", "[sk
         ",{\"bufferView\":0,\"byteOffset\":80,\"componentType\":5121,\"count\":3,\"type\":\"VEC4\"}";
     const std::string vec3_two =
         ",{\"bufferView\":0,\"byteOffset\":80,\"componentType\":5126,\"count\":2,\"type\":\"VEC3\"}";
-    CHECK(load_error(",\"JOINTS_0\":3,\"WEIGHTS_0\":3", "", vec4_float, extra)
+    CHECK(load_error(skin_triangle(",\"JOINTS_0\":3,\"WEIGHTS_0\":3", "", vec4_float, extra))
               .find("joint indices must be unsigned byte or unsigned short") != std::string::npos);
-    CHECK(load_error(",\"WEIGHTS_0\":3", "", vec4_float, extra).find("WEIGHTS_0 without JOINTS_0") !=
-          std::string::npos);
-    CHECK(load_error(",\"JOINTS_0\":3,\"WEIGHTS_0\":4", "", vec4_ubyte + vec4_float, extra)
+    CHECK(load_error(skin_triangle(",\"WEIGHTS_0\":3", "", vec4_float, extra))
+              .find("WEIGHTS_0 without JOINTS_0") != std::string::npos);
+    CHECK(load_error(skin_triangle(",\"JOINTS_0\":3,\"WEIGHTS_0\":4", "", vec4_ubyte + vec4_float, extra))
               .find("is negative or not finite") != std::string::npos);
-    CHECK(load_error(",\"JOINTS_0\":3,\"WEIGHTS_0\":3", "", vec4_ubyte, extra)
+    CHECK(load_error(skin_triangle(",\"JOINTS_0\":3,\"WEIGHTS_0\":3", "", vec4_ubyte, extra))
               .find("weights must be float or normalized") != std::string::npos);
-    CHECK(load_error("", "{\"POSITION\":3}", vec3_two, extra).find("has 2 elements but POSITION has 3") !=
-          std::string::npos);
-    CHECK(load_error("", "{\"POSITION\":1}", "", extra, ",\"weights\":[0.5,0.5]")
+    CHECK(load_error(skin_triangle("", "{\"POSITION\":3}", vec3_two, extra))
+              .find("has 2 elements but POSITION has 3") != std::string::npos);
+    CHECK(load_error(skin_triangle("", "{\"POSITION\":1}", "", extra, ",\"weights\":[0.5,0.5]"))
               .find("gives 2 morph weights for 1 morph targets") != std::string::npos);
-    const std::string message = load_error(",\"WEIGHTS_0\":3", "", vec4_float, extra);
+    const std::string message = load_error(skin_triangle(",\"WEIGHTS_0\":3", "", vec4_float, extra));
     CHECK(message.rfind("triangle.gltf: ", 0) == 0);
     CHECK(message.find('\n') == std::string::npos);
 }
@@ -1064,30 +1109,20 @@ namespace {
 // One counter-clockwise triangle about the origin, single-sided, whose node's scale steps from
 // (1, 1, 1) at t = 0 to (-1, 1, 1) at t = 1 (a STEP animation): mirrored from t = 1 on.
 clr::Scene mirroring_animation_scene() {
-    std::vector<uint8_t> bin;
-    append<float>(bin, {-0.5f, -0.5f, 0.0f, 0.5f, -0.5f, 0.0f, 0.0f, 0.5f, 0.0f});
-    append<float>(bin, {0, 0, 1, 0, 0, 1, 0, 0, 1});
-    append<uint16_t>(bin, {0, 1, 2, 0});
-    append<float>(bin, {0.0f, 1.0f});                           // key times, at 80
-    append<float>(bin, {1.0f, 1.0f, 1.0f, -1.0f, 1.0f, 1.0f});  // scales, at 88
-    const std::string json =
-        "{\"asset\":{\"version\":\"2.0\"},\"buffers\":[{\"byteLength\":" + std::to_string(bin.size()) +
-        ",\"uri\":\"data:application/octet-stream;base64," + base64(bin) +
-        "\"}],\"bufferViews\":[{\"buffer\":0,\"byteOffset\":0,\"byteLength\":" + std::to_string(bin.size()) +
-        "}],\"accessors\":[{\"bufferView\":0,\"componentType\":5126,\"count\":3,\"type\":\"VEC3\","
-        "\"min\":[-0.5,-0.5,0],\"max\":[0.5,0.5,0]},{\"bufferView\":0,\"byteOffset\":36,\"componentType\":"
-        "5126,"
-        "\"count\":3,\"type\":\"VEC3\"},{\"bufferView\":0,\"byteOffset\":72,\"componentType\":5123,"
-        "\"count\":3,\"type\":\"SCALAR\"},{\"bufferView\":0,\"byteOffset\":80,\"componentType\":5126,"
-        "\"count\":2,\"type\":\"SCALAR\",\"min\":[0],\"max\":[1]},{\"bufferView\":0,\"byteOffset\":88,"
-        "\"componentType\":5126,\"count\":2,\"type\":\"VEC3\"}],"
-        "\"materials\":[{\"pbrMetallicRoughness\":{\"roughnessFactor\":1.0}}],"
-        "\"meshes\":[{\"primitives\":[{\"attributes\":{\"POSITION\":0,\"NORMAL\":1},\"indices\":2,"
-        "\"material\":0}]}],\"nodes\":[{\"mesh\":0}],\"animations\":[{\"samplers\":[{\"input\":3,"
-        "\"output\":4,\"interpolation\":\"STEP\"}],\"channels\":[{\"sampler\":0,\"target\":{\"node\":0,"
-        "\"path\":\"scale\"}}]}],\"scenes\":[{\"nodes\":[0]}],\"scene\":0}";
-    clr::Scene scene = clr::load_gltf_from_memory(std::vector<unsigned char>(json.begin(), json.end()),
-                                                  "mirroring.gltf", ".");
+    TriangleGltf gltf;
+    gltf.positions = {-0.5f, -0.5f, 0.0f, 0.5f, -0.5f, 0.0f, 0.0f, 0.5f, 0.0f};
+    append<float>(gltf.extra, {0.0f, 1.0f});                           // key times, at 80
+    append<float>(gltf.extra, {1.0f, 1.0f, 1.0f, -1.0f, 1.0f, 1.0f});  // scales, at 88
+    gltf.accessors =
+        ",{\"bufferView\":0,\"byteOffset\":80,\"componentType\":5126,\"count\":2,\"type\":\"SCALAR\","
+        "\"min\":[0],\"max\":[1]},{\"bufferView\":0,\"byteOffset\":88,\"componentType\":5126,\"count\":2,"
+        "\"type\":\"VEC3\"}";
+    gltf.material = "{\"pbrMetallicRoughness\":{\"roughnessFactor\":1.0}}";
+    gltf.animations =
+        "{\"samplers\":[{\"input\":3,\"output\":4,\"interpolation\":\"STEP\"}],\"channels\":[{\"sampler\":0,"
+        "\"target\":{\"node\":0,\"path\":\"scale\"}}]}";
+    gltf.file_name = "mirroring.gltf";
+    clr::Scene scene = load_triangle(gltf);
     // Zero normals: shading and the normal pass take the posed triangle's geometric normal, which
     // the draw's mirroring flips back to the front face.
     scene.meshes[0].normals.assign(3, glm::vec3(0.0f));
