@@ -198,6 +198,63 @@ TEST_CASE("frame writer: every frame written once with its own pixels, results o
     CHECK(temporary_files_in(dir.path) == 0);
 }
 
+TEST_CASE("frame writer: written frames' buffers come back for the next frames, within the queue's bound",
+          "[output][frame-writer]") {
+    TempDir dir;
+    const int w = 48, h = 32, frames = 40;
+    const size_t bytes = size_t(w) * size_t(h) * 4, bound_frames = 3, bound = bound_frames * bytes;
+    clr::FrameWriter writer(1, bound);
+    std::vector<clr::FrameImages> expected;
+    size_t reused = 0;
+    for (int f = 0; f < frames; ++f) {
+        expected.push_back(frame_of(dir.file("f" + std::to_string(f) + ".png"), w, h, uint32_t(f)));
+        clr::FrameImages images = expected.back();
+        images.rgba8 = writer.take_rgba8_buffer(bytes);
+        REQUIRE(images.rgba8.size() == bytes);
+        // A new buffer is zeros; a pooled one holds the frame written from it (alpha 255), which
+        // this frame's pixels must replace.
+        reused += images.rgba8 != std::vector<uint8_t>(bytes, 0);
+        std::copy(expected.back().rgba8.begin(), expected.back().rgba8.end(), images.rgba8.begin());
+        writer.submit(size_t(f), std::move(images));
+        CHECK(writer.pooled_bytes() <= bound);
+        CHECK(writer.pooled_bytes() % bytes == 0);
+    }
+    std::vector<clr::FrameWriter::Done> done = writer.finish();
+    REQUIRE(done.size() == size_t(frames));
+    for (const auto& d : done) CHECK(d.error.empty());
+    // A new buffer only when the pool is empty: about the queue's frames and the caller's one
+    // (one more each time the writer empties the queue while the caller holds no frame).
+    CHECK(writer.rgba8_buffers_allocated() < size_t(frames) / 2);
+    CHECK(reused + writer.rgba8_buffers_allocated() == size_t(frames));
+    CHECK(writer.pooled_bytes() <= bound);
+    for (int f = 0; f < frames; ++f)
+        CHECK(read_pixels<uint8_t>(expected[size_t(f)].output, OIIO::TypeDesc::UINT8) ==
+              rgb_of(expected[size_t(f)]));
+    // Another frame size: the pool's buffers are not handed out for it, nor kept.
+    const std::vector<uint8_t> other = writer.take_rgba8_buffer(bytes / 2);
+    CHECK(other.size() == bytes / 2);
+    CHECK(writer.pooled_bytes() == 0);
+    CHECK(writer.rgba8_buffers_allocated() == frames + 1 - reused);
+}
+
+TEST_CASE("frame writer: without reuse every buffer is new and none is kept", "[output][frame-writer]") {
+    TempDir dir;
+    const int w = 16, h = 8, frames = 6;
+    clr::FrameWriter writer(1, size_t(1) << 20, false);
+    for (int f = 0; f < frames; ++f) {
+        clr::FrameImages images = frame_of(dir.file("f" + std::to_string(f) + ".png"), w, h, uint32_t(f));
+        std::vector<uint8_t> buffer = writer.take_rgba8_buffer(images.rgba8.size());
+        CHECK(buffer == std::vector<uint8_t>(images.rgba8.size(), 0));  // new, not a written frame's
+        std::copy(images.rgba8.begin(), images.rgba8.end(), buffer.begin());
+        images.rgba8 = std::move(buffer);
+        writer.submit(size_t(f), std::move(images));
+        for (const auto& d : writer.take_done()) CHECK(d.error.empty());
+    }
+    for (const auto& d : writer.finish()) CHECK(d.error.empty());
+    CHECK(writer.pooled_bytes() == 0);
+    CHECK(writer.rgba8_buffers_allocated() == size_t(frames));
+}
+
 TEST_CASE("frame writer: a frame that cannot be written is reported on its own, with no partial file",
           "[output][frame-writer]") {
     TempDir dir;

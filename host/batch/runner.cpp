@@ -230,6 +230,9 @@ bool render_frame(const Job& job, size_t job_frame, Renderer& renderer, LoadedSc
         images.width = renderer.output_width();
         images.height = renderer.output_height();
         images.far_plane = view.zfar;
+        // Into a written frame's buffer when the writers have one: its pages are already mapped.
+        if (sink.writer)
+            images.rgba8 = sink.writer->take_rgba8_buffer(size_t(images.width) * size_t(images.height) * 4);
         started->read = renderer.start_read_rgba8(images.rgba8);
         r.readback_ms = ms_since(readback_start);
         return false;
@@ -337,13 +340,10 @@ RunSummary run_job(const Job& job, const RunOptions& options, Observer& observer
         }
 
     const std::vector<Group> groups = group_frames(job, to_render);
-    // Frames waiting for a writer are bounded in bytes: a job that renders faster than it can
-    // encode waits for the writers instead of holding every frame.
-    constexpr size_t kMaxPendingImageBytes = size_t(256) << 20;
     std::optional<FrameWriter> writer;
     if (options.write_outputs && !groups.empty())
         writer.emplace(options.writer_threads ? options.writer_threads : FrameWriter::default_threads(),
-                       kMaxPendingImageBytes);
+                       options.max_pending_image_bytes, options.reuse_frame_buffers);
     const FrameSink sink{options, writer ? &*writer : nullptr};
     std::optional<Renderer> renderer;
     if (!groups.empty()) renderer.emplace(device);
@@ -385,7 +385,10 @@ RunSummary run_job(const Job& job, const RunOptions& options, Observer& observer
         render_group(job, group, load.error, *renderer, loaded, tables, device, sink,
                      WarmState{warmer ? &*warmer : nullptr, g}, summary, observer);
     }
-    if (writer) frames_written(writer->finish(), summary, observer);
+    if (writer) {
+        frames_written(writer->finish(), summary, observer);
+        summary.frame_buffers_allocated = writer->rgba8_buffers_allocated();
+    }
     summary.total_ms = ms_since(run_start);
     return summary;
 }

@@ -59,6 +59,12 @@ struct RunOptions {
     // Read each 8-bit colour-only frame back while the next one renders (two colour buffers on
     // the device); off: every frame is read back before the next is queued. The same images.
     bool overlap_readback = true;
+    // Read frames back into the buffers of frames already written (FrameWriter's pool); off:
+    // a new buffer each frame. The same images.
+    bool reuse_frame_buffers = true;
+    // Frames waiting for a writer are bounded in bytes: a job that renders faster than it can
+    // encode waits for the writers instead of holding every frame.
+    size_t max_pending_image_bytes = size_t(256) << 20;
 };
 
 // What the runner reports while it works (the CLI draws its progress from this).
@@ -78,6 +84,9 @@ struct RunSummary {
     std::vector<FrameResult> results;        // the shard's frames, in job order
     std::vector<SceneLoad> scene_loads;      // in the order they happened
     size_t rendered = 0, skipped = 0, failed = 0;
+    // 8-bit colour buffers allocated for frames read back while the next rendered; the others
+    // reused written frames' (RunOptions::reuse_frame_buffers).
+    size_t frame_buffers_allocated = 0;
     double total_ms = 0.0;
 };
 

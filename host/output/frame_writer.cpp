@@ -20,7 +20,8 @@ unsigned FrameWriter::default_threads() {
     return std::max(1u, std::thread::hardware_concurrency() / 2);
 }
 
-FrameWriter::FrameWriter(unsigned threads, size_t max_pending_bytes) : max_pending_bytes_(max_pending_bytes) {
+FrameWriter::FrameWriter(unsigned threads, size_t max_pending_bytes, bool reuse_buffers)
+    : max_pending_bytes_(max_pending_bytes), reuse_buffers_(reuse_buffers) {
     for (unsigned t = 0; t < std::max(threads, 1u); ++t) threads_.emplace_back([this] { run(); });
 }
 
@@ -60,6 +61,35 @@ std::vector<FrameWriter::Done> FrameWriter::finish() {
     return take_done();
 }
 
+std::vector<uint8_t> FrameWriter::take_rgba8_buffer(size_t bytes) {
+    {
+        std::lock_guard<std::mutex> lock(mutex_);
+        auto same = std::find_if(pool_.begin(), pool_.end(),
+                                 [&](const std::vector<uint8_t>& b) { return b.size() == bytes; });
+        if (same != pool_.end()) {
+            std::vector<uint8_t> buffer = std::move(*same);
+            pool_.erase(same);
+            pooled_bytes_ -= bytes;
+            return buffer;
+        }
+        // Buffers of another frame size (an earlier render's) are not kept for it.
+        pool_.clear();
+        pooled_bytes_ = 0;
+        ++rgba8_buffers_allocated_;
+    }
+    return std::vector<uint8_t>(bytes);
+}
+
+size_t FrameWriter::pooled_bytes() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return pooled_bytes_;
+}
+
+size_t FrameWriter::rgba8_buffers_allocated() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return rgba8_buffers_allocated_;
+}
+
 void FrameWriter::run() {
     for (;;) {
         Pending job;
@@ -79,10 +109,18 @@ void FrameWriter::run() {
             done.error = e.what();
         }
         done.write_ms = ms_since(start);
-        job.images = FrameImages{};  // free the pixels before making room
+        std::vector<uint8_t> rgba8 = std::move(job.images.rgba8);
+        job.images = FrameImages{};  // free the other pixels before making room
         {
             std::lock_guard<std::mutex> lock(mutex_);
             pending_bytes_ -= job.bytes;
+            // The pool within the queue's bound. Buffers reach it only from the queue, and a new
+            // one is made only when it is empty, so the queue, the pool and the caller's frames
+            // together never hold more than the queue and the caller's frames could without it.
+            if (reuse_buffers_ && !rgba8.empty() && pooled_bytes_ + rgba8.size() <= max_pending_bytes_) {
+                pooled_bytes_ += rgba8.size();
+                pool_.push_back(std::move(rgba8));
+            }
             done_.push_back(std::move(done));
         }
         space_free_.notify_all();
