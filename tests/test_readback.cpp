@@ -1,7 +1,8 @@
 // Readback: the linear colour of a frame that shaded only its geometry's rectangle (shaded again
 // there only, the background filled in on the host) is the whole frame shaded, bit for bit; and
 // a frame read while the next one renders (start_read_rgba8, two colour buffers) is the image a
-// blocking read gives, for every frame of an orbit.
+// blocking read gives, for every frame of an orbit. A frame to be read as linear colour (EXR) is
+// shaded once, linear, and its 8-bit image encoded from that is the 8-bit frame's, byte for byte.
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstring>
@@ -120,4 +121,69 @@ TEST_CASE("readback: frames read while the next renders are the blocking reads' 
         // Consecutive frames differ, so a read of the wrong buffer would show.
         if (i > 0) CHECK(expected[i] != expected[i - 1]);
     }
+}
+
+namespace {
+
+// Every pixel's key empty, as if nothing were drawn: a read that shades again sees only background.
+void forget_visibility(clr::Renderer& renderer) {
+    clr::Pipeline& p = renderer.pipeline();
+    p.queue.enqueueFillBuffer(p.visibility, cl_ulong(CLR_EMPTY_KEY), 0, p.pixel_count() * sizeof(cl_ulong));
+    p.queue.finish();
+}
+
+bool same_floats(const std::vector<float>& a, const std::vector<float>& b) {
+    return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(float)) == 0;
+}
+
+}  // namespace
+
+TEST_CASE("readback: a frame read as linear colour is shaded once; its 8-bit image is the 8-bit frame's",
+          "[pipeline][readback]") {
+    const bool simulator = running_on_simulator();
+    const int w = simulator ? 45 : 203, h = simulator ? 31 : 117;  // runs end inside rows
+    int partial_frames = 0, whole_frames = 0;
+    // The Duck shades only its rectangle; lines and points reach beyond their vertices, so that
+    // scene shades whole frames.
+    for (const std::string name : {"Duck", "LinesAndPoints"}) {
+        const clr::Scene scene =
+            clr::load_gltf(std::string(CLRASTER_SOURCE_DIR) + "/scenes/" + name + "/" + name + ".gltf");
+        clr::Renderer eight_bit(test_device()), linear(test_device());
+        eight_bit.load(scene, settings_of(w, h));
+        linear.load(scene, settings_of(w, h));
+        linear.set_linear_readback(true);
+        int frame = 0;
+        for (const clr::View& view : orbit_views(scene, 4, w, h)) {
+            INFO(name << " frame " << frame);
+            eight_bit.render(view);
+            const std::vector<uint8_t> want_rgba8 = eight_bit.read_rgba8();
+            const std::vector<float> want_linear = eight_bit.read_color_linear();
+            // The control: an 8-bit frame's linear colour is shaded when read, so with the keys
+            // gone it is the background alone.
+            eight_bit.render(view);
+            forget_visibility(eight_bit);
+            CHECK(!same_floats(eight_bit.read_color_linear(), want_linear));
+
+            // Shaded by render alone: reads after the keys are gone still see the frame.
+            linear.render(view);
+            const bool partial = !linear.pipeline().shade_whole_frame;
+            (partial ? partial_frames : whole_frames) += 1;
+            forget_visibility(linear);
+            std::vector<uint8_t> got_rgba8;
+            std::vector<float> got_linear;
+            if (frame % 2) {  // either read first
+                got_rgba8 = linear.read_rgba8();
+                got_linear = linear.read_color_linear();
+            } else {
+                got_linear = linear.read_color_linear();
+                got_rgba8 = linear.read_rgba8();
+            }
+            CHECK(got_rgba8 == want_rgba8);
+            CHECK(same_floats(got_linear, want_linear));
+            ++frame;
+        }
+    }
+    // Both cases happened: the rectangle's encode and fill, and the whole frame's encode.
+    CHECK(partial_frames > 0);
+    CHECK(whole_frames > 0);
 }

@@ -359,6 +359,7 @@ Image Renderer::Impl::frame(const Scene& scene, const RenderOptions& options, Co
         loaded_scene = posed;
         loaded_time = pose_time;
     }
+    renderer.set_linear_readback(color == ColorFormat::LinearFloat);  // shaded once, linear
     const clr::FrameTimes times = renderer.render(view);
     rendered = true;
 

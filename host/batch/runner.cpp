@@ -218,6 +218,8 @@ bool render_frame(const Job& job, size_t job_frame, Renderer& renderer, LoadedSc
     }
     const View view =
         make_frame_view(scene, spec.camera, task.frame, spec.settings.width, spec.settings.height);
+    // EXR reads linear colour: shaded once, not 8-bit colour first.
+    renderer.set_linear_readback(encoding_for_path(task.output) == ImageEncoding::LinearFloat);
     r.times = renderer.render(view);
     r.program = renderer.general_program() ? "general" : "specialised";
     const auto readback_start = Clock::now();

@@ -117,6 +117,8 @@ int run_render(const RenderArgs& args) {
     clock.end("upload");
     clock.split_last("programs", renderer.compile_ms());
 
+    // An EXR output reads linear colour: the frames shade it once, not 8-bit colour first.
+    renderer.set_linear_readback(clr::encoding_for_path(output) == clr::ImageEncoding::LinearFloat);
     renderer.render(view);  // warm-up: first launches pay PoCL's per-size specialisation
     clock.end("first frame");
     std::vector<double> frame_ms, kernels_ms, host_gap_ms;

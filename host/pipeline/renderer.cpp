@@ -278,7 +278,7 @@ void Renderer::set_pose(const Scene& scene) {
             p.queue.enqueueWriteBuffer(p.morph_weights, CL_TRUE, 0, morph_weights_.size() * sizeof(float),
                                        morph_weights_.data());
     });
-    linear_color_current_ = resolved_current_ = false;
+    linear_color_current_ = linear_rect_current_ = resolved_current_ = false;
     find_geometry_bounds(scene);
     pose_ms_ = ms_since(start);
 }
@@ -541,8 +541,11 @@ FrameTimes Renderer::render(const View& view) {
             stages.emplace_back("rasterize", enqueue_coverage(p));
             if (p.line_count > 0) stages.emplace_back("rasterize_lines", enqueue_line_coverage(p));
             // Without blending, shading writes 8-bit sRGB directly; the linear colour is shaded again
-            // only if someone reads it (read_color_linear).
+            // only if someone reads it (read_color_linear). A frame to be read as linear colour
+            // is shaded linear instead, and its 8-bit image encoded from that only if read.
             linear_color_current_ = p.params.blend_count > 0 || p.samples_per_axis > 1;
+            linear_rect_current_ = false;
+            rgba8_current_ = true;
             resolved_current_ = false;
             if (p.samples_per_axis > 1) {
                 // Supersampled: linear samples (blended), then the box filter fused with the encode.
@@ -551,11 +554,20 @@ FrameTimes Renderer::render(const View& view) {
             } else if (linear_color_current_) {
                 stages.emplace_back("shade_pixels", enqueue_shade_pixels(p));
                 stages.emplace_back("encode_srgb8", enqueue_encode_srgb8(p));
+            } else if (linear_readback_) {
+                rgba8_current_ = false;
+                if (p.shade_whole_frame) {
+                    stages.emplace_back("shade_pixels", enqueue_shade_pixels(p));
+                    linear_color_current_ = true;
+                } else {
+                    stages.emplace_back("shade_pixels", enqueue_shade_pixels_shaded_rect(p));
+                    linear_rect_current_ = true;
+                }
             } else {
                 stages.emplace_back("shade_pixels", enqueue_shade_pixels_srgb8(p));
             }
             // Only the rectangle's fill keeps rgba8's background outside it known.
-            if (p.shade_whole_frame) p.background_known = false;
+            if (p.shade_whole_frame && rgba8_current_) p.background_known = false;
             p.queue.finish();
         } while (!binned_coverage_complete(p));
         times.frame_ms = ms_since(start);
@@ -590,11 +602,29 @@ static std::vector<T> read_buffer(Pipeline& p, const cl::Buffer& buffer, size_t 
     return out;
 }
 
+void Renderer::encode_rgba8_from_linear() {
+    if (rgba8_current_) return;
+    Pipeline& p = pipeline_;
+    with_device_errors(p, "render", [&] {
+        if (linear_color_current_) {
+            enqueue_encode_srgb8(p);
+            p.background_known = false;
+        } else {
+            // What the fused kernels write: the rectangle's colour, the background elsewhere.
+            enqueue_fill_background_srgb8(p);
+            enqueue_encode_srgb8_shaded_rect(p);
+        }
+    });
+    rgba8_current_ = true;
+}
+
 std::vector<uint8_t> Renderer::read_rgba8() {
+    encode_rgba8_from_linear();
     return read_buffer<uint8_t>(pipeline_, pipeline_.rgba8, pipeline_.output_pixel_count() * 4);
 }
 
 cl::Event Renderer::start_read_rgba8(std::vector<uint8_t>& out) {
+    encode_rgba8_from_linear();
     Pipeline& p = pipeline_;
     const size_t bytes = p.output_pixel_count() * 4;
     out.resize(bytes);
@@ -638,9 +668,7 @@ std::vector<float> Renderer::read_color_linear() {
     // geometry can reach, is shaded again there only: outside it every pixel is the background
     // (what shade_pixels writes where no triangle is), so neither the kernels nor the transfer
     // touch it.
-    Pipeline::PixelRect rect{0, 0, width - 1, height - 1};
-    if (!linear_color_current_ && !p.shade_whole_frame) rect = p.shaded;
-    if (!linear_color_current_) {
+    if (!linear_color_current_ && !linear_rect_current_) {
         // The same kernels on the same visibility buffer: the colours the 8-bit frame encoded.
         with_device_errors(p, "render", [&] {
             if (p.shade_whole_frame)
@@ -648,8 +676,10 @@ std::vector<float> Renderer::read_color_linear() {
             else
                 enqueue_shade_pixels_shaded_rect(p);
         });
-        linear_color_current_ = p.shade_whole_frame;
+        (p.shade_whole_frame ? linear_color_current_ : linear_rect_current_) = true;
     }
+    Pipeline::PixelRect rect{0, 0, width - 1, height - 1};
+    if (!linear_color_current_) rect = p.shaded;
     // Only the rectangle comes back (one rectangular read), each of its rows to its image row (top
     // first); every other pixel is the background, written once.
     const float background = background_linear();

@@ -65,6 +65,10 @@ class Renderer {
 
     // Renders one frame from `view` into the device colour buffers and waits for it.
     FrameTimes render(const View& view);
+    // Whether the next frames are read as linear colour (read_color_linear, for EXR): then render
+    // shades them linear once, and read_rgba8 encodes its image from that linear colour (the same
+    // bytes) instead of shading straight to 8 bits. Off by default.
+    void set_linear_readback(bool linear) { linear_readback_ = linear; }
 
     // Colour at the output size (settings.width x height), resolved when samples > 1; the
     // visibility, coverage counts and triangle setup are those of the sample grid (k width x k
@@ -136,7 +140,11 @@ class Renderer {
     std::string vertex_options_;  // the vertex program's skin and morph options (vertex_program_options)
     ProgramPolicy policy_ = ProgramPolicy::Specialised;
     bool general_program_ = false;
+    bool linear_readback_ = false;
     bool linear_color_current_ = false;  // `color` holds the last frame's linear colour
+    bool linear_rect_current_ = false;   // ... within the shaded rectangle p.shaded only
+    bool rgba8_current_ = true;          // `rgba8` holds the last frame's 8-bit image
+    void encode_rgba8_from_linear();     // makes it so from `color`
     bool resolved_current_ = false;      // `resolved` holds it filtered (samples > 1)
     // Overlapped readback (start_read_rgba8): its queue, the colour buffer the frames alternate
     // with, and the read of the last frame handed over.
