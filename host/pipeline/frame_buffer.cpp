@@ -50,14 +50,8 @@ std::vector<cl::Event> enqueue_encode_srgb8_shaded_rect(Pipeline& p) {
     if (r.x1 < r.x0 || r.y1 < r.y0) return {};
     cl::Kernel& k = p.encode_srgb8;
     set_args(k, 0, p.color, p.frame, p.srgb8_thresholds, p.srgb8_first_code, p.rgba8);
-    // Exactly the rectangle's pixels (the work-group size left to the device): `color` holds
-    // this frame's colour nowhere else.
-    cl::Event event;
-    p.queue.enqueueNDRangeKernel(k, cl::NDRange(size_t(r.x0), size_t(r.y0)),
-                                 cl::NDRange(size_t(r.x1 - r.x0 + 1), size_t(r.y1 - r.y0 + 1)), cl::NullRange,
-                                 nullptr, &event);
-    note_launch(p, k, event);
-    return {event};
+    return {
+        launch_pixels(p, k, size_t(r.x1 - r.x0 + 1), size_t(r.y1 - r.y0 + 1), size_t(r.x0), size_t(r.y0))};
 }
 
 std::vector<cl::Event> enqueue_fill_background_srgb8(Pipeline& p) {

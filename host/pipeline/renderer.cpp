@@ -610,9 +610,11 @@ void Renderer::encode_rgba8_from_linear() {
             enqueue_encode_srgb8(p);
             p.background_known = false;
         } else {
-            // What the fused kernels write: the rectangle's colour, the background elsewhere.
-            enqueue_fill_background_srgb8(p);
+            // What the fused kernels write: the rectangle's colour, the background elsewhere,
+            // all of it (over what the encode wrote past the rectangle's right edge).
             enqueue_encode_srgb8_shaded_rect(p);
+            p.background_known = false;
+            enqueue_fill_background_srgb8(p);
         }
     });
     rgba8_current_ = true;
