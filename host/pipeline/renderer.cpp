@@ -239,6 +239,9 @@ void Renderer::load(const Scene& scene, const RenderSettings& settings) {
     PackedScene packed = pack_scene(scene, settings, features);
     upload_scene(packed, build_texture_upload(scene, packed.texture_uses), scene.source);
     upload_ms_ = ms_since(start);
+    // The buffers may be new: no frame's colour in them to read or encode until one renders.
+    linear_color_current_ = linear_rect_current_ = resolved_current_ = false;
+    rgba8_current_ = true;
     scene_lights_ = std::move(packed.lights);
     blend_draws_ = std::move(packed.blend_draws);
     set_scene_params(packed, features);
