@@ -197,23 +197,30 @@ TEST_CASE("batch output: frames read into written frames' buffers are those read
         text.replace(text.find("out/"), 4, folder + "/");
         return clr::batch::parse_job(text, (dir / (folder + ".json")).string(), dir.path.string());
     };
-    const clr::batch::Job reusing = job_in("reused"), fresh = job_in("fresh");
+    const clr::batch::Job reusing = job_in("reused"), reusing_sync = job_in("reused_sync"),
+                          fresh = job_in("fresh");
     clr::batch::RunOptions options;
     // Room for two frames waiting: the writers must hand buffers back for the job to go on.
     options.max_pending_image_bytes = 2 * size_t(width) * size_t(height) * 4;
-    Recorder reusing_recorder, fresh_recorder;
+    Recorder reusing_recorder, sync_recorder, fresh_recorder;
     const clr::batch::RunSummary summary = clr::batch::run_job(reusing, options, reusing_recorder);
+    options.overlap_readback = false;  // each frame read back at once, into a pooled buffer too
+    const clr::batch::RunSummary sync_summary = clr::batch::run_job(reusing_sync, options, sync_recorder);
+    options.overlap_readback = true;
     options.reuse_frame_buffers = false;
     const clr::batch::RunSummary reference = clr::batch::run_job(fresh, options, fresh_recorder);
     REQUIRE(summary.rendered == size_t(frames));
+    REQUIRE(sync_summary.rendered == size_t(frames));
     REQUIRE(reference.rendered == size_t(frames));
     // Two frames waiting, one being read back, one being taken: about four buffers in all.
     CHECK(summary.frame_buffers_allocated < size_t(frames) / 2);
+    CHECK(sync_summary.frame_buffers_allocated < size_t(frames) / 2);
     CHECK(reference.frame_buffers_allocated == size_t(frames));
     for (size_t i = 0; i < reusing.frames.size(); ++i) {
         INFO(reusing.frames[i].output);
         const std::vector<uint8_t> got = pixels_of(reusing.frames[i].output);
         CHECK(got == pixels_of(fresh.frames[i].output));
+        CHECK(pixels_of(reusing_sync.frames[i].output) == got);
         // Each frame differs from the ones before it that its buffer may have held, so a pixel
         // left from one would show.
         for (size_t before = i >= 4 ? i - 4 : 0; before < i; ++before)

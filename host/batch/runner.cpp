@@ -223,8 +223,14 @@ bool render_frame(const Job& job, size_t job_frame, Renderer& renderer, LoadedSc
     r.times = renderer.render(view);
     r.program = renderer.general_program() ? "general" : "specialised";
     const auto readback_start = Clock::now();
-    if (sink.options.overlap_readback && spec.aovs.empty() &&
-        encoding_for_path(task.output) == ImageEncoding::Srgb8) {
+    const bool eight_bit = encoding_for_path(task.output) == ImageEncoding::Srgb8;
+    // 8-bit colour goes into a written frame's buffer when the writers have one: its pages are
+    // already mapped.
+    auto rgba8_buffer = [&] {
+        const size_t bytes = size_t(renderer.output_width()) * size_t(renderer.output_height()) * 4;
+        return sink.writer && eight_bit ? sink.writer->take_rgba8_buffer(bytes) : std::vector<uint8_t>{};
+    };
+    if (sink.options.overlap_readback && spec.aovs.empty() && eight_bit) {
         started.emplace();
         started->job_frame = job_frame;
         FrameImages& images = started->images;
@@ -232,14 +238,12 @@ bool render_frame(const Job& job, size_t job_frame, Renderer& renderer, LoadedSc
         images.width = renderer.output_width();
         images.height = renderer.output_height();
         images.far_plane = view.zfar;
-        // Into a written frame's buffer when the writers have one: its pages are already mapped.
-        if (sink.writer)
-            images.rgba8 = sink.writer->take_rgba8_buffer(size_t(images.width) * size_t(images.height) * 4);
+        images.rgba8 = rgba8_buffer();
         started->read = renderer.start_read_rgba8(images.rgba8);
         r.readback_ms = ms_since(readback_start);
         return false;
     }
-    FrameImages images = read_frame_images(renderer, view, tables, spec.aovs, task.output);
+    FrameImages images = read_frame_images(renderer, view, tables, spec.aovs, task.output, rgba8_buffer());
     r.readback_ms = ms_since(readback_start);
     return hand_to_writer(job, job_frame, std::move(images), sink, r);
 }

@@ -84,8 +84,8 @@ struct RunSummary {
     std::vector<FrameResult> results;        // the shard's frames, in job order
     std::vector<SceneLoad> scene_loads;      // in the order they happened
     size_t rendered = 0, skipped = 0, failed = 0;
-    // 8-bit colour buffers allocated for frames read back while the next rendered; the others
-    // reused written frames' (RunOptions::reuse_frame_buffers).
+    // 8-bit colour buffers allocated for the frames read back; the others reused written
+    // frames' (RunOptions::reuse_frame_buffers).
     size_t frame_buffers_allocated = 0;
     double total_ms = 0.0;
 };

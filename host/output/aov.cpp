@@ -242,7 +242,8 @@ size_t FrameImages::bytes() const {
 }
 
 FrameImages read_frame_images(Renderer& renderer, const View& view, const SceneAovTables& tables,
-                              const std::vector<AovPass>& passes, const std::string& output) {
+                              const std::vector<AovPass>& passes, const std::string& output,
+                              std::vector<uint8_t> rgba8_buffer) {
     FrameImages images;
     images.output = output;
     images.width = renderer.output_width();
@@ -251,8 +252,10 @@ FrameImages read_frame_images(Renderer& renderer, const View& view, const SceneA
     images.far_plane = view.zfar;
     if (is_exr(output))
         images.linear = renderer.read_color_linear();
-    else
-        images.rgba8 = renderer.read_rgba8();
+    else {
+        images.rgba8 = std::move(rgba8_buffer);
+        renderer.read_rgba8(images.rgba8);
+    }
     images.aov = read_aovs(renderer, view, tables, passes);
     return images;
 }

@@ -105,9 +105,11 @@ struct FrameImages {
     size_t bytes() const;    // host memory held
 };
 
-// Reads back the colour and the passes of the frame just rendered.
+// Reads back the colour and the passes of the frame just rendered. 8-bit colour goes into
+// `rgba8_buffer` (resized to it: a written frame's, FrameWriter::take_rgba8_buffer), else a new one.
 FrameImages read_frame_images(Renderer& renderer, const View& view, const SceneAovTables& tables,
-                              const std::vector<AovPass>& passes, const std::string& output);
+                              const std::vector<AovPass>& passes, const std::string& output,
+                              std::vector<uint8_t> rgba8_buffer = {});
 
 // Encodes and writes every file of the frame, each to a temporary name renamed into place.
 // Touches no device and no shared state: safe on any thread. Throws clr::Error naming the file.

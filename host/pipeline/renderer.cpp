@@ -624,8 +624,17 @@ void Renderer::encode_rgba8_from_linear() {
 }
 
 std::vector<uint8_t> Renderer::read_rgba8() {
+    std::vector<uint8_t> out;
+    read_rgba8(out);
+    return out;
+}
+
+void Renderer::read_rgba8(std::vector<uint8_t>& out) {
     encode_rgba8_from_linear();
-    return read_buffer<uint8_t>(pipeline_, pipeline_.rgba8, pipeline_.output_pixel_count() * 4);
+    Pipeline& p = pipeline_;
+    out.resize(p.output_pixel_count() * 4);
+    with_device_errors(p, "readback",
+                       [&] { p.queue.enqueueReadBuffer(p.rgba8, CL_TRUE, 0, out.size(), out.data()); });
 }
 
 cl::Event Renderer::start_read_rgba8(std::vector<uint8_t>& out) {

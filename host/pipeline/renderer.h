@@ -74,6 +74,7 @@ class Renderer {
     // visibility, coverage counts and triangle setup are those of the sample grid (k width x k
     // height, sample (k x + i, k y + j) belonging to pixel (x, y)).
     std::vector<uint8_t> read_rgba8();             // sRGB RGBA8, image rows (top first)
+    void read_rgba8(std::vector<uint8_t>& out);    // the same into `out` (resized to it)
     std::vector<float> read_color_linear();        // linear RGBA float, image rows (top first)
     std::vector<uint64_t> read_visibility();       // keys, window rows (row 0 = bottom)
     std::vector<uint32_t> read_coverage_counts();  // runs count_coverage; window rows
