@@ -145,16 +145,20 @@ TEST_CASE("readback: a frame read as linear colour is shaded once; its 8-bit ima
     int partial_frames = 0, whole_frames = 0;
     // The Duck shades only its rectangle; lines and points reach beyond their vertices, so that
     // scene shades whole frames.
-    for (const std::string name : {"Duck", "LinesAndPoints"}) {
+    // Shading one pixel per work-item and (width 0: the device's choice) in runs of lanes.
+    for (const auto& [name, shading_width] :
+         {std::pair<std::string, int>{"Duck", 0}, {"Duck", 1}, {"LinesAndPoints", 0}}) {
         const clr::Scene scene =
             clr::load_gltf(std::string(CLRASTER_SOURCE_DIR) + "/scenes/" + name + "/" + name + ".gltf");
+        clr::RenderSettings settings = settings_of(w, h);
+        settings.shading_width = shading_width;
         clr::Renderer eight_bit(test_device()), linear(test_device());
-        eight_bit.load(scene, settings_of(w, h));
-        linear.load(scene, settings_of(w, h));
+        eight_bit.load(scene, settings);
+        linear.load(scene, settings);
         linear.set_linear_readback(true);
         int frame = 0;
         for (const clr::View& view : orbit_views(scene, 4, w, h)) {
-            INFO(name << " frame " << frame);
+            INFO(name << ", shading width " << shading_width << ", frame " << frame);
             eight_bit.render(view);
             const std::vector<uint8_t> want_rgba8 = eight_bit.read_rgba8();
             const std::vector<float> want_linear = eight_bit.read_color_linear();
