@@ -60,7 +60,7 @@ std::vector<cl::Event> enqueue_encode_srgb8_shaded_rect(Pipeline& p) {
     const Pipeline::PixelRect& r = p.shaded;
     if (r.x1 < r.x0 || r.y1 < r.y0) return {};
     cl::Kernel& k = p.encode_srgb8;
-    set_args(k, 0, p.color, p.frame, p.srgb8_thresholds, p.srgb8_first_code, p.rgba8);
+    set_args(k, 0, p.color, p.frame, p.srgb8_codes, p.rgba8);
     return {
         launch_pixels(p, k, size_t(r.x1 - r.x0 + 1), size_t(r.y1 - r.y0 + 1), size_t(r.x0), size_t(r.y0))};
 }
