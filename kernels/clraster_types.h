@@ -32,8 +32,10 @@
  *                                                   xyz object space, w = handedness
  *   colors      float[4 * Vsrc]   host upload      R shade_pixels   (only with COLOR_0)
  *   textures    TextureRecord[X]  host upload      R shade_pixels, rasterize_*
- *   texels      ushort4[...]      host upload      R shade_pixels, rasterize_*  all mip levels,
- *                                 16-bit linear RGBA (sRGB colour decoded on the host)
+ *   texels      uchar[...]        host upload      R shade_pixels, rasterize_*  all mip levels of
+ *                                 every record in its TextureRecord.format: 16-bit linear RGBA
+ *                                 for sRGB colour (decoded on the host), 8-bit UNORM R, RG or RGBA
+ *                                 for linear data; records 8-byte aligned, a multiple of 8 bytes
  *   indices     uint[...]         host upload      R setup_triangles, setup_lines   mesh-local indices:
  *                                 3 per triangle, 2 per line segment, 1 per point
  *   draws       DrawRecord[D]     host upload      R vertex_transform, setup_triangles, shade_pixels
@@ -82,8 +84,8 @@
  *   rgba8       uchar[4 * O]      W encode_srgb8, resolve_samples_srgb8, shade_*_srgb8,
  *                                 fill_background_srgb8 (outside the shaded rectangle)   R host readback
  *   resolved    float[4 * O]      W resolve_samples    R host readback   (samples > 1 only)
- *   srgb8_thresholds float[257]   host, once       R encode_srgb8   exact linear -> sRGB8 code
- *   srgb8_first_code uchar[3328]  host, once       R encode_srgb8   (see srgb8_from_linear)
+ *   srgb8_codes uint[3328]        host, once       R encode_srgb8, shade_*_srgb8, fill_background_srgb8,
+ *                                 resolve_samples_srgb8   exact linear -> sRGB8 code (srgb8_from_linear)
  */
 #ifndef CLRASTER_TYPES_H
 #define CLRASTER_TYPES_H
@@ -115,7 +117,7 @@ typedef float clr_f32;
 #define CLR_MAX_VIEWPORT 16384
 
 /* sRGB8 encoding tables (kernels/raster_common.cl, srgb8_from_linear). */
-#define CLR_SRGB8_FIRST_BITS 0x39000000u /* 2^-13: every code below thresholds[1] ~ 2^-12.7 is 0 */
+#define CLR_SRGB8_FIRST_BITS 0x39000000u /* 2^-13: every code below code 1's threshold ~ 2^-12.7 is 0 */
 #define CLR_SRGB8_INTERVALS 3328u         /* (bits(1.0f) - bits(2^-13)) >> 15 */
 
 /* Visibility key: (float bits of window depth << 32) | primitive index (triangles, segments and
@@ -234,15 +236,25 @@ typedef struct {
 #define CLR_FILTER_LINEAR_MIPMAP_LINEAR 5u
 #define CLR_MAX_MIP_LEVELS 16 /* textures up to 32768 texels a side */
 
-/* One texture and its mip chain in the shared `texels` buffer (16-bit linear RGBA, rows top
- * first as in the image file, so v = 0 is the first row, as glTF defines). */
+/* TextureRecord.format: how its texels are stored (host/scene/textures.h chooses). */
+#define CLR_TEXELS_RGBA16 0u /* 16-bit linear RGBA, 8 bytes: sRGB colour decoded on the host */
+#define CLR_TEXELS_RGBA8 1u  /* 8-bit UNORM RGBA, 4 bytes: linear data */
+#define CLR_TEXELS_RG8 2u    /* 8-bit UNORM, 2 bytes: channels first_channel and the next */
+#define CLR_TEXELS_R8 3u     /* 8-bit UNORM, 1 byte: channel first_channel */
+
+/* One texture and its mip chain in the shared `texels` buffer (rows top first as in the image
+ * file, so v = 0 is the first row, as glTF defines). Channels a format does not store read 0: the
+ * host stores every channel some material slot reads from the record. */
 typedef struct {
-    clr_u32 level_offset[CLR_MAX_MIP_LEVELS]; /* first texel of each level */
+    clr_u32 level_offset[CLR_MAX_MIP_LEVELS]; /* first texel of each level, counted in texels of
+                                                 this record's format from the buffer's start */
     clr_i32 width, height;                    /* level 0 */
     clr_u32 levels;
     clr_u32 wrap_s, wrap_t;
     clr_u32 min_filter, mag_filter;
-    clr_u32 srgb; /* 1: the image's RGB was sRGB-encoded (its texels hold the decoded values) */
+    clr_u32 srgb;          /* 1: the image's RGB was sRGB-encoded (its texels hold the decoded values) */
+    clr_u32 format;        /* CLR_TEXELS_* */
+    clr_u32 first_channel; /* the RGBA channel (0..3) of the first stored byte: R8 and RG8 */
 } TextureRecord;
 
 /* LightRecord.type */
@@ -339,6 +351,32 @@ typedef struct {
     clr_u32 flags;
 } TriSetup;
 
+/* A culled triangle's record: its vertex, draw and flags, and in every other member what
+ * complete_culled_tri_setup writes. Triangle and line setup start from it on the device;
+ * setup_triangle_groups writes no record for a triangle it culls (complete_culled_records writes
+ * them for their readers), and the host applies it to every culled record it reads back, so a
+ * record read back is the same whichever setup kernel wrote it. */
+/* The empty pixel box of a culled triangle (min > max), in its record and its tri_bounds entry. */
+#define CLR_CULLED_BOX_MIN 1
+#define CLR_CULLED_BOX_MAX 0
+
+/* Zero edges, the empty box, depth 1 with no slope: all of a culled record but vertex, draw and
+ * flags. */
+static inline void complete_culled_tri_setup(TriSetup* s) {
+    for (int e = 0; e < 4; ++e) {
+        s->edge_c[e] = 0;
+        s->edge_a[e] = 0;
+        s->edge_b[e] = 0;
+    }
+    s->min_x = CLR_CULLED_BOX_MIN;
+    s->min_y = CLR_CULLED_BOX_MIN;
+    s->max_x = CLR_CULLED_BOX_MAX;
+    s->max_y = CLR_CULLED_BOX_MAX;
+    s->z_ref = 1.0f;
+    s->z_dx = 0.0f;
+    s->z_dy = 0.0f;
+}
+
 /* The perspective-correct barycentrics of one triangle as planes in pixel coordinates, set up once
  * per triangle (kernels/setup_attributes.cl). At pixel (px, py), with dx = px - origin_x and
  * dy = py - origin_y, the unnormalised weights are
@@ -398,7 +436,7 @@ typedef struct {
     X(__global const, float, texcoords) S()          \
     X(__global const, float, colors) S()             \
     X(__global const, TextureRecord, textures) S()   \
-    X(__global const, ushort4, texels) S()           \
+    X(__global const, uchar, texels) S()             \
     X(__global const, LightRecord, lights) S()       \
     X(__constant, FrameParams, frame)
 #define CLR_LIST_COMMA() ,

@@ -152,21 +152,11 @@ uint material_alpha_flags(__global const MaterialRecord* material, __constant Fr
     return alpha_flags;
 }
 
-/* A slot that no triangle path draws: zero edges, an empty box, depth 1, CLR_TRI_CULLED. */
+/* A slot that no triangle path draws: CLR_TRI_CULLED, the rest as complete_culled_tri_setup
+ * (clraster_types.h) makes it. */
 TriSetup culled_tri_setup(void) {
     TriSetup s;
-    for (int e = 0; e < 4; ++e) {
-        s.edge_a[e] = 0;
-        s.edge_b[e] = 0;
-        s.edge_c[e] = 0;
-    }
-    s.min_x = 1;
-    s.max_x = 0;
-    s.min_y = 1;
-    s.max_y = 0;
-    s.z_ref = 1.0f;
-    s.z_dx = 0.0f;
-    s.z_dy = 0.0f;
+    complete_culled_tri_setup(&s);
     s.flags = CLR_TRI_CULLED;
     return s;
 }
@@ -628,7 +618,8 @@ __kernel void setup_triangle_groups(__global const uint* indices, __global const
          * of a 112-byte slot make the cache read and write back whole lines of it. Readers of
          * whole records have complete_culled_records write the culled ones first. */
         if (!lane_drawn[i]) {
-            tri_bounds[t] = (int4)(1, 1, 0, 0);
+            tri_bounds[t] =
+                (int4)(CLR_CULLED_BOX_MIN, CLR_CULLED_BOX_MIN, CLR_CULLED_BOX_MAX, CLR_CULLED_BOX_MAX);
             continue;
         }
         __global int* record = (__global int*)(tri_setup + t);

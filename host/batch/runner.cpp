@@ -218,11 +218,19 @@ bool render_frame(const Job& job, size_t job_frame, Renderer& renderer, LoadedSc
     }
     const View view =
         make_frame_view(scene, spec.camera, task.frame, spec.settings.width, spec.settings.height);
+    // EXR reads linear colour: shaded once, not 8-bit colour first.
+    renderer.set_linear_readback(encoding_for_path(task.output) == ImageEncoding::LinearFloat);
     r.times = renderer.render(view);
     r.program = renderer.general_program() ? "general" : "specialised";
     const auto readback_start = Clock::now();
-    if (sink.options.overlap_readback && spec.aovs.empty() &&
-        encoding_for_path(task.output) == ImageEncoding::Srgb8) {
+    const bool eight_bit = encoding_for_path(task.output) == ImageEncoding::Srgb8;
+    // 8-bit colour goes into a written frame's buffer when the writers have one: its pages are
+    // already mapped.
+    auto rgba8_buffer = [&] {
+        const size_t bytes = size_t(renderer.output_width()) * size_t(renderer.output_height()) * 4;
+        return sink.writer && eight_bit ? sink.writer->take_rgba8_buffer(bytes) : std::vector<uint8_t>{};
+    };
+    if (sink.options.overlap_readback && spec.aovs.empty() && eight_bit) {
         started.emplace();
         started->job_frame = job_frame;
         FrameImages& images = started->images;
@@ -230,11 +238,12 @@ bool render_frame(const Job& job, size_t job_frame, Renderer& renderer, LoadedSc
         images.width = renderer.output_width();
         images.height = renderer.output_height();
         images.far_plane = view.zfar;
+        images.rgba8 = rgba8_buffer();
         started->read = renderer.start_read_rgba8(images.rgba8);
         r.readback_ms = ms_since(readback_start);
         return false;
     }
-    FrameImages images = read_frame_images(renderer, view, tables, spec.aovs, task.output);
+    FrameImages images = read_frame_images(renderer, view, tables, spec.aovs, task.output, rgba8_buffer());
     r.readback_ms = ms_since(readback_start);
     return hand_to_writer(job, job_frame, std::move(images), sink, r);
 }
@@ -337,13 +346,10 @@ RunSummary run_job(const Job& job, const RunOptions& options, Observer& observer
         }
 
     const std::vector<Group> groups = group_frames(job, to_render);
-    // Frames waiting for a writer are bounded in bytes: a job that renders faster than it can
-    // encode waits for the writers instead of holding every frame.
-    constexpr size_t kMaxPendingImageBytes = size_t(256) << 20;
     std::optional<FrameWriter> writer;
     if (options.write_outputs && !groups.empty())
         writer.emplace(options.writer_threads ? options.writer_threads : FrameWriter::default_threads(),
-                       kMaxPendingImageBytes);
+                       options.max_pending_image_bytes, options.reuse_frame_buffers);
     const FrameSink sink{options, writer ? &*writer : nullptr};
     std::optional<Renderer> renderer;
     if (!groups.empty()) renderer.emplace(device);
@@ -385,7 +391,10 @@ RunSummary run_job(const Job& job, const RunOptions& options, Observer& observer
         render_group(job, group, load.error, *renderer, loaded, tables, device, sink,
                      WarmState{warmer ? &*warmer : nullptr, g}, summary, observer);
     }
-    if (writer) frames_written(writer->finish(), summary, observer);
+    if (writer) {
+        frames_written(writer->finish(), summary, observer);
+        summary.frame_buffers_allocated = writer->rgba8_buffers_allocated();
+    }
     summary.total_ms = ms_since(run_start);
     return summary;
 }

@@ -117,6 +117,8 @@ int run_render(const RenderArgs& args) {
     clock.end("upload");
     clock.split_last("programs", renderer.compile_ms());
 
+    // An EXR output reads linear colour: the frames shade it once, not 8-bit colour first.
+    renderer.set_linear_readback(clr::encoding_for_path(output) == clr::ImageEncoding::LinearFloat);
     renderer.render(view);  // warm-up: first launches pay PoCL's per-size specialisation
     clock.end("first frame");
     std::vector<double> frame_ms, kernels_ms, host_gap_ms;
@@ -211,8 +213,9 @@ int run_render(const RenderArgs& args) {
         std::printf("upload       %.2f ms\n", renderer.upload_ms());
         if (renderer.texel_bytes())
             std::printf(
-                "textures     %.2f MiB of texels, every mip level (%zu bytes a texel, 16-bit linear)\n",
-                double(renderer.texel_bytes()) / (1024.0 * 1024.0), clr::kTexelBytes);
+                "textures     %.2f MiB of texels, every mip level (colour 16-bit linear RGBA, "
+                "data 8-bit with the channels read)\n",
+                double(renderer.texel_bytes()) / (1024.0 * 1024.0));
         for (const std::string& s : stage_order) {
             std::printf("  %-18s %9.3f ms (median)\n", s.c_str(), median(stage_ms[s]));
             for (const std::string& k : kernel_order[s])

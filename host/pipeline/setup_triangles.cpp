@@ -34,21 +34,8 @@ std::vector<cl::Event> enqueue_culled_record_completion(Pipeline& p) {
 }
 
 void canonicalize_culled_records(std::vector<TriSetup>& records) {
-    for (TriSetup& s : records) {
-        if (!(s.flags & CLR_TRI_CULLED) || (s.flags & CLR_TRI_LINE)) continue;
-        for (int e = 0; e < 4; ++e) {
-            s.edge_c[e] = 0;
-            s.edge_a[e] = 0;
-            s.edge_b[e] = 0;
-        }
-        s.min_x = 1;
-        s.min_y = 1;
-        s.max_x = 0;
-        s.max_y = 0;
-        s.z_ref = 1.0f;
-        s.z_dx = 0.0f;
-        s.z_dy = 0.0f;
-    }
+    for (TriSetup& s : records)
+        if ((s.flags & CLR_TRI_CULLED) && !(s.flags & CLR_TRI_LINE)) complete_culled_tri_setup(&s);
 }
 
 }  // namespace clr
