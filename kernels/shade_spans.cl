@@ -153,6 +153,13 @@ float3L interpolate3_lanes(__global const float* a, uint3 v, const Barycentrics*
                  (a0.z * b->b0 + a1.z * b->b1) + a2.z * b->b2};
     return r;
 }
+/* A per-vertex float4 attribute interpolated in every lane. */
+float4L interpolate4_lanes(__global const float* a, uint3 v, const Barycentrics* b) {
+    float4 a0 = vload4(v.x, a), a1 = vload4(v.y, a), a2 = vload4(v.z, a);
+    float4L r = {(a0.x * b->b0 + a1.x * b->b1) + a2.x * b->b2, (a0.y * b->b0 + a1.y * b->b1) + a2.y * b->b2,
+                 (a0.z * b->b0 + a1.z * b->b1) + a2.z * b->b2, (a0.w * b->b0 + a1.w * b->b1) + a2.w * b->b2};
+    return r;
+}
 float3L interpolate3_strided(__global const float* a, uint3 v, uint stride, const Barycentrics* b) {
     float3 a0 = vload3(0, a + stride * v.x), a1 = vload3(0, a + stride * v.y),
            a2 = vload3(0, a + stride * v.z);
@@ -632,14 +639,8 @@ void gather_surface_lanes(const SurfaceInputs* in, const Fragment* f, const Bary
     bool lit = surface_is_lit(frame, material, f->flags);
     s->back = select(s->back, (intL)((f->flags & CLR_TRI_BACKFACE) ? -1 : 0), take);
 #ifdef CLR_USE_VERTEX_COLORS
-    if (VERTEX_COLORS(frame)) {
-        __global const float* c = in->colors;
-        float4 c0 = vload4(f->src.x, c), c1 = vload4(f->src.y, c), c2 = vload4(f->src.z, c);
-        float4L color = {
-            (c0.x * b->b0 + c1.x * b->b1) + c2.x * b->b2, (c0.y * b->b0 + c1.y * b->b1) + c2.y * b->b2,
-            (c0.z * b->b0 + c1.z * b->b1) + c2.z * b->b2, (c0.w * b->b0 + c1.w * b->b1) + c2.w * b->b2};
-        s->vertex_color = select4(s->vertex_color, color, take);
-    }
+    if (VERTEX_COLORS(frame))
+        s->vertex_color = select4(s->vertex_color, interpolate4_lanes(in->colors, f->src, b), take);
 #endif
 #ifdef CLR_TEXTURES
     for (int k = 0; k < 5; ++k)
@@ -664,14 +665,8 @@ void gather_surface_lanes(const SurfaceInputs* in, const Fragment* f, const Bary
         s->normal_length = select(s->normal_length, nl, take);
         s->position = select3(s->position, interpolate3_lanes(in->world_pos, f->v, b), take);
 #if defined(CLR_NORMAL_MAPS) && defined(CLR_TEXTURES)
-        if (material->normal_texture.texture >= 0) {
-            __global const float* wt = in->world_tan;
-            float4 t0 = vload4(f->v.x, wt), t1 = vload4(f->v.y, wt), t2 = vload4(f->v.z, wt);
-            float4L t = {
-                (t0.x * b->b0 + t1.x * b->b1) + t2.x * b->b2, (t0.y * b->b0 + t1.y * b->b1) + t2.y * b->b2,
-                (t0.z * b->b0 + t1.z * b->b1) + t2.z * b->b2, (t0.w * b->b0 + t1.w * b->b1) + t2.w * b->b2};
-            s->tangent = select4(s->tangent, t, take);
-        }
+        if (material->normal_texture.texture >= 0)
+            s->tangent = select4(s->tangent, interpolate4_lanes(in->world_tan, f->v, b), take);
 #endif
     } else {
         /* Per-vertex lighting from vertex_transform, as shade_fragment reads it. */
