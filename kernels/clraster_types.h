@@ -353,9 +353,9 @@ typedef struct {
 
 /* A culled triangle's record: its vertex, draw and flags, and in every other member what
  * complete_culled_tri_setup writes. Triangle and line setup start from it on the device;
- * setup_triangle_groups writes no record for a triangle it culls (complete_culled_records writes
- * them for their readers), and the host applies it to every culled record it reads back, so a
- * record read back is the same whichever setup kernel wrote it. */
+ * setup_triangle_groups writes no record for a triangle it culls, and complete_culled_records
+ * writes them before any reader of arbitrary records (readback, coverage counts), so a record read
+ * back is the same whichever setup kernel wrote it. */
 /* The empty pixel box of a culled triangle (min > max), in its record and its tri_bounds entry. */
 #define CLR_CULLED_BOX_MIN 1
 #define CLR_CULLED_BOX_MAX 0

@@ -7,7 +7,6 @@
 #include "pipeline/pipeline.h"
 #include "pipeline/renderer.h"
 #include "pipeline/scene_packing.h"
-#include "pipeline/setup_records.h"
 #include "pipeline/stage_inputs.h"
 
 namespace clraster {
@@ -184,7 +183,6 @@ std::vector<TriangleSetup> StageRunner::setup_triangles(const std::vector<float>
         clr::enqueue_setup_triangles(p);
         clr::enqueue_culled_record_completion(p);
         std::vector<TriSetup> setups = impl_->read<TriSetup>(p.tri_setup, triangles);
-        clr::canonicalize_culled_records(setups);
         std::vector<TriangleSetup> out(setups.size());
         std::memcpy(out.data(), setups.data(), setups.size() * sizeof(TriSetup));
         return out;

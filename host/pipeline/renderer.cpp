@@ -12,7 +12,6 @@
 #include "common/srgb.h"
 #include "pipeline/program_cache.h"
 #include "pipeline/scene_packing.h"
-#include "pipeline/setup_records.h"
 #include "pipeline/specialization.h"
 #include "scene/posed_geometry.h"
 #include "scene/textures.h"
@@ -740,10 +739,7 @@ std::vector<uint32_t> Renderer::read_coverage_counts() {
 
 std::vector<TriSetup> Renderer::read_tri_setup() {
     with_device_errors(pipeline_, "triangle setup", [&] { enqueue_culled_record_completion(pipeline_); });
-    std::vector<TriSetup> records =
-        read_buffer<TriSetup>(pipeline_, pipeline_.tri_setup, pipeline_.params.triangle_count);
-    canonicalize_culled_records(records);
-    return records;
+    return read_buffer<TriSetup>(pipeline_, pipeline_.tri_setup, pipeline_.params.triangle_count);
 }
 
 std::vector<TriAttributes> Renderer::read_tri_attributes() {

@@ -4,7 +4,6 @@
 // write the drawn triangles' barycentric planes (setup_attributes.cl) while they hold the vertices
 // and leave culled triangles' records to complete_culled_records, run only for their readers.
 #include "pipeline/pipeline.h"
-#include "pipeline/setup_records.h"
 
 namespace clr {
 
@@ -31,11 +30,6 @@ std::vector<cl::Event> enqueue_culled_record_completion(Pipeline& p) {
     cl::Kernel& k = p.complete_culled_records;
     set_args(k, 0, p.indices, p.draws, p.materials, p.clip_pos, p.window_pos, p.frame, p.tri_setup);
     return {launch_1d(p, k, p.params.triangle_count, true)};
-}
-
-void canonicalize_culled_records(std::vector<TriSetup>& records) {
-    for (TriSetup& s : records)
-        if ((s.flags & CLR_TRI_CULLED) && !(s.flags & CLR_TRI_LINE)) complete_culled_tri_setup(&s);
 }
 
 }  // namespace clr
