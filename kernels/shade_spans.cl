@@ -123,7 +123,7 @@ typedef struct {
 #endif
 } Barycentrics;
 
-Barycentrics barycentrics_at(__global const TriAttributes* a, intL px, int py) {
+Barycentrics barycentrics_at(const TriAttributes* a, intL px, int py) {
     float4 ox = vload4(0, a->bary_dx), oy = vload4(0, a->bary_dy), o = vload4(0, a->bary_origin);
     floatL dx = convert_floatL(px - a->origin_x);
     float dy = (float)(py - a->origin_y);
@@ -828,29 +828,43 @@ float3L shade_run(const SurfaceInputs* in, __global const ulong* visibility, int
     intL todo = tri < frame->triangle_count; /* CLR_NO_TRIANGLE: the background */
     float3L color = splat3(vload3(0, frame->background));
     intL px = x0 + LANE_INDEX;
-    while (any(todo)) {
+    /* The run's distinct triangles in ascending order, their records fetched before any is
+     * interpolated: on a big mesh each is a likely cache miss, and fetched together the misses
+     * overlap instead of following one another through the passes. */
+    uint ids[LANES];
+    Fragment fragments[LANES];
+    TriAttributes planes[LANES];
+    int count_ids = 0;
+    for (intL pending = todo; any(pending); ++count_ids) {
+        uint t = min_of_lanes(select((uintL)(CLR_NO_TRIANGLE), tri, pending));
+        pending &= ~(tri == t);
+        ids[count_ids] = t;
+        fragments[count_ids] = fragment_of(in, t);
+        planes[count_ids] = in->tri_attrib[t];
+    }
+    for (int done = 0; done < count_ids;) {
         SurfaceLanes s;
         __global const MaterialRecord* material = 0;
         uint kind = 0;
-        intL group = (intL)(0), pending = todo;
-        while (any(pending)) {
-            uint t = min_of_lanes(select((uintL)(CLR_NO_TRIANGLE), tri, pending));
-            intL lanes = pending & (tri == t);
-            pending &= ~lanes;
-            Fragment f = fragment_of(in, t);
+        intL group = (intL)(0);
+        for (int i = done; i < count_ids; ++i) {
+            const Fragment* f = &fragments[i];
+            if (!f->material) continue; /* shaded by an earlier pass */
             bool first = material == 0;
             if (first) {
-                material = f.material;
-                kind = f.flags & CLR_TRI_LINE;
-            } else if (f.material != material || (f.flags & CLR_TRI_LINE) != kind) {
+                material = f->material;
+                kind = f->flags & CLR_TRI_LINE;
+            } else if (f->material != material || (f->flags & CLR_TRI_LINE) != kind) {
                 continue; /* a later pass */
             }
-            Barycentrics b = barycentrics_at(&in->tri_attrib[t], px, py);
-            gather_surface_lanes(in, &f, &b, lanes, first ? (intL)(-1) : lanes, &s);
+            intL lanes = tri == ids[i];
+            Barycentrics b = barycentrics_at(&planes[i], px, py);
+            gather_surface_lanes(in, f, &b, lanes, first ? (intL)(-1) : lanes, &s);
             group |= lanes;
+            fragments[i].material = 0;
         }
         color = select3(color, shade_surface_lanes(in, material, kind, &s, group), group);
-        todo &= ~group;
+        while (done < count_ids && !fragments[done].material) ++done;
     }
     return color;
 }
