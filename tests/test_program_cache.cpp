@@ -300,12 +300,18 @@ TEST_CASE("program groups: a batch needing two specialisations compiles them bes
     options.warm_programs = true;
     const clr::batch::Job warmed =
         clr::batch::parse_job(job_text, (dir / "job.json").string(), dir.path.string());
-    clr::clear_program_cache();
-    load_and_render(clr::make_synthetic_scene("sphere:8", 48, 32), general, clr::ProgramPolicy::Specialised);
-    const clr::batch::RunSummary written = clr::batch::run_job(warmed, options, quiet);
-    REQUIRE(written.rendered == 24);
+    // PoCL's cache now holds both specialisations, so their compile races the first frames: the
+    // job is run again (a few times at most) until some frames ran the general program, so that
+    // the images compared below mix both programs.
     size_t general_frames = 0;
-    for (const clr::batch::FrameResult& r : written.results) general_frames += r.program == "general";
+    for (int attempt = 0; attempt < 8 && general_frames == 0; ++attempt) {
+        clr::clear_program_cache();
+        load_and_render(clr::make_synthetic_scene("sphere:8", 48, 32), general,
+                        clr::ProgramPolicy::Specialised);
+        const clr::batch::RunSummary written = clr::batch::run_job(warmed, options, quiet);
+        REQUIRE(written.rendered == 24);
+        for (const clr::batch::FrameResult& r : written.results) general_frames += r.program == "general";
+    }
     CHECK(general_frames > 0);
     for (const clr::batch::FrameTask& f : warmed.frames) {
         const fs::path relative = fs::relative(f.output, dir.path);
