@@ -81,7 +81,6 @@ std::string describe_frame(const batch::Job& job, size_t job_frame) {
 // Thrown out of the batch when a stop signal arrived (batch/stop_request.h).
 struct Stopped {
     int signal;
-    size_t frames_done;
 };
 
 // Progress on stderr: a bar redrawn in place on a terminal, one line per frame otherwise.
@@ -105,8 +104,15 @@ class Progress : public batch::Observer {
 
     void frame_done(const batch::FrameResult& r) override {
         ++done_;
-        // Between frames: the one just done is complete on disk, none has started.
-        if (const int signal = batch::stop_signal()) throw Stopped{signal, done_};
+        // Between frames: the one just done is complete on disk, none has started. Said now, not
+        // after the unwinding: that waits for a specialisation being compiled beside the frames
+        // (seconds), and a scheduler's kill after its grace period must not lose the line.
+        if (const int signal = batch::stop_signal()) {
+            finish();
+            std::cerr << "clraster: batch " << job_.path << ": stopped by signal " << signal << " after "
+                      << done_ << " frames; --resume continues it\n";
+            throw Stopped{signal};
+        }
         if (r.status != batch::FrameStatus::Skipped) ++attempted_;
         if (r.status == batch::FrameStatus::Failed) ++failed_;
         if (quiet_) return;
@@ -251,9 +257,6 @@ int run_batch(const BatchArgs& args) {
     try {
         summary = batch::run_job(job, options, progress);
     } catch (const Stopped& stopped) {
-        progress.finish();
-        std::cerr << "clraster: batch " << job.path << ": stopped by signal " << stopped.signal << " after "
-                  << stopped.frames_done << " frames; --resume continues it\n";
         return 128 + stopped.signal;
     }
     progress.finish();
