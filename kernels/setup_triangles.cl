@@ -152,6 +152,9 @@ uint material_alpha_flags(__global const MaterialRecord* material, __constant Fr
     return alpha_flags;
 }
 
+/* The tri_bounds entry of a triangle no pixel pass draws (culled, or alpha-blended). */
+#define CULLED_BOUNDS ((int4)(CLR_CULLED_BOX_MIN, CLR_CULLED_BOX_MIN, CLR_CULLED_BOX_MAX, CLR_CULLED_BOX_MAX))
+
 /* A slot that no triangle path draws: CLR_TRI_CULLED, the rest as complete_culled_tri_setup
  * (clraster_types.h) makes it. */
 TriSetup culled_tri_setup(void) {
@@ -319,7 +322,7 @@ TriSetup setup_triangle(uint t, __global const uint* indices, __global const Dra
 void store_triangle_setup(uint t, TriSetup s, __global TriSetup* tri_setup, __global int4* tri_bounds) {
     tri_setup[t] = s;
     /* The binned path's compact view (16 bytes, not 112): the box of what the opaque pass draws. */
-    tri_bounds[t] = (s.flags & (CLR_TRI_CULLED | CLR_TRI_BLEND)) ? (int4)(1, 1, 0, 0)
+    tri_bounds[t] = (s.flags & (CLR_TRI_CULLED | CLR_TRI_BLEND)) ? CULLED_BOUNDS
                                                                  : (int4)(s.min_x, s.min_y, s.max_x, s.max_y);
 }
 
@@ -597,10 +600,10 @@ __kernel void setup_triangle_groups(__global const uint* indices, __global const
     vstoreS(lane_flags, 0, flags);
     /* store_triangle_setup's compact view of a drawn triangle: empty when blended. */
     const intS blended = (as_intS(lane_flags) & (int)CLR_TRI_BLEND) != 0;
-    vstoreS(select(px0, (intS)(1), blended), 0, bounds[0]);
-    vstoreS(select(py0, (intS)(1), blended), 0, bounds[1]);
-    vstoreS(select(px1, zero, blended), 0, bounds[2]);
-    vstoreS(select(py1, zero, blended), 0, bounds[3]);
+    vstoreS(select(px0, (intS)(CLR_CULLED_BOX_MIN), blended), 0, bounds[0]);
+    vstoreS(select(py0, (intS)(CLR_CULLED_BOX_MIN), blended), 0, bounds[1]);
+    vstoreS(select(px1, (intS)(CLR_CULLED_BOX_MAX), blended), 0, bounds[2]);
+    vstoreS(select(py1, (intS)(CLR_CULLED_BOX_MAX), blended), 0, bounds[3]);
     vstoreS(~culled, 0, lane_drawn);
     vstoreS(clipped, 0, lane_clipped);
 
@@ -618,8 +621,7 @@ __kernel void setup_triangle_groups(__global const uint* indices, __global const
          * of a 112-byte slot make the cache read and write back whole lines of it. Readers of
          * whole records have complete_culled_records write the culled ones first. */
         if (!lane_drawn[i]) {
-            tri_bounds[t] =
-                (int4)(CLR_CULLED_BOX_MIN, CLR_CULLED_BOX_MIN, CLR_CULLED_BOX_MAX, CLR_CULLED_BOX_MAX);
+            tri_bounds[t] = CULLED_BOUNDS;
             continue;
         }
         __global int* record = (__global int*)(tri_setup + t);

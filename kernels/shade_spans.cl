@@ -182,10 +182,6 @@ float4L lerp4(float4L a, float4L b, floatL t) {
                  a.w * (1.0f - t) + b.w * t};
     return r;
 }
-float4L scale4(float4L a, float s) {
-    float4L r = {a.x * s, a.y * s, a.z * s, a.w * s};
-    return r;
-}
 
 /* reduce_coordinate in every lane. */
 floatL reduce_coordinate_lanes(floatL u, uint mode) {
@@ -270,7 +266,7 @@ float4L fetch_texels_lanes(__global const uchar* texels, uint format, uintL inde
     return c;
 }
 
-/* lerp4 and scale4 of the channels a format stores: the others stay 0 and cost nothing. */
+/* lerp4 and a scale of the channels a format stores: the others stay 0 and cost nothing. */
 float4L lerp_stored_lanes(float4L a, float4L b, floatL t, uint channels) {
     float4L r = a;
     r.x = a.x * (1.0f - t) + b.x * t;

@@ -51,13 +51,11 @@ std::vector<uint32_t> srgb8_codes(const std::vector<float>& thresholds) {
 }
 
 std::vector<cl::Event> enqueue_encode_srgb8(Pipeline& p) {
-    cl::Kernel& k = p.encode_srgb8;
-    set_args(k, 0, p.color, p.frame, p.srgb8_codes, p.rgba8);
-    return {launch_pixels(p, k)};
+    const Pipeline::PixelRect whole{0, 0, int(p.params.width) - 1, int(p.params.height) - 1};
+    return enqueue_encode_srgb8(p, whole);
 }
 
-std::vector<cl::Event> enqueue_encode_srgb8_shaded_rect(Pipeline& p) {
-    const Pipeline::PixelRect& r = p.shaded;
+std::vector<cl::Event> enqueue_encode_srgb8(Pipeline& p, const Pipeline::PixelRect& r) {
     if (r.x1 < r.x0 || r.y1 < r.y0) return {};
     cl::Kernel& k = p.encode_srgb8;
     set_args(k, 0, p.color, p.frame, p.srgb8_codes, p.rgba8);

@@ -224,9 +224,9 @@ std::vector<cl::Event> enqueue_shade_pixels_shaded_rect(Pipeline& p);
 // Shade and encode into `rgba8` in one pass (frames without blending).
 std::vector<cl::Event> enqueue_shade_pixels_srgb8(Pipeline& p);
 std::vector<cl::Event> enqueue_encode_srgb8(Pipeline& p);
-// encode_srgb8 over the shaded rectangle p.shaded, in work-groups of the usual size: the last
-// ones of a row run on past its right edge (to the frame's), encoding what `color` holds there.
-std::vector<cl::Event> enqueue_encode_srgb8_shaded_rect(Pipeline& p);
+// encode_srgb8 over a rectangle (inclusive), in work-groups of the usual size: the last ones of a
+// row run on past its right edge (to the frame's), encoding what `color` holds there.
+std::vector<cl::Event> enqueue_encode_srgb8(Pipeline& p, const Pipeline::PixelRect& rect);
 // The background's 8-bit code in `rgba8` outside p.shaded (frames that shade only that
 // rectangle): only in the pixels the last frame's rectangle covered, when rgba8 is known to hold
 // the background outside it (background_known). No command when the rectangle is the same.

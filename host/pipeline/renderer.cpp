@@ -608,14 +608,13 @@ void Renderer::encode_rgba8_from_linear() {
     if (rgba8_current_) return;
     Pipeline& p = pipeline_;
     with_device_errors(p, "render", [&] {
+        p.background_known = false;
         if (linear_color_current_) {
             enqueue_encode_srgb8(p);
-            p.background_known = false;
         } else {
             // What the fused kernels write: the rectangle's colour, the background elsewhere,
             // all of it (over what the encode wrote past the rectangle's right edge).
-            enqueue_encode_srgb8_shaded_rect(p);
-            p.background_known = false;
+            enqueue_encode_srgb8(p, p.shaded);
             enqueue_fill_background_srgb8(p);
         }
     });
