@@ -57,23 +57,19 @@ const std::array<uint16_t, 256>& srgb8_to_linear16() {
     return decoded;
 }
 
-// One level's RGBA8 bytes as 16-bit texels in host byte order (alpha is always linear); `out`
-// need not be 2-byte aligned.
-void decode_level(const std::vector<uint8_t>& bytes, bool srgb, uint8_t* out) {
+// One level's sRGB RGBA8 bytes as 16-bit linear texels in host byte order (alpha is linear);
+// `out` need not be 2-byte aligned. Only colour textures are stored 16-bit (texel_format).
+void decode_level(const std::vector<uint8_t>& bytes, uint8_t* out) {
     const std::array<uint16_t, 256>& decoded = srgb8_to_linear16();
     for (size_t i = 0; i + 3 < bytes.size(); i += 4) {
         uint16_t texel[4];
-        for (size_t c = 0; c < 3; ++c) texel[c] = srgb ? decoded[bytes[i + c]] : uint16_t(bytes[i + c] * 257);
+        for (size_t c = 0; c < 3; ++c) texel[c] = decoded[bytes[i + c]];
         texel[3] = uint16_t(bytes[i + 3] * 257);
         std::memcpy(out + 2 * i, texel, sizeof texel);
     }
 }
 
 }  // namespace
-
-uint16_t linear16_from_byte(uint8_t b, bool srgb) {
-    return srgb ? srgb8_to_linear16()[b] : uint16_t(b * 257);
-}
 
 uint32_t wrap_code(WrapMode wrap) {
     // Indexed by WrapMode: Repeat, ClampToEdge, MirroredRepeat.
@@ -199,7 +195,7 @@ TextureUpload build_texture_upload(const Scene& scene, const std::vector<Texture
                 uint8_t* out = &upload.texels[size_t(upload.records[u].level_offset[l]) * format.bytes];
                 const std::vector<uint8_t>& rgba = levels[l].rgba;
                 if (format.format == CLR_TEXELS_RGBA16) {
-                    decode_level(rgba, uses[u].srgb, out);
+                    decode_level(rgba, out);
                     continue;
                 }
                 for (size_t t = 0; t < rgba.size() / 4; ++t)

@@ -37,7 +37,6 @@ std::vector<MipLevel> build_mip_chain(const Texture& texture, bool srgb);
 //     b / 255, what the oracle samples), only the channels some slot reads: 1, 2 or 4 bytes a texel
 //     (CLR_TEXELS_R8, RG8, RGBA8), the first stored byte being channel first_channel.
 constexpr size_t kColorTexelBytes = 8;
-uint16_t linear16_from_byte(uint8_t b, bool srgb);
 
 // Bit c set: some slot reads channel c (0 R .. 3 A) of a texture.
 constexpr uint32_t kChannelR = 1, kChannelG = 2, kChannelB = 4, kChannelA = 8;
