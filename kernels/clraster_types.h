@@ -200,7 +200,10 @@ typedef struct {
     clr_i32 texture; /* index into the TextureRecord table, -1: none */
     clr_u32 channel; /* UV channel in `texcoords`: 0 base colour, 1 emissive, 2 metallicRoughness,
                         3 normal, 4 occlusion (the loader bakes each slot's TEXCOORD_n and
-                        KHR_texture_transform) */
+                        KHR_texture_transform; slots with the same UVs share one channel) */
+    clr_u32 sample_group; /* slots of this material with the same nonzero group read the same
+                             channel of textures of the same size, levels, wraps and filters: they
+                             sample the same texels with the same weights (0: a slot alone) */
 } TextureSlot;
 
 typedef struct {

@@ -10,9 +10,12 @@
  * evaluates the same operations as surface.cl does for one pixel, so lanes agree with the
  * per-pixel kernels to a few roundings (length and sqrt may round differently). Lanes showing the
  * background or beyond the row keep the background.
- * Texture filtering runs in vectors too (sample_texture_lanes): LOD, wraps, addresses, weights
- * and blends lane-wise; the texel loads and the 8-bit encode's table reads are one per lane, each
- * put straight into a vector lane (PER_LANE), never through a private array. */
+ * Texture filtering runs in vectors too: LOD, wraps, addresses, weights and blends lane-wise; the
+ * texel places and weights (sample_texels_lanes) are found once for the maps of a material that
+ * share them (a sample group: the same UVs, size, levels, wraps and filters, as glTF models'
+ * maps usually are), and each map's texels are then read there (sample_at_texels_lanes). The
+ * texel loads and the 8-bit encode's table reads are one per lane, each put straight into a
+ * vector lane (PER_LANE), never through a private array. */
 
 #ifndef CLR_SHADE_LANES
 #define CLR_SHADE_LANES 8
@@ -306,59 +309,97 @@ float4L place_channels_lanes(float4L stored, __global const TextureRecord* tex) 
     return c;
 }
 
-/* sample_level in every lane, each at its own level; `bilinear` per lane (magnified and minified
- * lanes may filter differently). */
-float4L sample_level_lanes(__global const uchar* texels, __global const TextureRecord* tex, intL level,
-                           floatL u, floatL v, intL bilinear, intL active) {
+/* Where sample_level reads one mip level in every lane, each lane at its own level, and how it
+ * weighs what it reads: the same for every texture of the same size, levels, wrap modes and
+ * filters sampled at the same coordinates, so textures sharing those share one (a material's maps
+ * usually do). Texel numbers are counted from the level's first texel; lanes in `off` read the
+ * buffer's texel 0 and are discarded. */
+typedef struct {
+    intL level, off;
+    bool nearest, bilinear; /* some active lane takes the nearest texel, some lane the 2x2 */
+    intL take_bilinear;     /* per lane (magnified and minified lanes may filter differently) */
+    intL nearest_texel, t00, t10, t01, t11;
+    floatL fx, fy;
+} LevelTexels;
+
+/* Texels and weights of sample_texture_lod in every lane: one level, or two blended with weight f. */
+typedef struct {
+    LevelTexels level[2];
+    floatL f;
+    bool two_levels;
+} SampleTexels;
+
+void level_texels_lanes(__global const TextureRecord* tex, intL level, floatL u, floatL v, intL bilinear,
+                        intL active, LevelTexels* t) {
     intL w = max((intL)(tex->width) >> level, (intL)(1)), h = max((intL)(tex->height) >> level, (intL)(1));
+    floatL wf = convert_floatL(w), hf = convert_floatL(h);
+    t->level = level;
+    t->off = !active;
+    t->take_bilinear = bilinear;
+    t->nearest = any(active & ~bilinear);
+    t->bilinear = any(active & bilinear);
+    /* Reduced coordinates give u w in [-w, 2w]: the float clamp changes none of them, but keeps a
+     * NaN or infinite lane's conversion to int defined (fmax drops NaN). */
+    floatL lo_x = -wf - 1.0f, hi_x = 2.0f * wf + 1.0f, lo_y = -hf - 1.0f, hi_y = 2.0f * hf + 1.0f;
+    if (t->nearest) {
+        intL x = wrap_texel_lanes(convert_intL(floor(fmin(fmax(u * wf, lo_x), hi_x))), w, tex->wrap_s);
+        intL y = wrap_texel_lanes(convert_intL(floor(fmin(fmax(v * hf, lo_y), hi_y))), h, tex->wrap_t);
+        t->nearest_texel = y * w + x;
+    }
+    if (t->bilinear) {
+        floatL x = fmin(fmax(u * wf - 0.5f, lo_x), hi_x), y = fmin(fmax(v * hf - 0.5f, lo_y), hi_y);
+        floatL x0f = floor(x), y0f = floor(y);
+        t->fx = x - x0f;
+        t->fy = y - y0f;
+        intL xi = convert_intL(x0f), yi = convert_intL(y0f);
+        intL x0 = wrap_texel_lanes(xi, w, tex->wrap_s), x1 = wrap_texel_lanes(xi + 1, w, tex->wrap_s);
+        intL y0 = wrap_texel_lanes(yi, h, tex->wrap_t), y1 = wrap_texel_lanes(yi + 1, h, tex->wrap_t);
+        intL row0 = y0 * w, row1 = y1 * w;
+        t->t00 = row0 + x0;
+        t->t10 = row0 + x1;
+        t->t01 = row1 + x0;
+        t->t11 = row1 + x1;
+    }
+}
+
+/* sample_level in every lane: texture tex's texels at the places t names, filtered. */
+float4L sample_level_lanes(__global const uchar* texels, __global const TextureRecord* tex,
+                           const LevelTexels* t) {
     int last = (int)tex->levels - 1;
-#define LEVEL_OFFSET(i) tex->level_offset[clamp(LANE_OF(level, i), 0, last)]
+#define LEVEL_OFFSET(i) tex->level_offset[clamp(LANE_OF(t->level, i), 0, last)]
     uintL base = (uintL)PER_LANE(LEVEL_OFFSET);
 #undef LEVEL_OFFSET
     uint format = tex->format, channels = stored_channels(tex);
     float scale = texel_scale(tex);
-    floatL wf = convert_floatL(w), hf = convert_floatL(h);
     float4L c = {(floatL)(0.0f), (floatL)(0.0f), (floatL)(0.0f), (floatL)(0.0f)};
-    bool nearest = any(active & ~bilinear);
-    /* Reduced coordinates give u w in [-w, 2w]: the float clamp changes none of them, but keeps a
-     * NaN or infinite lane's conversion to int defined (fmax drops NaN). */
-    floatL lo_x = -wf - 1.0f, hi_x = 2.0f * wf + 1.0f, lo_y = -hf - 1.0f, hi_y = 2.0f * hf + 1.0f;
-    if (nearest) {
-        intL x = wrap_texel_lanes(convert_intL(floor(fmin(fmax(u * wf, lo_x), hi_x))), w, tex->wrap_s);
-        intL y = wrap_texel_lanes(convert_intL(floor(fmin(fmax(v * hf, lo_y), hi_y))), h, tex->wrap_t);
-        uintL index = select(base + as_uintL(y * w + x), (uintL)(0u), !active);
+    if (t->nearest) {
+        uintL index = select(base + as_uintL(t->nearest_texel), (uintL)(0u), t->off);
         c = scale_stored_lanes(fetch_texels_lanes(texels, format, index), scale, channels);
     }
-    if (any(active & bilinear)) {
-        floatL x = fmin(fmax(u * wf - 0.5f, lo_x), hi_x), y = fmin(fmax(v * hf - 0.5f, lo_y), hi_y);
-        floatL x0f = floor(x), y0f = floor(y);
-        floatL fx = x - x0f, fy = y - y0f;
-        intL xi = convert_intL(x0f), yi = convert_intL(y0f);
-        intL x0 = wrap_texel_lanes(xi, w, tex->wrap_s), x1 = wrap_texel_lanes(xi + 1, w, tex->wrap_s);
-        intL y0 = wrap_texel_lanes(yi, h, tex->wrap_t), y1 = wrap_texel_lanes(yi + 1, h, tex->wrap_t);
-        intL row0 = y0 * w, row1 = y1 * w, off = !active;
+    if (t->bilinear) {
         float4L t00 =
-            fetch_texels_lanes(texels, format, select(base + as_uintL(row0 + x0), (uintL)(0u), off));
+            fetch_texels_lanes(texels, format, select(base + as_uintL(t->t00), (uintL)(0u), t->off));
         float4L t10 =
-            fetch_texels_lanes(texels, format, select(base + as_uintL(row0 + x1), (uintL)(0u), off));
+            fetch_texels_lanes(texels, format, select(base + as_uintL(t->t10), (uintL)(0u), t->off));
         float4L t01 =
-            fetch_texels_lanes(texels, format, select(base + as_uintL(row1 + x0), (uintL)(0u), off));
+            fetch_texels_lanes(texels, format, select(base + as_uintL(t->t01), (uintL)(0u), t->off));
         float4L t11 =
-            fetch_texels_lanes(texels, format, select(base + as_uintL(row1 + x1), (uintL)(0u), off));
-        float4L f =
-            scale_stored_lanes(lerp_stored_lanes(lerp_stored_lanes(t00, t10, fx, channels),
-                                                 lerp_stored_lanes(t01, t11, fx, channels), fy, channels),
-                               scale, channels);
-        c = nearest ? select4(c, f, bilinear) : f;
+            fetch_texels_lanes(texels, format, select(base + as_uintL(t->t11), (uintL)(0u), t->off));
+        float4L f = scale_stored_lanes(
+            lerp_stored_lanes(lerp_stored_lanes(t00, t10, t->fx, channels),
+                              lerp_stored_lanes(t01, t11, t->fx, channels), t->fy, channels),
+            scale, channels);
+        c = t->nearest ? select4(c, f, t->take_bilinear) : f;
     }
     return place_channels_lanes(c, tex);
 }
 
-/* sample_texture_lod in every lane: the same level choice, weights and blends. */
-float4L sample_texture_lanes(__global const uchar* texels, __global const TextureRecord* tex, floatL u,
-                             floatL v, floatL lod, intL active, __constant FrameParams* frame) {
+/* sample_texture_lod's level choice and weights in every lane, for texture tex at (u, v). */
+void sample_texels_lanes(__global const TextureRecord* tex, floatL u, floatL v, floatL lod, intL active,
+                         __constant FrameParams* frame, SampleTexels* s) {
     uint2 filters = texture_filters(tex, frame);
     uint min_filter = filters.x, mag_filter = filters.y;
+    s->two_levels = false;
     /* Inactive lanes hold anything: they sample (0, 0) at LOD 0 and are discarded by the caller. */
     intL off = !active;
     u = select(u, (floatL)(0.0f), off);
@@ -370,30 +411,44 @@ float4L sample_texture_lanes(__global const uchar* texels, __global const Textur
                         min_filter == CLR_FILTER_LINEAR_MIPMAP_LINEAR;
     intL bilinear =
         select((intL)(min_bilinear ? -1 : 0), (intL)(mag_filter == CLR_FILTER_LINEAR ? -1 : 0), magnified);
-    if (min_filter == CLR_FILTER_NEAREST || min_filter == CLR_FILTER_LINEAR)
-        return sample_level_lanes(texels, tex, (intL)(0), ur, vr, bilinear, active);
+    if (min_filter == CLR_FILTER_NEAREST || min_filter == CLR_FILTER_LINEAR) {
+        level_texels_lanes(tex, (intL)(0), ur, vr, bilinear, active, &s->level[0]);
+        return;
+    }
     /* Mipmapped: magnified lanes take level 0 at LOD 0 (which selects level 0 with weight 0). */
     int last = (int)tex->levels - 1;
     floatL l = fmin(select(lod, (floatL)(0.0f), magnified), (float)last);
     if (min_filter == CLR_FILTER_NEAREST_MIPMAP_NEAREST || min_filter == CLR_FILTER_LINEAR_MIPMAP_NEAREST) {
         /* The nearest level as GL 4.6 8.14.3 rounds it: halves go down. */
         intL level = select(convert_intL(ceil(l + 0.5f)) - 1, (intL)(0), l <= 0.5f);
-        return sample_level_lanes(texels, tex, level, ur, vr, bilinear, active);
+        level_texels_lanes(tex, level, ur, vr, bilinear, active, &s->level[0]);
+        return;
     }
     intL level0 = convert_intL(floor(l));
     intL level1 = min(level0 + 1, (intL)(last));
-    floatL f = select(l - convert_floatL(level0), (floatL)(0.0f), level1 == level0);
-    float4L a = sample_level_lanes(texels, tex, level0, ur, vr, bilinear, active);
-    intL blended = active & (f != 0.0f);
-    if (!any(blended)) return a;
-    /* Lanes with weight 0 keep a exactly: a * 1 + b * 0 with b finite. */
-    return lerp4(a, sample_level_lanes(texels, tex, level1, ur, vr, bilinear, blended), f);
+    s->f = select(l - convert_floatL(level0), (floatL)(0.0f), level1 == level0);
+    level_texels_lanes(tex, level0, ur, vr, bilinear, active, &s->level[0]);
+    intL blended = active & (s->f != 0.0f);
+    if (!any(blended)) return;
+    s->two_levels = true;
+    level_texels_lanes(tex, level1, ur, vr, bilinear, blended, &s->level[1]);
 }
 
-/* Samples `count` (u, v, lod) points of one texture, LANES per work-item through the vector
- * filters: the kernel the texture tests run beside sample_texture_points. */
+/* Texture tex filtered at the texels and weights s names (sample_texels_lanes). */
+float4L sample_at_texels_lanes(__global const uchar* texels, __global const TextureRecord* tex,
+                               const SampleTexels* s) {
+    float4L a = sample_level_lanes(texels, tex, &s->level[0]);
+    if (!s->two_levels) return a;
+    /* Lanes with weight 0 keep a exactly: a * 1 + b * 0 with b finite. */
+    return lerp4(a, sample_level_lanes(texels, tex, &s->level[1]), s->f);
+}
+
+/* Samples `count` (u, v, lod) points of texture `texture`, LANES per work-item through the vector
+ * filters, at the texel places of record `places` (the texture itself, or one of a sample group:
+ * the same size, levels, wraps and filters): the kernel the texture tests run beside
+ * sample_texture_points. */
 __kernel void sample_texture_points_lanes(__global const uchar* texels,
-                                          __global const TextureRecord* textures, uint texture,
+                                          __global const TextureRecord* textures, uint texture, uint places,
                                           __global const float* uv_lod, uint count,
                                           __constant FrameParams* frame, __global float4* out) {
     uint first = get_global_id(0) * LANES;
@@ -407,8 +462,10 @@ __kernel void sample_texture_points_lanes(__global const uchar* texels,
         v[l] = uv_lod[3 * i + 1];
         lod[l] = uv_lod[3 * i + 2];
     }
-    float4L c = sample_texture_lanes(texels, &textures[texture], vloadL(0, u), vloadL(0, v), vloadL(0, lod),
-                                     vloadL(0, on), frame);
+    SampleTexels at;
+    sample_texels_lanes(&textures[places], vloadL(0, u), vloadL(0, v), vloadL(0, lod), vloadL(0, on), frame,
+                        &at);
+    float4L c = sample_at_texels_lanes(texels, &textures[texture], &at);
     float r[LANES], g[LANES], b[LANES], a[LANES];
     vstoreL(c.x, 0, r);
     vstoreL(c.y, 0, g);
@@ -590,6 +647,18 @@ __global const TextureSlot* material_slot(__global const MaterialRecord* materia
     }
 }
 
+/* The slot whose coordinates and texel places serve slot k: the lowest slot sampled here of k's
+ * sample group (slots reading the same UV channel of textures of the same size, levels, wraps and
+ * filters: assign_sample_groups on the host), or k itself. */
+int sample_source(__constant FrameParams* frame, __global const MaterialRecord* material, bool lit, int k) {
+    uint group = material_slot(material, k)->sample_group;
+    if (group == 0) return k;
+    for (int j = 0; j < k; ++j)
+        if (material_slot(material, j)->sample_group == group && slot_sampled(frame, material, lit, j))
+            return j;
+    return k;
+}
+
 /* sample_slot's coordinates and derivatives for the lanes `take` of one triangle. */
 void gather_slot_lanes(const SurfaceInputs* in, const Fragment* f, const Barycentrics* b,
                        __global const TextureSlot* slot, intL take, SlotLanes* s) {
@@ -617,11 +686,26 @@ void gather_slot_lanes(const SurfaceInputs* in, const Fragment* f, const Barycen
     s->footprint = select(s->footprint, footprint, take);
 }
 
-/* sample_slot in every active lane, from the gathered coordinates. */
-float4L sample_slot_lanes(const SurfaceInputs* in, __global const TextureSlot* slot, const SlotLanes* s,
-                          intL active) {
-    return sample_texture_lanes(in->texels, &in->textures[slot->texture], s->u, s->v,
-                                0.5f * log2(s->footprint), active, in->frame);
+/* The texel places of the last sample group sampled in one pass (slot: its source, -1: none):
+ * the other maps of the group read their texels there. */
+typedef struct {
+    int slot;
+    SampleTexels texels;
+} SampleCache;
+
+/* sample_slot for slot k in every active lane, from the gathered coordinates of its source slot.
+ * Every call of one pass takes the same `active` lanes, so the cached places hold for them. */
+float4L sample_slot_lanes(const SurfaceInputs* in, __global const MaterialRecord* material, bool lit, int k,
+                          const SurfaceLanes* s, intL active, SampleCache* cache) {
+    int from = sample_source(in->frame, material, lit, k);
+    if (cache->slot != from) {
+        const SlotLanes* c = &s->slot[from];
+        sample_texels_lanes(&in->textures[material_slot(material, from)->texture], c->u, c->v,
+                            0.5f * log2(c->footprint), active, in->frame, &cache->texels);
+        cache->slot = from;
+    }
+    return sample_at_texels_lanes(in->texels, &in->textures[material_slot(material, k)->texture],
+                                  &cache->texels);
 }
 #endif
 
@@ -640,7 +724,7 @@ void gather_surface_lanes(const SurfaceInputs* in, const Fragment* f, const Bary
 #endif
 #ifdef CLR_TEXTURES
     for (int k = 0; k < 5; ++k)
-        if (slot_sampled(frame, material, lit, k))
+        if (slot_sampled(frame, material, lit, k) && sample_source(frame, material, lit, k) == k)
             gather_slot_lanes(in, f, b, material_slot(material, k), take, &s->slot[k]);
 #endif
     if (!lit) return;
@@ -682,8 +766,8 @@ void gather_surface_lanes(const SurfaceInputs* in, const Fragment* f, const Bary
 
 #if defined(CLR_NORMAL_MAPS) && defined(CLR_TEXTURES)
 /* mapped_normal (surface.cl) in every lane, from the gathered tangent and normal-map coordinates. */
-float3L mapped_normal_lanes(const SurfaceInputs* in, __global const MaterialRecord* material,
-                            const SurfaceLanes* s, float3L n, intL active) {
+float3L mapped_normal_lanes(const SurfaceInputs* in, __global const MaterialRecord* material, bool lit,
+                            const SurfaceLanes* s, float3L n, intL active, SampleCache* cache) {
     float3L t = {s->tangent.x, s->tangent.y, s->tangent.z};
     floatL tw = s->tangent.w;
     t = sub3(t, scale3(n, dot3(n, t)));
@@ -692,7 +776,9 @@ float3L mapped_normal_lanes(const SurfaceInputs* in, __global const MaterialReco
     t = scale3(t, 1.0f / tl);
     floatL w = select((floatL)(1.0f), (floatL)(-1.0f), tw < 0.0f);
     float3L bt = {(n.y * t.z - n.z * t.y) * w, (n.z * t.x - n.x * t.z) * w, (n.x * t.y - n.y * t.x) * w};
-    float4L texel = sample_slot_lanes(in, &material->normal_texture, &s->slot[SLOT_NORMAL], active & usable);
+    /* Sampled in every active lane (as the other maps, for the shared texel places): the lanes
+     * without a usable tangent keep n. */
+    float4L texel = sample_slot_lanes(in, material, lit, SLOT_NORMAL, s, active, cache);
     float scale = material->normal_scale;
     floatL mx = (2.0f * texel.x - 1.0f) * scale, my = (2.0f * texel.y - 1.0f) * scale,
            mz = 2.0f * texel.z - 1.0f;
@@ -709,11 +795,15 @@ float3L shade_surface_lanes(const SurfaceInputs* in, __global const MaterialReco
                             const SurfaceLanes* s, intL active) {
     __constant FrameParams* frame = in->frame;
     bool lit = surface_is_lit(frame, material, tri_flags);
+#ifdef CLR_TEXTURES
+    SampleCache cache;
+    cache.slot = -1;
+#endif
     float4 factor = vload4(0, material->base_color);
     float4L base = {(floatL)(factor.x), (floatL)(factor.y), (floatL)(factor.z), (floatL)(factor.w)};
 #ifdef CLR_TEXTURES
     if (slot_sampled(frame, material, lit, SLOT_BASE_COLOR)) {
-        float4L t = sample_slot_lanes(in, &material->base_color_texture, &s->slot[SLOT_BASE_COLOR], active);
+        float4L t = sample_slot_lanes(in, material, lit, SLOT_BASE_COLOR, s, active, &cache);
         base.x *= t.x;
         base.y *= t.y;
         base.z *= t.z;
@@ -737,10 +827,8 @@ float3L shade_surface_lanes(const SurfaceInputs* in, __global const MaterialReco
 #ifdef CLR_TEXTURES
     if (slot_sampled(frame, material, lit, SLOT_OCCLUSION))
         ambient *=
-            1.0f +
-            material->occlusion_strength *
-                (sample_slot_lanes(in, &material->occlusion_texture, &s->slot[SLOT_OCCLUSION], active).x -
-                 1.0f);
+            1.0f + material->occlusion_strength *
+                       (sample_slot_lanes(in, material, lit, SLOT_OCCLUSION, s, active, &cache).x - 1.0f);
 #endif
     if (SHADING_MODE(frame) == CLR_SHADING_PHONG) {
         float3L pos = s->position;
@@ -748,16 +836,15 @@ float3L shade_surface_lanes(const SurfaceInputs* in, __global const MaterialReco
         float3L n = select3(splat3((float3)(0.0f, 0.0f, 1.0f)), scale3(s->normal, 1.0f / nl), nl > 0.0f);
 #if defined(CLR_NORMAL_MAPS) && defined(CLR_TEXTURES)
         if (slot_sampled(frame, material, lit, SLOT_NORMAL))
-            n = mapped_normal_lanes(in, material, s, n, active);
+            n = mapped_normal_lanes(in, material, lit, s, n, active, &cache);
 #endif
         n = select3(n, scale3(n, (floatL)(-1.0f)), s->back);
         floatL shininess = (floatL)(material->shininess);
 #ifdef CLR_TEXTURES
         if (slot_sampled(frame, material, lit, SLOT_METALLIC_ROUGHNESS)) {
             floatL r =
-                clamp(material->roughness * sample_slot_lanes(in, &material->metallic_roughness_texture,
-                                                              &s->slot[SLOT_METALLIC_ROUGHNESS], active)
-                                                .y,
+                clamp(material->roughness *
+                          sample_slot_lanes(in, material, lit, SLOT_METALLIC_ROUGHNESS, s, active, &cache).y,
                       0.0f, 1.0f);
             ks = 0.04f * (1.0f - r);
             shininess = clamp(2.0f / fmax(r * r * r * r, 1e-8f) - 2.0f, 1.0f, 10000.0f);
@@ -781,7 +868,7 @@ float3L shade_surface_lanes(const SurfaceInputs* in, __global const MaterialReco
         float3L emissive = splat3(vload3(0, material->emissive));
 #ifdef CLR_TEXTURES
         if (slot_sampled(frame, material, lit, SLOT_EMISSIVE)) {
-            float4L t = sample_slot_lanes(in, &material->emissive_texture, &s->slot[SLOT_EMISSIVE], active);
+            float4L t = sample_slot_lanes(in, material, lit, SLOT_EMISSIVE, s, active, &cache);
             emissive.x *= t.x;
             emissive.y *= t.y;
             emissive.z *= t.z;

@@ -185,25 +185,32 @@ class KernelSampler {
     explicit KernelSampler(const std::string& options, int lanes = 1)
         : runner_(options + (lanes == 16 ? " -DCLR_SHADE_LANES=16" : "")), lanes_(lanes) {}
 
+    // `places`: with the vector filters, the record whose size, levels, wraps and filters place
+    // the samples (a sample group's first map); none: the record itself.
     std::vector<glm::vec4> sample(const clr::TextureUpload& upload, const TextureRecord& record,
-                                  const std::vector<SamplePoint>& points, const FrameParams& frame) {
+                                  const std::vector<SamplePoint>& points, const FrameParams& frame,
+                                  const TextureRecord* places = nullptr) {
         clr::Pipeline& p = runner_.p;
         cl::Buffer texels = runner_.input(upload.texels, "test texels");
         std::vector<float> uv_lod;
         for (const SamplePoint& s : points) uv_lod.insert(uv_lod.end(), {s.u, s.v, s.lod});
-        cl::Buffer records = runner_.input(std::vector<TextureRecord>{record}, "test texture record");
+        std::vector<TextureRecord> table = {record};
+        if (places) table.push_back(*places);
+        cl::Buffer records = runner_.input(table, "test texture records");
         cl::Buffer coordinates = runner_.input(uv_lod, "test coordinates");
         cl::Buffer frame_buffer = runner_.input(std::vector<FrameParams>{frame}, "test frame");
         cl::Buffer out =
             clr::make_buffer(p, CL_MEM_WRITE_ONLY, std::max<size_t>(16, points.size() * 16), "samples");
         cl::Kernel& k = lanes_ == 1 ? p.sample_texture_points : p.sample_texture_points_lanes;
-        k.setArg(0, texels);
-        k.setArg(1, records);
-        k.setArg(2, cl_uint(0));
-        k.setArg(3, coordinates);
-        k.setArg(4, cl_uint(points.size()));
-        k.setArg(5, frame_buffer);
-        k.setArg(6, out);
+        cl_uint arg = 0;
+        k.setArg(arg++, texels);
+        k.setArg(arg++, records);
+        k.setArg(arg++, cl_uint(0));
+        if (lanes_ != 1) k.setArg(arg++, cl_uint(places ? 1 : 0));
+        k.setArg(arg++, coordinates);
+        k.setArg(arg++, cl_uint(points.size()));
+        k.setArg(arg++, frame_buffer);
+        k.setArg(arg++, out);
         clr::launch_1d(p, k, (points.size() + size_t(lanes_) - 1) / size_t(lanes_), false);
         std::vector<float> raw = runner_.read<float>(out, points.size() * 4);
         std::vector<glm::vec4> result(points.size());
@@ -1139,6 +1146,147 @@ TEST_CASE("images used as colour and as data: 16-bit and 8-bit records, the orac
         CHECK(c.nonfinite == 0);
         CHECK(visibility == first_visibility);
         // The 8-bit images of every width are byte-identical.
+        CHECK(codes == first_codes);
+    }
+}
+
+TEST_CASE("sample groups: maps read at the places of another map of the same size, levels, wraps and filters",
+          "[textures][sampling]") {
+    // Two records of one size, a 16-bit colour one and an RG8 data one of other content: the
+    // vector filters sampling the colour record at the data record's texel places give the floats
+    // of sampling it alone, at every wrap and filter, 8 and 16 lanes. A record of another size as
+    // the places must change them (the test can fail).
+    const clr::Texture colour = random_texture(13, 6, 61), data = random_texture(13, 6, 62),
+                       other = random_texture(11, 6, 63);
+    const clr::TextureUpload colour_upload = upload_of(colour, true),
+                             data_upload = upload_of(data, false, 0x6u),
+                             other_upload = upload_of(other, true);
+    REQUIRE(colour_upload.records[0].format == CLR_TEXELS_RGBA16);
+    REQUIRE(data_upload.records[0].format == CLR_TEXELS_RG8);
+    const std::vector<float> lods(std::begin(kLods), std::end(kLods));
+    const std::vector<SamplePoint> points = grid_points(colour.width, colour.height, lods);
+    for (int lanes : {8, 16}) {
+        KernelSampler kernel("", lanes);
+        size_t differing = 0, moved = 0, compared = 0;
+        for (uint32_t wrap_s : kWraps)
+            for (uint32_t wrap_t : kWraps)
+                for (uint32_t min_filter : kMinFilters)
+                    for (uint32_t mag_filter : {CLR_FILTER_NEAREST, CLR_FILTER_LINEAR}) {
+                        auto with_sampler = [&](TextureRecord r) {
+                            r.wrap_s = wrap_s;
+                            r.wrap_t = wrap_t;
+                            r.min_filter = min_filter;
+                            r.mag_filter = mag_filter;
+                            return r;
+                        };
+                        const TextureRecord record = with_sampler(colour_upload.records[0]),
+                                            places = with_sampler(data_upload.records[0]),
+                                            elsewhere = with_sampler(other_upload.records[0]);
+                        const std::vector<glm::vec4> alone =
+                            kernel.sample(colour_upload, record, points, sampler_filters_frame());
+                        const std::vector<glm::vec4> shared =
+                            kernel.sample(colour_upload, record, points, sampler_filters_frame(), &places);
+                        const std::vector<glm::vec4> misplaced =
+                            kernel.sample(colour_upload, record, points, sampler_filters_frame(), &elsewhere);
+                        for (size_t i = 0; i < points.size(); ++i) {
+                            ++compared;
+                            differing += std::memcmp(&alone[i], &shared[i], sizeof(glm::vec4)) != 0;
+                            moved += std::memcmp(&alone[i], &misplaced[i], sizeof(glm::vec4)) != 0;
+                        }
+                    }
+        INFO(lanes << " lanes: " << differing << " of " << compared << " samples differ at shared places, "
+                   << moved << " at another size's");
+        CHECK(differing == 0);
+        CHECK(moved > compared / 4);
+    }
+}
+
+TEST_CASE(
+    "sample groups: the maps of a material that sample the same texels, the oracle's frame at every width",
+    "[textures][sampling][oracle]") {
+    // Square 0: base colour, emissive and normal map on images of one size and sampler, all slots
+    // with the same UVs (one channel), and occlusion on an image of that size that clamps, and
+    // roughness on one of another size: those two sample alone. Square 1: the same material with
+    // the normal map's UVs shifted: it leaves the group. UVs run outside [0, 1] so wraps matter.
+    clr::Scene scene;
+    scene.source = "sample groups";
+    clr::Material material;
+    material.base_color_texture = 0;
+    material.emissive_texture = 1;
+    material.emissive = glm::vec3(0.3f);
+    material.normal_texture = 2;
+    material.occlusion_texture = 3;
+    material.occlusion_strength = 0.7f;
+    material.metallic_roughness_texture = 4;
+    material.roughness = 0.8f;
+    scene.materials = {material};
+    for (int square = 0; square < 2; ++square) {
+        clr::Mesh mesh = textured_square(square == 0 ? -2.1f : 0.1f, 0);
+        mesh.texcoords = {{-0.4f, 1.6f}, {1.7f, 1.5f}, {1.3f, -0.6f}, {-0.2f, -0.3f}};
+        mesh.emissive_texcoords = mesh.roughness_texcoords = mesh.occlusion_texcoords =
+            mesh.normal_texcoords = mesh.texcoords;
+        if (square == 1)
+            for (glm::vec2& uv : mesh.normal_texcoords) uv += glm::vec2(0.125f, 0.0f);
+        scene.meshes.push_back(mesh);
+        scene.draws.push_back(clr::Draw{square, glm::mat4(1.0f)});
+    }
+    for (uint32_t t = 0; t < 5; ++t) {
+        scene.textures.push_back(random_texture(16, t == 4 ? 12 : 16, 70 + t));
+        scene.textures.back().min_filter = clr::Filter::LinearMipmapLinear;
+    }
+    scene.textures[3].wrap_t = clr::WrapMode::ClampToEdge;
+
+    clr::RenderSettings settings;
+    settings.light = clr::LightMode::Scene;
+    const int w = running_on_simulator() ? 29 : 83, h = running_on_simulator() ? 21 : 61;
+    settings.width = w;
+    settings.height = h;
+    clr::SceneFeatures features;
+    features.textures = true;
+    features.normal_maps = true;
+    clr::PackedScene packed = clr::pack_scene(scene, settings, features);
+    const clr::TextureUpload upload = clr::build_texture_upload(scene, packed.texture_uses);
+    clr::assign_sample_groups(packed.materials, upload.records);
+    REQUIRE(packed.materials.size() == 2);  // one record per channel layout
+    size_t grouped_pairs = 0;
+    for (const MaterialRecord& m : packed.materials) {
+        const TextureSlot* slots[] = {&m.base_color_texture, &m.emissive_texture,
+                                      &m.metallic_roughness_texture, &m.normal_texture, &m.occlusion_texture};
+        for (int j = 0; j < 5; ++j)
+            for (int k = j + 1; k < 5; ++k) {
+                const TextureSlot &a = *slots[j], &b = *slots[k];
+                REQUIRE(a.texture >= 0);
+                const TextureRecord &x = upload.records[size_t(a.texture)],
+                                    &y = upload.records[size_t(b.texture)];
+                const bool same_places = a.channel == b.channel && x.width == y.width &&
+                                         x.height == y.height && x.levels == y.levels &&
+                                         x.wrap_s == y.wrap_s && x.wrap_t == y.wrap_t &&
+                                         x.min_filter == y.min_filter && x.mag_filter == y.mag_filter;
+                INFO("slots " << j << " and " << k << ", channels " << a.channel << " " << b.channel);
+                CHECK((a.sample_group != 0 && a.sample_group == b.sample_group) == same_places);
+                grouped_pairs += same_places;
+            }
+    }
+    // Square 0: base colour, emissive, normal (3 pairs); square 1: base colour and emissive (1).
+    CHECK(grouped_pairs == 4);
+
+    clr::View view = clr::make_look_at_view({0.3f, -3.2f, 2.0f}, {0.0f, 0.0f, 0.0f}, {0.0f, 0.0f, 1.0f},
+                                            glm::radians(50.0f), w, h, 0.05f, 50.0f);
+    const clr::ReferenceFrame ref = clr::reference_render(scene, view, settings);
+    std::vector<uint8_t> first_codes;
+    for (int width : {1, 8, 16}) {
+        settings.shading_width = width;
+        clr::Renderer renderer(test_device());
+        renderer.load(scene, settings);
+        renderer.render(view);
+        const OracleComparison c = compare_with_oracle(renderer, ref, 1.5e-2);
+        INFO("shading width " << width << ": " << c.summary());
+        CHECK(c.id_mismatches == 0);
+        CHECK(c.color_mismatches == 0);
+        CHECK(c.color_checked > size_t(w * h / 4));
+        CHECK(c.nonfinite == 0);
+        std::vector<uint8_t> codes = renderer.read_rgba8();
+        if (width == 1) first_codes = codes;
         CHECK(codes == first_codes);
     }
 }

@@ -334,8 +334,8 @@ double events_span_ms(const std::vector<cl::Event>& events) {
 // The layouts in clraster_types.h are shared with the kernels: these sizes are what OpenCL C
 // gives the same structs (no padding anywhere).
 static_assert(sizeof(DrawRecord) == 168, "DrawRecord layout");
-static_assert(sizeof(MaterialRecord) == 112, "MaterialRecord layout");
-static_assert(sizeof(TextureSlot) == 8, "TextureSlot layout");
+static_assert(sizeof(MaterialRecord) == 132, "MaterialRecord layout");
+static_assert(sizeof(TextureSlot) == 12, "TextureSlot layout");
 static_assert(sizeof(TextureRecord) == 104, "TextureRecord layout");
 static_assert(sizeof(LightRecord) == 64, "LightRecord layout");
 static_assert(sizeof(FrameParams) == 168, "FrameParams layout");

@@ -236,7 +236,9 @@ void Renderer::load(const Scene& scene, const RenderSettings& settings) {
 
     auto start = Clock::now();
     PackedScene packed = pack_scene(scene, settings, features);
-    upload_scene(packed, build_texture_upload(scene, packed.texture_uses), scene.source);
+    const TextureUpload textures = build_texture_upload(scene, packed.texture_uses);
+    assign_sample_groups(packed.materials, textures.records);
+    upload_scene(packed, textures, scene.source);
     upload_ms_ = ms_since(start);
     // The buffers may be new: no frame's colour in them to read or encode until one renders.
     linear_color_current_ = linear_rect_current_ = resolved_current_ = false;

@@ -66,7 +66,7 @@ constexpr uint32_t kSlotChannels[kSlots] = {kChannelR | kChannelG | kChannelB | 
 // texture table.
 template <typename TextureRecordIndex>
 MaterialRecord material_record(const Material& material, const int slot_texture[kSlots], int slot_mask,
-                               TextureRecordIndex&& texture_record) {
+                               const uint32_t slot_channel[kSlots], TextureRecordIndex&& texture_record) {
     MaterialRecord r{};
     std::memcpy(r.base_color, &material.base_color[0], sizeof r.base_color);
     store3(r.emissive, material.emissive);
@@ -87,9 +87,15 @@ MaterialRecord material_record(const Material& material, const int slot_texture[
         // Base colour and emissive are sRGB colours; the other maps are linear data.
         slots[slot]->texture =
             (slot_mask >> slot & 1) ? texture_record(slot_texture[slot], slot < 2, kSlotChannels[slot]) : -1;
-        slots[slot]->channel = uint32_t(slot);
+        slots[slot]->channel = slot_channel[slot];
     }
     return r;
+}
+
+// Two UV sets of the same length with the same bits (glm's == would call -0 and 0 equal).
+bool same_floats(const std::vector<glm::vec2>& a, const std::vector<glm::vec2>& b) {
+    return a.size() == b.size() &&
+           (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof a[0]) == 0);
 }
 
 struct MeshLayout {
@@ -142,8 +148,8 @@ std::vector<MeshLayout> pack_meshes(const Scene& scene, const RenderSettings& se
         return int(out.texture_uses.size() - 1);
     };
     std::vector<MeshLayout> layout(scene.meshes.size());
-    std::vector<std::pair<std::pair<int, int>, uint32_t>>
-        material_variants;  // (material, slot mask) -> record
+    std::vector<std::pair<std::pair<std::pair<int, int>, uint32_t>, uint32_t>>
+        material_variants;  // (material, slot mask, slot channels) -> record
     uint32_t vertex_offset = 0, index_offset = 0;
     for (size_t m = 0; m < scene.meshes.size(); ++m) {
         const Mesh& mesh = scene.meshes[m];
@@ -171,7 +177,19 @@ std::vector<MeshLayout> pack_meshes(const Scene& scene, const RenderSettings& se
         int mask = 0;
         for (int slot = 0; slot < kSlots; ++slot)
             if (slot_texture[slot] >= 0 && !uv.slot[slot]->empty() && features.textures) mask |= 1 << slot;
-        const auto key = std::make_pair(mesh.material, mask);
+        // Slots whose UVs are the same floats read one channel: shading then finds their samples
+        // at the same places (assign_sample_groups).
+        uint32_t channel[kSlots], channel_key = 0;
+        for (int slot = 0; slot < kSlots; ++slot) {
+            channel[slot] = uint32_t(slot);
+            for (int other = 0; other < slot; ++other)
+                if (same_floats(*uv.slot[other], *uv.slot[slot])) {
+                    channel[slot] = uint32_t(other);
+                    break;
+                }
+            channel_key |= channel[slot] << (3 * slot);
+        }
+        const auto key = std::make_pair(std::make_pair(mesh.material, mask), channel_key);
         auto found = std::find_if(material_variants.begin(), material_variants.end(),
                                   [&](const auto& entry) { return entry.first == key; });
         if (found != material_variants.end()) {
@@ -180,7 +198,7 @@ std::vector<MeshLayout> pack_meshes(const Scene& scene, const RenderSettings& se
         }
         layout[m].material = uint32_t(out.materials.size());
         material_variants.push_back({key, layout[m].material});
-        out.materials.push_back(material_record(material, slot_texture, mask, texture_record));
+        out.materials.push_back(material_record(material, slot_texture, mask, channel, texture_record));
     }
     return layout;
 }
@@ -324,6 +342,28 @@ float specular_from_roughness(float roughness) {
 float shininess_from_roughness(float roughness) {
     double r = std::clamp(double(roughness), 0.0, 1.0);
     return float(std::clamp(2.0 / std::max(r * r * r * r, 1e-8) - 2.0, 1.0, 10000.0));
+}
+
+void assign_sample_groups(std::vector<MaterialRecord>& materials,
+                          const std::vector<TextureRecord>& textures) {
+    auto same_places = [&](const TextureSlot& a, const TextureSlot& b) {
+        const TextureRecord &x = textures[size_t(a.texture)], &y = textures[size_t(b.texture)];
+        return a.channel == b.channel && x.width == y.width && x.height == y.height && x.levels == y.levels &&
+               x.wrap_s == y.wrap_s && x.wrap_t == y.wrap_t && x.min_filter == y.min_filter &&
+               x.mag_filter == y.mag_filter;
+    };
+    for (MaterialRecord& m : materials) {
+        TextureSlot* slots[kSlots] = {&m.base_color_texture, &m.emissive_texture,
+                                      &m.metallic_roughness_texture, &m.normal_texture, &m.occlusion_texture};
+        for (int k = 0; k < kSlots; ++k) {
+            slots[k]->sample_group = 0;
+            if (slots[k]->texture < 0) continue;
+            for (int j = 0; j < k && slots[k]->sample_group == 0; ++j)
+                if (slots[j]->texture >= 0 && same_places(*slots[j], *slots[k]))
+                    slots[k]->sample_group = slots[j]->sample_group =
+                        slots[j]->sample_group ? slots[j]->sample_group : uint32_t(j + 1);
+        }
+    }
 }
 
 PackedScene pack_scene(const Scene& scene, const RenderSettings& settings, const SceneFeatures& features) {

@@ -71,6 +71,11 @@ bool has_normal_map(const Mesh& mesh, const Material& material);
 
 PackedScene pack_scene(const Scene& scene, const RenderSettings& settings, const SceneFeatures& features);
 
+// Numbers each material's slots that sample the same texels with the same weights (the same UV
+// channel, textures of the same size, levels, wraps and filters) with one TextureSlot::sample_group,
+// 1 + the group's lowest slot; 0 for a slot alone. Shading places such samples once for the group.
+void assign_sample_groups(std::vector<MaterialRecord>& materials, const std::vector<TextureRecord>& textures);
+
 // The records a pose changes, as pack_scene made them (the renderer keeps them between poses).
 struct PoseRecords {
     std::vector<DrawRecord>& draws;
