@@ -17,6 +17,7 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstring>
+#include <functional>
 #include <glm/gtc/matrix_transform.hpp>
 #include <iterator>
 #include <random>
@@ -1034,6 +1035,50 @@ clr::Mesh textured_square(float x0, int material) {
     return mesh;
 }
 
+// Scene lighting (the data maps apply; no lights: the headlight) at a size that is not a multiple
+// of a run of 8 or 16, smaller on the Oclgrind simulator.
+clr::RenderSettings textured_squares_settings() {
+    clr::RenderSettings settings;
+    settings.light = clr::LightMode::Scene;
+    settings.width = running_on_simulator() ? 29 : 83;
+    settings.height = running_on_simulator() ? 21 : 61;
+    return settings;
+}
+
+// Renders the squares tilted away (so they span magnified and minified texels) at shading widths
+// 1, 8 and 16: each within the whole-scene bound of the oracle, the same visibility and the same
+// 8-bit bytes at every width. `check` sees each renderer after its frame.
+void check_squares_at_every_width(const clr::Scene& scene, clr::RenderSettings settings,
+                                  const std::function<void(clr::Renderer&)>& check = {}) {
+    const int w = settings.width, h = settings.height;
+    const clr::View view = clr::make_look_at_view({0.3f, -3.2f, 2.0f}, {0.0f, 0.0f, 0.0f}, {0.0f, 0.0f, 1.0f},
+                                                  glm::radians(50.0f), w, h, 0.05f, 50.0f);
+    const clr::ReferenceFrame ref = clr::reference_render(scene, view, settings);
+    std::vector<uint64_t> first_visibility;
+    std::vector<uint8_t> first_codes;
+    for (int width : {1, 8, 16}) {
+        settings.shading_width = width;
+        clr::Renderer renderer(test_device());
+        renderer.load(scene, settings);
+        renderer.render(view);
+        const OracleComparison c = compare_with_oracle(renderer, ref, 1.5e-2);  // the whole-scene bound
+        std::vector<uint64_t> visibility = renderer.read_visibility();
+        std::vector<uint8_t> codes = renderer.read_rgba8();
+        if (width == 1) {
+            first_visibility = visibility;
+            first_codes = codes;
+        }
+        if (check) check(renderer);
+        INFO("shading width " << width << ": " << c.summary());
+        CHECK(c.id_mismatches == 0);
+        CHECK(c.color_mismatches == 0);
+        CHECK(c.color_checked > size_t(w * h / 4));
+        CHECK(c.nonfinite == 0);
+        CHECK(visibility == first_visibility);
+        CHECK(codes == first_codes);
+    }
+}
+
 }  // namespace
 
 TEST_CASE("images used as colour and as data: 16-bit and 8-bit records, the oracle's frame at every width",
@@ -1063,12 +1108,7 @@ TEST_CASE("images used as colour and as data: 16-bit and 8-bit records, the orac
         scene.textures.back().min_filter = clr::Filter::LinearMipmapLinear;
     }
 
-    clr::RenderSettings settings;
-    settings.light = clr::LightMode::Scene;  // the data maps apply (no lights: the headlight)
-    // Not a multiple of a run of 8 or 16; smaller on the Oclgrind simulator.
-    const int w = running_on_simulator() ? 29 : 83, h = running_on_simulator() ? 21 : 61;
-    settings.width = w;
-    settings.height = h;
+    const clr::RenderSettings settings = textured_squares_settings();
     clr::SceneFeatures features;
     features.textures = true;
     features.normal_maps = true;
@@ -1120,34 +1160,8 @@ TEST_CASE("images used as colour and as data: 16-bit and 8-bit records, the orac
     }
     want_texel_bytes = (want_texel_bytes + 7) / 8 * 8;
 
-    // Tilted away, so the squares span magnified and minified texels.
-    clr::View view = clr::make_look_at_view({0.3f, -3.2f, 2.0f}, {0.0f, 0.0f, 0.0f}, {0.0f, 0.0f, 1.0f},
-                                            glm::radians(50.0f), w, h, 0.05f, 50.0f);
-    const clr::ReferenceFrame ref = clr::reference_render(scene, view, settings);
-    std::vector<uint64_t> first_visibility;
-    std::vector<uint8_t> first_codes;
-    for (int width : {1, 8, 16}) {
-        settings.shading_width = width;
-        clr::Renderer renderer(test_device());
-        renderer.load(scene, settings);
-        renderer.render(view);
-        const OracleComparison c = compare_with_oracle(renderer, ref, 1.5e-2);  // the whole-scene bound
-        std::vector<uint64_t> visibility = renderer.read_visibility();
-        std::vector<uint8_t> codes = renderer.read_rgba8();
-        if (width == 1) {
-            first_visibility = visibility;
-            first_codes = codes;
-        }
-        CHECK(renderer.texel_bytes() == want_texel_bytes);
-        INFO("shading width " << width << ": " << c.summary());
-        CHECK(c.id_mismatches == 0);
-        CHECK(c.color_mismatches == 0);
-        CHECK(c.color_checked > size_t(w * h / 4));
-        CHECK(c.nonfinite == 0);
-        CHECK(visibility == first_visibility);
-        // The 8-bit images of every width are byte-identical.
-        CHECK(codes == first_codes);
-    }
+    check_squares_at_every_width(scene, settings,
+                                 [&](clr::Renderer& r) { CHECK(r.texel_bytes() == want_texel_bytes); });
 }
 
 TEST_CASE("sample groups: maps read at the places of another map of the same size, levels, wraps and filters",
@@ -1236,11 +1250,7 @@ TEST_CASE(
     }
     scene.textures[3].wrap_t = clr::WrapMode::ClampToEdge;
 
-    clr::RenderSettings settings;
-    settings.light = clr::LightMode::Scene;
-    const int w = running_on_simulator() ? 29 : 83, h = running_on_simulator() ? 21 : 61;
-    settings.width = w;
-    settings.height = h;
+    const clr::RenderSettings settings = textured_squares_settings();
     clr::SceneFeatures features;
     features.textures = true;
     features.normal_maps = true;
@@ -1270,23 +1280,5 @@ TEST_CASE(
     // Square 0: base colour, emissive, normal (3 pairs); square 1: base colour and emissive (1).
     CHECK(grouped_pairs == 4);
 
-    clr::View view = clr::make_look_at_view({0.3f, -3.2f, 2.0f}, {0.0f, 0.0f, 0.0f}, {0.0f, 0.0f, 1.0f},
-                                            glm::radians(50.0f), w, h, 0.05f, 50.0f);
-    const clr::ReferenceFrame ref = clr::reference_render(scene, view, settings);
-    std::vector<uint8_t> first_codes;
-    for (int width : {1, 8, 16}) {
-        settings.shading_width = width;
-        clr::Renderer renderer(test_device());
-        renderer.load(scene, settings);
-        renderer.render(view);
-        const OracleComparison c = compare_with_oracle(renderer, ref, 1.5e-2);
-        INFO("shading width " << width << ": " << c.summary());
-        CHECK(c.id_mismatches == 0);
-        CHECK(c.color_mismatches == 0);
-        CHECK(c.color_checked > size_t(w * h / 4));
-        CHECK(c.nonfinite == 0);
-        std::vector<uint8_t> codes = renderer.read_rgba8();
-        if (width == 1) first_codes = codes;
-        CHECK(codes == first_codes);
-    }
+    check_squares_at_every_width(scene, settings);
 }
