@@ -3,8 +3,9 @@
 
 For each scene and resolution it renders the CONVENTIONS.md reference image twice, with
 `clraster render --camera auto --light headlight` on PoCL (POCL_MAX_PTHREAD_COUNT=T) and with
-clraster-gl-reference on llvmpipe (LP_NUM_THREADS=T), both timing N frames after a warm-up frame,
-then compares the two images (pixels differing, max abs error and PSNR on 8-bit sRGB, mean FLIP
+clraster-gl-reference on llvmpipe (LP_NUM_THREADS=T), both timing N frames after a warm-up frame
+(with --rounds R, R times each, the two alternating, the ratio the median of the rounds'), then
+compares the two images (pixels differing, max abs error and PSNR on 8-bit sRGB, mean FLIP
 with llvmpipe as the reference). It prints Markdown tables and writes every number to a JSON file.
 Timings are never asserted: this is a measurement, not a test.
 """
@@ -17,6 +18,7 @@ import math
 import os
 import re
 import shutil
+import statistics
 import subprocess
 import sys
 
@@ -61,6 +63,10 @@ def parse_args():
     p.add_argument("--resolutions", default="",
                    help="comma-separated WxH list (default 1920x1080,3840x2160; --quick: 1920x1080)")
     p.add_argument("--frames", type=int, default=0, help="timed frames after the warm-up frame")
+    p.add_argument("--rounds", type=int, default=1,
+                   help="runs of each renderer per case, alternating (clraster, llvmpipe, clraster, ...): "
+                        "each renderer's figures are its median-time run's, the ratio the median of the "
+                        "rounds' ratios (default 1; more for a noisy machine)")
     p.add_argument("--threads", type=int, default=len(os.sched_getaffinity(0)),
                    help="POCL_MAX_PTHREAD_COUNT and LP_NUM_THREADS (default: nproc)")
     p.add_argument("--build", default="build", help="build folder holding clraster and bench/")
@@ -86,6 +92,8 @@ def parse_args():
         args.frames = 3 if args.quick else 10
     if args.threads < 1:
         p.error("--threads must be at least 1")
+    if args.rounds < 1:
+        p.error("--rounds must be at least 1")
     return args
 
 
@@ -283,26 +291,38 @@ def run_case(args, name, source, width, height, clraster, gl_reference, light="h
          {"LP_NUM_THREADS": str(args.threads), "LIBGL_ALWAYS_SOFTWARE": "1", "GALLIUM_DRIVER": "llvmpipe"},
          gl_png),
     ]
-    for label, cmd, env, png in runs:
-        try:
-            stats, peak_rss = run_timed(cmd, env, time_file, args.timeout)
-        except RunFailed as e:
-            result[label] = {"error": str(e)}
-            continue
-        if label == "llvmpipe" and "llvmpipe" not in stats.get("device", ""):
-            result[label] = {"error": f"OpenGL driver is '{stats.get('device')}', not llvmpipe"}
-            continue
-        triangles_per_s, pixels_per_s = throughput(stats)
-        stats.update(peak_host_bytes=peak_rss, triangles_per_s=triangles_per_s, pixels_per_s=pixels_per_s,
-                     image=png)
-        result[label] = stats
+    # Each round runs both renderers back to back, so a drift of the machine's speed between
+    # rounds moves both and leaves the round's ratio.
+    measured = {label: [] for label, _, _, _ in runs}
+    for _ in range(args.rounds):
+        for label, cmd, env, png in runs:
+            if label in result:
+                continue  # it failed in an earlier round
+            try:
+                stats, peak_rss = run_timed(cmd, env, time_file, args.timeout)
+            except RunFailed as e:
+                result[label] = {"error": str(e)}
+                continue
+            if label == "llvmpipe" and "llvmpipe" not in stats.get("device", ""):
+                result[label] = {"error": f"OpenGL driver is '{stats.get('device')}', not llvmpipe"}
+                continue
+            triangles_per_s, pixels_per_s = throughput(stats)
+            stats.update(peak_host_bytes=peak_rss, triangles_per_s=triangles_per_s, pixels_per_s=pixels_per_s,
+                         image=png)
+            measured[label].append(stats)
+    for label, _, _, _ in runs:
+        if label not in result:
+            # The run of median frame time (the lower middle one for an even count).
+            ordered = sorted(measured[label], key=lambda st: st["frame_ms_median"])
+            result[label] = ordered[(len(ordered) - 1) // 2]
     if os.path.exists(time_file):
         os.remove(time_file)
     ok = all("error" not in result[label] for label in ("clraster", "llvmpipe"))
     if ok:
-        result["ratio_clraster_over_llvmpipe"] = (result["clraster"]["frame_ms_median"] /
-                                                  result["llvmpipe"]["frame_ms_median"]
-                                                  if result["llvmpipe"]["frame_ms_median"] > 0 else None)
+        ratios = sorted(c["frame_ms_median"] / g["frame_ms_median"]
+                        for c, g in zip(measured["clraster"], measured["llvmpipe"]) if g["frame_ms_median"] > 0)
+        result["round_ratios"] = ratios
+        result["ratio_clraster_over_llvmpipe"] = statistics.median(ratios) if ratios else None
         if light == "headlight":
             try:
                 result["difference"] = compare_images(clr_png, gl_png)
@@ -316,6 +336,13 @@ def run_case(args, name, source, width, height, clraster, gl_reference, light="h
 
 
 # ---- tables ----
+
+def rounds_note(rounds):
+    if rounds == 1:
+        return ""
+    return (f", {rounds} rounds of the two renderers alternating per case (each renderer's figures from "
+            f"its median-time run, the ratio the median of the rounds' ratios)")
+
 
 def ms(value):
     return f"{value:.1f}" if value >= 10 else f"{value:.2f}"
@@ -484,7 +511,8 @@ def render_tables(report):
         f"clraster {m['clraster_commit']} on PoCL {m['pocl']} ({clr_device}, "
         f"POCL_MAX_PTHREAD_COUNT={m['threads']}); "
         f"{gl_device}, Mesa {m['mesa']} (LP_NUM_THREADS={m['threads']}). "
-        f"{report['frames']} timed frame{'s' if report['frames'] != 1 else ''} after 1 warm-up frame; "
+        f"{report['frames']} timed frame{'s' if report['frames'] != 1 else ''} after 1 warm-up frame"
+        f"{rounds_note(report.get('rounds', 1))}; "
         f"{m['date']}.",
         "",
     ]
@@ -559,7 +587,8 @@ def main():
         sys.exit("bench: /usr/bin/time is missing (Debian package 'time')")
     os.makedirs(args.images, exist_ok=True)
 
-    report = {"machine": describe_machine(args.threads), "frames": args.frames, "results": [],
+    report = {"machine": describe_machine(args.threads), "frames": args.frames, "rounds": args.rounds,
+              "results": [],
               "skipped": []}
     if args.scaling:
         report["scaling"] = True
