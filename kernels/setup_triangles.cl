@@ -483,6 +483,33 @@ __kernel void project_vertex_groups(__global const float* clip_pos, __constant F
     for (int i = 0; i < SETUP_LANES; ++i) vstore4((int4)(sx[i], sy[i], sz[i], (int)outside[i]), i, out);
 }
 
+/* The window vertices vertex[0..SETUP_LANES) as x, y, z and outcode vectors: loaded 16 bytes a
+ * vertex and transposed in registers (a private array of narrow stores read back as one vector
+ * stalls on store forwarding). */
+void gather_window_group(__global const WindowVertex* window_pos, const uint* vertex, intS* x, intS* y,
+                         floatS* z, uintS* outside) {
+    __global const int* words = (__global const int*)window_pos;
+    int16 a = (int16)(vload4(vertex[0], words), vload4(vertex[1], words), vload4(vertex[2], words),
+                      vload4(vertex[3], words));
+    int16 b = (int16)(vload4(vertex[4], words), vload4(vertex[5], words), vload4(vertex[6], words),
+                      vload4(vertex[7], words));
+#if SETUP_LANES == 16
+    int16 c = (int16)(vload4(vertex[8], words), vload4(vertex[9], words), vload4(vertex[10], words),
+                      vload4(vertex[11], words));
+    int16 d = (int16)(vload4(vertex[12], words), vload4(vertex[13], words), vload4(vertex[14], words),
+                      vload4(vertex[15], words));
+    *x = (int16)(a.s048c, b.s048c, c.s048c, d.s048c);
+    *y = (int16)(a.s159d, b.s159d, c.s159d, d.s159d);
+    *z = as_float16((int16)(a.s26ae, b.s26ae, c.s26ae, d.s26ae));
+    *outside = as_uint16((int16)(a.s37bf, b.s37bf, c.s37bf, d.s37bf));
+#else
+    *x = (int8)(a.s048c, b.s048c);
+    *y = (int8)(a.s159d, b.s159d);
+    *z = as_float8((int8)(a.s26ae, b.s26ae));
+    *outside = as_uint8((int8)(a.s37bf, b.s37bf));
+#endif
+}
+
 /* setup_triangle for SETUP_LANES triangles of one draw per work-item. Without clipping a triangle
  * is its three snapped vertices: setup_triangle's zero-length-edge step then culls exactly the
  * triangles of zero area, edges are slots 0..2 in vertex order, and the fan of the depth plane
@@ -504,32 +531,26 @@ __kernel void setup_triangle_groups(__global const uint* indices, __global const
         return;
     }
 
-    /* Indices and window vertices, lane by lane (gathers). */
+    /* Indices lane by lane; window vertices 16 bytes at a time, put into vectors in registers. */
     __global const uint* tri_indices =
         indices + draw->src_index_offset + 3 * (first - draw->dst_triangle_offset);
     const uint vertex_count = draw->vertex_count, vertex_offset = draw->dst_vertex_offset;
-    uint vertex[3][SETUP_LANES], bad_index[SETUP_LANES], outside[3][SETUP_LANES];
-    int wx[3][SETUP_LANES], wy[3][SETUP_LANES];
-    float wz[3][SETUP_LANES];
+    uint vertex[3][SETUP_LANES], bad_index[SETUP_LANES];
     for (int i = 0; i < SETUP_LANES; ++i) {
         uint bad = 0;
         for (int k = 0; k < 3; ++k) {
             uint local_index = tri_indices[3 * i + k];
             bad |= local_index >= vertex_count;
-            uint v = vertex_offset + min(local_index, vertex_count - 1);
-            vertex[k][i] = v;
-            int4 wv = vload4(v, (__global const int*)window_pos);
-            wx[k][i] = wv.x;
-            wy[k][i] = wv.y;
-            wz[k][i] = as_float(wv.z);
-            outside[k][i] = (uint)wv.w;
+            vertex[k][i] = vertex_offset + min(local_index, vertex_count - 1);
         }
         bad_index[i] = bad;
     }
-    intS X0 = vloadS(0, wx[0]), X1 = vloadS(0, wx[1]), X2 = vloadS(0, wx[2]);
-    intS Y0 = vloadS(0, wy[0]), Y1 = vloadS(0, wy[1]), Y2 = vloadS(0, wy[2]);
-    floatS Z0 = vloadS(0, wz[0]), Z1 = vloadS(0, wz[1]), Z2 = vloadS(0, wz[2]);
-    uintS o0 = vloadS(0, outside[0]), o1 = vloadS(0, outside[1]), o2 = vloadS(0, outside[2]);
+    intS X0, X1, X2, Y0, Y1, Y2;
+    floatS Z0, Z1, Z2;
+    uintS o0, o1, o2;
+    gather_window_group(window_pos, vertex[0], &X0, &Y0, &Z0, &o0);
+    gather_window_group(window_pos, vertex[1], &X1, &Y1, &Z1, &o1);
+    gather_window_group(window_pos, vertex[2], &X2, &Y2, &Z2, &o2);
     uintS any_outside = o0 | o1 | o2, all_outside = o0 & o1 & o2;
 
     /* setup_triangle's early returns, in its order. */
