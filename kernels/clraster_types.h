@@ -203,7 +203,9 @@ typedef struct {
                         KHR_texture_transform; slots with the same UVs share one channel) */
     clr_u32 sample_group; /* slots of this material with the same nonzero group read the same
                              channel of textures of the same size, levels, wraps and filters: they
-                             sample the same texels with the same weights (0: a slot alone) */
+                             sample the same texels with the same weights (1 + the
+                             group's lowest slot; 0: untextured, or a record built
+                             without groups) */
 } TextureSlot;
 
 typedef struct {

@@ -3,6 +3,7 @@
 #include "pipeline/scene_packing.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -61,6 +62,13 @@ constexpr uint32_t kSlotChannels[kSlots] = {kChannelR | kChannelG | kChannelB | 
                                             kChannelR | kChannelG | kChannelB, kChannelG,
                                             kChannelR | kChannelG | kChannelB, kChannelR};
 
+// A material record's texture slots in slot order (base colour, emissive, metallic-roughness,
+// normal, occlusion: kSlotChannels' order).
+std::array<TextureSlot*, kSlots> slots_of(MaterialRecord& r) {
+    return {&r.base_color_texture, &r.emissive_texture, &r.metallic_roughness_texture, &r.normal_texture,
+            &r.occlusion_texture};
+}
+
 // The record for `material` with only the slots in `slot_mask` textured; texture_record gives
 // the index of a texture read as colour (sRGB) or as data, and the channels the slot reads, in the
 // texture table.
@@ -81,8 +89,7 @@ MaterialRecord material_record(const Material& material, const int slot_texture[
         (material.double_sided ? CLR_MATERIAL_DOUBLE_SIDED : 0u) | (material.unlit ? CLR_MATERIAL_UNLIT : 0u);
     r.normal_scale = material.normal_scale;
     r.occlusion_strength = material.occlusion_strength;
-    TextureSlot* slots[kSlots] = {&r.base_color_texture, &r.emissive_texture, &r.metallic_roughness_texture,
-                                  &r.normal_texture, &r.occlusion_texture};
+    const std::array<TextureSlot*, kSlots> slots = slots_of(r);
     for (int slot = 0; slot < kSlots; ++slot) {
         // Base colour and emissive are sRGB colours; the other maps are linear data.
         slots[slot]->texture =
@@ -353,15 +360,13 @@ void assign_sample_groups(std::vector<MaterialRecord>& materials,
                x.mag_filter == y.mag_filter;
     };
     for (MaterialRecord& m : materials) {
-        TextureSlot* slots[kSlots] = {&m.base_color_texture, &m.emissive_texture,
-                                      &m.metallic_roughness_texture, &m.normal_texture, &m.occlusion_texture};
+        const std::array<TextureSlot*, kSlots> slots = slots_of(m);
         for (int k = 0; k < kSlots; ++k) {
             slots[k]->sample_group = 0;
             if (slots[k]->texture < 0) continue;
-            for (int j = 0; j < k && slots[k]->sample_group == 0; ++j)
-                if (slots[j]->texture >= 0 && same_places(*slots[j], *slots[k]))
-                    slots[k]->sample_group = slots[j]->sample_group =
-                        slots[j]->sample_group ? slots[j]->sample_group : uint32_t(j + 1);
+            int lowest = 0;  // the first textured slot with the same places: k itself at the latest
+            while (slots[lowest]->texture < 0 || !same_places(*slots[lowest], *slots[k])) ++lowest;
+            slots[k]->sample_group = uint32_t(lowest + 1);
         }
     }
 }

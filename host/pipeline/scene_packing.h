@@ -71,9 +71,10 @@ bool has_normal_map(const Mesh& mesh, const Material& material);
 
 PackedScene pack_scene(const Scene& scene, const RenderSettings& settings, const SceneFeatures& features);
 
-// Numbers each material's slots that sample the same texels with the same weights (the same UV
-// channel, textures of the same size, levels, wraps and filters) with one TextureSlot::sample_group,
-// 1 + the group's lowest slot; 0 for a slot alone. Shading places such samples once for the group.
+// Sets each textured slot's TextureSlot::sample_group to 1 + the lowest slot of its material that
+// samples the same texels with the same weights (the same UV channel, textures of the same size,
+// levels, wraps and filters), itself if none; 0 for untextured slots. Shading places the samples
+// of a group once.
 void assign_sample_groups(std::vector<MaterialRecord>& materials, const std::vector<TextureRecord>& textures);
 
 // The records a pose changes, as pack_scene made them (the renderer keeps them between poses).
