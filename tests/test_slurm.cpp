@@ -523,13 +523,17 @@ TEST_CASE(
     "slurm cluster: a task cancelled while it renders stops after a whole frame, and --resume completes it",
     "[.][slurm-cluster]") {
     REQUIRE_CLUSTER();
-    // Frames large enough that the task is still rendering when it is cancelled.
+    // Enough frames that the task is still rendering when the cancel lands: 80 small Duck frames
+    // were all done within the poll and scancel's latency once the kernels got faster. Small
+    // frames keep the writer queue short, so the task drains it within Slurm's KillWait.
+    const size_t frames = 400;
     const std::string job_text =
         "{\"defaults\": {\"width\": 640, \"height\": 480, \"output\": "
         "\"out/{frame:03}.png\"},\n \"renders\": [{\"scene\": \"" +
-        kScenes + "/Duck/Duck.gltf\", \"camera\": {\"orbit\": {\"frames\": 80}}}]}\n";
+        kScenes + "/Duck/Duck.gltf\", \"camera\": {\"orbit\": {\"frames\": " + std::to_string(frames) +
+        "}}}]}\n";
     const auto reference = reference_images(c, c.dir / "reference-cancel", job_text);
-    REQUIRE(reference.size() == 80);
+    REQUIRE(reference.size() == frames);
     const fs::path job = c.dir / "cancel/job.json";
     test_support::write_file(job, job_text);
     const std::string render = c.env + " timeout 180 " + shell_word(kSource + "/scripts/slurm-render") + " " +
