@@ -153,17 +153,22 @@ float3 posed_vertex(const VertexInputs* in, __global const DrawRecord* draw, uin
     return TRANSFORM_POINT(draw->world, p).xyz; /* glTF node matrices are affine */
 }
 
-__kernel void vertex_transform(__global const float* positions, __global const float* normals,
-                               __global const uint* skin_joints, __global const float* skin_weights,
-                               __global const float* morph_deltas, __global const float* joint_matrices,
-                               __global const float* morph_weights, __global const DrawRecord* draws,
-                               __global const MaterialRecord* materials, __global const LightRecord* lights,
-                               __constant FrameParams* frame, __global float* clip_pos,
-                               __global float* world_pos, __global float* world_nrm,
-                               __global float* vtx_light, __global const float* tangents,
-                               __global float* world_tan) {
-    uint v = get_global_id(0);
-    if (v >= frame->vertex_count) return;
+/* The stage's buffers, as vertex_transform and vertex_transform_groups take them. */
+#define VERTEX_TRANSFORM_PARAMS                                                                       \
+    __global const float *positions, __global const float *normals, __global const uint *skin_joints, \
+        __global const float *skin_weights, __global const float *morph_deltas,                       \
+        __global const float *joint_matrices, __global const float *morph_weights,                    \
+        __global const DrawRecord *draws, __global const MaterialRecord *materials,                   \
+        __global const LightRecord *lights, __constant FrameParams *frame, __global float *clip_pos,  \
+        __global float *world_pos, __global float *world_nrm, __global float *vtx_light,              \
+        __global const float *tangents, __global float *world_tan
+#define VERTEX_TRANSFORM_ARGS                                                                          \
+    positions, normals, skin_joints, skin_weights, morph_deltas, joint_matrices, morph_weights, draws, \
+        materials, lights, frame, clip_pos, world_pos, world_nrm, vtx_light, tangents, world_tan
+
+/* Transformed vertex v: its world position, clip position, world normal and tangent, and the
+ * per-vertex lighting of flat and Gouraud shading. */
+void transform_vertex(uint v, VERTEX_TRANSFORM_PARAMS) {
     uint d = find_draw_by_vertex(draws, frame->draw_count, v);
     __global const DrawRecord* draw = &draws[d];
     uint i = v - draw->dst_vertex_offset;
@@ -202,4 +207,107 @@ __kernel void vertex_transform(__global const float* positions, __global const f
         vstore3(diffuse + frame->ambient, 0, vtx_light + 12 * v + 6);
         vstore3(specular, 0, vtx_light + 12 * v + 9);
     }
+}
+
+__kernel void vertex_transform(VERTEX_TRANSFORM_PARAMS) {
+    uint v = get_global_id(0);
+    if (v < frame->vertex_count) transform_vertex(v, VERTEX_TRANSFORM_ARGS);
+}
+
+/* ---- The transform at SIMD width (CPU devices): CLR_SETUP_LANES consecutive vertices of one
+ * draw per work-item in explicit vector types, a lane each (as project_vertex_groups; PoCL runs
+ * the kernel above one vertex at a time in scalar code). Each lane performs transform_vertex's
+ * float operations in its order, so every output is bit-identical. The affine path only: groups
+ * that span two draws, the last partial group, skinned or morphed draws, and flat and Gouraud
+ * shading (per-vertex lighting) take transform_vertex lane by lane. */
+#ifndef CLR_SETUP_LANES
+#define CLR_SETUP_LANES 8
+#endif
+
+/* Eight packed float3 (24 floats from `p`) as x, y, z vectors, and back. */
+void load_float3_octet(__global const float* p, float8* x, float8* y, float8* z) {
+    float8 a = vload8(0, p), b = vload8(1, p), c = vload8(2, p);
+    *x = (float8)(a.s036, b.s147, c.s25);
+    *y = (float8)(a.s147, b.s25, c.s036);
+    *z = (float8)(a.s25, b.s036, c.s147);
+}
+void store_float3_octet(float8 x, float8 y, float8 z, __global float* p) {
+    vstore8((float8)(x.s0, y.s0, z.s0, x.s1, y.s1, z.s1, x.s2, y.s2), 0, p);
+    vstore8((float8)(z.s2, x.s3, y.s3, z.s3, x.s4, y.s4, z.s4, x.s5), 1, p);
+    vstore8((float8)(y.s5, z.s5, x.s6, y.s6, z.s6, x.s7, y.s7, z.s7), 2, p);
+}
+/* Eight packed float4 (32 floats from `p`) as x, y, z, w vectors, and back. */
+void load_float4_octet(__global const float* p, float8* x, float8* y, float8* z, float8* w) {
+    float16 a = vload16(0, p), b = vload16(1, p);
+    *x = (float8)(a.s048c, b.s048c);
+    *y = (float8)(a.s159d, b.s159d);
+    *z = (float8)(a.s26ae, b.s26ae);
+    *w = (float8)(a.s37bf, b.s37bf);
+}
+void store_float4_octet(float8 x, float8 y, float8 z, float8 w, __global float* p) {
+    float8 xy_lo = (float8)(x.s0, y.s0, x.s1, y.s1, x.s2, y.s2, x.s3, y.s3);
+    float8 zw_lo = (float8)(z.s0, w.s0, z.s1, w.s1, z.s2, w.s2, z.s3, w.s3);
+    float8 xy_hi = (float8)(x.s4, y.s4, x.s5, y.s5, x.s6, y.s6, x.s7, y.s7);
+    float8 zw_hi = (float8)(z.s4, w.s4, z.s5, w.s5, z.s6, w.s6, z.s7, w.s7);
+    vstore16(
+        (float16)(xy_lo.s01, zw_lo.s01, xy_lo.s23, zw_lo.s23, xy_lo.s45, zw_lo.s45, xy_lo.s67, zw_lo.s67), 0,
+        p);
+    vstore16(
+        (float16)(xy_hi.s01, zw_hi.s01, xy_hi.s23, zw_hi.s23, xy_hi.s45, zw_hi.s45, xy_hi.s67, zw_hi.s67), 1,
+        p);
+}
+
+/* The affine transform of eight vertices of `draw` from source vertex `src` to transformed
+ * vertex `v`: transform_vertex's operations for a draw without skin or morph targets, with
+ * Phong shading (nothing lit per vertex). */
+void transform_vertex_octet(uint v, uint src, __global const DrawRecord* draw, bool want_tangent,
+                            VERTEX_TRANSFORM_PARAMS) {
+    __global const float* m = draw->world;
+    __global const float* nm = draw->normal_matrix;
+    __constant const float* vp = frame->view_proj;
+    float8 px, py, pz, nx, ny, nz;
+    load_float3_octet(positions + 3 * (size_t)src, &px, &py, &pz);
+    load_float3_octet(normals + 3 * (size_t)src, &nx, &ny, &nz);
+    /* TRANSFORM_POINT(draw->world, p).xyz, then TRANSFORM_POINT(frame->view_proj, world). */
+    float8 wx = m[0] * px + m[4] * py + m[8] * pz + m[12];
+    float8 wy = m[1] * px + m[5] * py + m[9] * pz + m[13];
+    float8 wz = m[2] * px + m[6] * py + m[10] * pz + m[14];
+    store_float3_octet(wx, wy, wz, world_pos + 3 * (size_t)v);
+    store_float4_octet(vp[0] * wx + vp[4] * wy + vp[8] * wz + vp[12],
+                       vp[1] * wx + vp[5] * wy + vp[9] * wz + vp[13],
+                       vp[2] * wx + vp[6] * wy + vp[10] * wz + vp[14],
+                       vp[3] * wx + vp[7] * wy + vp[11] * wz + vp[15], clip_pos + 4 * (size_t)v);
+    store_float3_octet(nm[0] * nx + nm[4] * ny + nm[8] * nz, nm[1] * nx + nm[5] * ny + nm[9] * nz,
+                       nm[2] * nx + nm[6] * ny + nm[10] * nz, world_nrm + 3 * (size_t)v);
+    if (want_tangent) {
+        float8 tx, ty, tz, tw;
+        load_float4_octet(tangents + 4 * (size_t)src, &tx, &ty, &tz, &tw);
+        store_float4_octet(m[0] * tx + m[4] * ty + m[8] * tz, m[1] * tx + m[5] * ty + m[9] * tz,
+                           m[2] * tx + m[6] * ty + m[10] * tz, (draw->flags & CLR_DRAW_MIRRORED) ? -tw : tw,
+                           world_tan + 4 * (size_t)v);
+    }
+}
+
+/* transform_vertex for CLR_SETUP_LANES (8 or 16: two octets) vertices per work-item. */
+__kernel void vertex_transform_groups(VERTEX_TRANSFORM_PARAMS) {
+    uint first = get_global_id(0) * CLR_SETUP_LANES, count = frame->vertex_count;
+    if (first >= count) return;
+    __global const DrawRecord* draw = &draws[find_draw_by_vertex(draws, frame->draw_count, first)];
+    uint i = first - draw->dst_vertex_offset;
+    bool affine = SHADING_MODE(frame) == CLR_SHADING_PHONG;
+#ifdef VERTEX_MORPHING
+    affine &= draw->morph_targets == 0;
+#endif
+#ifdef VERTEX_SKINNING
+    affine &= draw->skin_influences == 0;
+#endif
+    if (!affine || count - first < CLR_SETUP_LANES || i + CLR_SETUP_LANES > draw->vertex_count) {
+        for (uint v = first; v < min(first + CLR_SETUP_LANES, count); ++v)
+            transform_vertex(v, VERTEX_TRANSFORM_ARGS);
+        return;
+    }
+    bool want_tangent = NORMAL_MAPS_ON(frame);
+    uint src = draw->src_vertex_offset + i;
+    for (uint o = 0; o < CLR_SETUP_LANES; o += 8)
+        transform_vertex_octet(first + o, src + o, draw, want_tangent, VERTEX_TRANSFORM_ARGS);
 }

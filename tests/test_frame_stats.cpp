@@ -35,7 +35,7 @@ std::vector<std::pair<std::string, std::set<std::string>>> expected_kernels(
     std::set<std::string> shade = {shading_lanes == 1 ? "shade_pixels_srgb8" : "shade_spans_srgb8"};
     if (fills_background) shade.insert("fill_background_srgb8");
     return {
-        {"vertex_transform", {"vertex_transform"}},
+        {"vertex_transform", {setup_lanes == 1 ? "vertex_transform" : "vertex_transform_groups"}},
         // The vector setup writes the barycentric planes itself; the scalar one leaves them to
         // setup_attributes.
         {"setup_triangles",

@@ -1,12 +1,13 @@
-// Triangle setup at SIMD width (project_vertex_groups and setup_triangle_groups in
+// The vertex transform and triangle setup at SIMD width (vertex_transform_groups in
+// kernels/vertex_transform.cl, project_vertex_groups and setup_triangle_groups in
 // kernels/setup_triangles.cl) against one vertex and one triangle per work-item: at every setup
-// width the window vertices (outcodes included: w < 0 puts a vertex beyond both planes of a pair),
-// the TriSetup records, the binned path's triangle bounds, the drawn triangles' barycentric planes
-// (written by setup_triangle_groups itself, by setup_attributes after the scalar kernel) and the
-// visibility buffer must be bit-identical. The scalar path is the one the oracle tests check; here
-// the hard cases (near-plane and guard-band clipping, w <= 0, NaN and Inf, zero area, back faces,
-// mirrored draws, alpha MASK and BLEND, groups spanning draws, counts that are no multiple of the
-// width) and every scene are set up at each width.
+// width the transformed vertices (world and clip positions, normals, tangents), the window vertices (outcodes
+// included: w < 0 puts a vertex beyond both planes of a pair), the TriSetup records, the binned path's
+// triangle bounds, the drawn triangles' barycentric planes (written by setup_triangle_groups itself, by
+// setup_attributes after the scalar kernel) and the visibility buffer must be bit-identical. The scalar path
+// is the one the oracle tests check; here the hard cases (near-plane and guard-band clipping, w <= 0, NaN and
+// Inf, zero area, back faces, mirrored draws, alpha MASK and BLEND, groups spanning draws, counts that are no
+// multiple of the width) and every scene are set up at each width.
 #include <catch2/catch.hpp>
 #include <cstddef>
 #include <cstring>
@@ -24,6 +25,7 @@ namespace {
 constexpr int kSetupWidths[] = {1, 8, 16};
 
 struct SetupResult {
+    std::vector<float> clip, world, normals, tangents;
     std::vector<WindowVertex> window;
     std::vector<TriSetup> setup;
     std::vector<int32_t> bounds;
@@ -38,8 +40,9 @@ SetupResult set_up_at_width(const clr::Scene& scene, const clr::View& view, clr:
     renderer.load(scene, settings);
     renderer.render(view);
     REQUIRE(renderer.pipeline().setup_lanes == setup_width);
-    return {renderer.read_window_vertices(), renderer.read_tri_setup(), renderer.read_tri_bounds(),
-            renderer.read_visibility(), renderer.read_tri_attributes()};
+    return {renderer.read_clip_positions(), renderer.read_world_positions(), renderer.read_world_normals(),
+            renderer.read_world_tangents(), renderer.read_window_vertices(), renderer.read_tri_setup(),
+            renderer.read_tri_bounds(),     renderer.read_visibility(),      renderer.read_tri_attributes()};
 }
 
 template <typename T>
@@ -89,6 +92,10 @@ std::vector<TriSetup> check_setup_widths(const clr::Scene& scene, const clr::Vie
         SetupResult wide = set_up_at_width(scene, view, settings, width);
         INFO(what << ", setup width " << width
                   << ", first difference: " << first_difference(scalar.setup, wide.setup));
+        CHECK(same_bytes(wide.clip, scalar.clip));
+        CHECK(same_bytes(wide.world, scalar.world));
+        CHECK(same_bytes(wide.normals, scalar.normals));
+        CHECK(same_bytes(wide.tangents, scalar.tangents));
         CHECK(same_bytes(wide.window, scalar.window));
         CHECK(same_bytes(wide.setup, scalar.setup));
         CHECK(same_bytes(wide.bounds, scalar.bounds));
@@ -334,4 +341,62 @@ TEST_CASE("setup widths: culled triangles' stale records are never read, and rea
             CHECK(twice.read_coverage_counts() == want_counts);
         }
     }
+}
+
+TEST_CASE("setup widths: the vertex transform's groups with tangents, skins, Gouraud and flat shading",
+          "[setup-width][hard][pipeline]") {
+    const bool simulator = running_on_simulator();
+    const int w = simulator ? 61 : 203, h = simulator ? 43 : 117;
+    std::mt19937 rng(4242);
+    std::uniform_real_distribution<float> unit(-1.0f, 1.0f);
+    // A normal-mapped material (so the transform writes tangents) on meshes with random normals,
+    // tangents and handedness, one of them mirrored; mesh sizes put group boundaries inside draws.
+    clr::Scene scene;
+    scene.source = "vertex transform width test scene";
+    clr::Texture bumps;
+    bumps.name = "bumps";
+    bumps.width = bumps.height = 2;
+    bumps.rgba = {128, 128, 255, 255, 160, 100, 230, 255, 90, 140, 240, 255, 128, 200, 220, 255};
+    scene.textures.push_back(bumps);
+    clr::Material mapped;
+    mapped.normal_texture = 0;
+    mapped.double_sided = true;
+    scene.materials = {mapped};
+    for (size_t size : {simulator ? 200u : 2000u, 13u, 3u, simulator ? 40u : 400u}) {
+        clr::Mesh mesh = hard_mesh(rng, size);
+        mesh.material = 0;
+        for (glm::vec3& n : mesh.normals) n = glm::vec3(unit(rng), unit(rng), unit(rng));
+        for (size_t v = 0; v < mesh.positions.size(); ++v) {
+            mesh.tangents.push_back(glm::vec4(unit(rng), unit(rng), unit(rng), rng() & 1 ? 1.0f : -1.0f));
+            mesh.normal_texcoords.push_back(glm::vec2(unit(rng), unit(rng)));
+        }
+        scene.meshes.push_back(mesh);
+    }
+    for (int m = 0; m < int(scene.meshes.size()); ++m)
+        scene.draws.push_back(
+            clr::Draw{m, glm::rotate(glm::mat4(1.0f), 0.3f * float(m + 1), glm::vec3(0.2f, 1.0f, 0.1f))});
+    scene.draws.push_back(clr::Draw{0, glm::scale(glm::mat4(1.0f), glm::vec3(-1.0f, 1.0f, 1.0f))});
+    clr::View view = clr::make_look_at_view(glm::vec3(0.0f), glm::vec3(0.0f, 0.0f, -1.0f),
+                                            glm::vec3(0.0f, 1.0f, 0.0f), 1.2f, w, h, 0.05f, 100.0f);
+    clr::RenderSettings settings;
+    settings.width = w;
+    settings.height = h;
+    settings.light = clr::LightMode::Scene;  // the headlight ignores normal maps
+    for (clr::ShadingMode shading :
+         {clr::ShadingMode::Phong, clr::ShadingMode::Gouraud, clr::ShadingMode::Flat}) {
+        settings.shading = shading;
+        SetupResult scalar = set_up_at_width(scene, view, settings, 1);
+        if (shading == clr::ShadingMode::Phong) {
+            // Tangents are written, and transformed: not the mesh's own values in every lane.
+            REQUIRE(scalar.tangents.size() == 4 * scalar.window.size());
+            CHECK(scalar.tangents[4] != scene.meshes[0].tangents[1].x);
+        }
+        check_setup_widths(scene, view, settings,
+                           "normal-mapped meshes, shading " + std::to_string(int(shading)));
+    }
+    // Skinned draws take the scalar transform inside the groups.
+    const std::string skinned = simulator ? "skinned:200" : "skinned:5000";
+    clr::Scene skin = clr::make_synthetic_scene(skinned, w, h);
+    settings.shading = clr::ShadingMode::Phong;
+    check_setup_widths(skin, clr::make_view(skin, clr::kAutoCamera, w, h), settings, skinned);
 }

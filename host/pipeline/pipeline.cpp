@@ -38,6 +38,7 @@ struct KernelSlot {
 };
 constexpr KernelSlot kKernelSlots[] = {
     {&Pipeline::vertex_transform, "vertex_transform", false},
+    {&Pipeline::vertex_transform_groups, "vertex_transform_groups", false},
     {&Pipeline::project_vertices, "project_vertices", false},
     {&Pipeline::setup_triangles, "setup_triangles", false},
     {&Pipeline::project_vertex_groups, "project_vertex_groups", false},

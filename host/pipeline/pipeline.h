@@ -33,11 +33,11 @@ struct Pipeline {
     // only once.
     std::map<std::pair<ProgramGroup, std::string>, cl::Program> programs_built;
 
-    cl::Kernel vertex_transform, project_vertices, setup_triangles, project_vertex_groups,
-        setup_triangle_groups, setup_attributes, rasterize_atomic, rasterize_depth32, rasterize_id32,
-        pack_visibility, count_coverage, shade_pixels, shade_pixels_srgb8, shade_spans, shade_spans_srgb8,
-        blend_pixels, encode_srgb8, sample_texture_points, sample_texture_points_lanes, count_bins,
-        scan_bin_chunks, scan_tiles, scatter_bins, rasterize_tiles, rasterize_small_triangles,
+    cl::Kernel vertex_transform, vertex_transform_groups, project_vertices, setup_triangles,
+        project_vertex_groups, setup_triangle_groups, setup_attributes, rasterize_atomic, rasterize_depth32,
+        rasterize_id32, pack_visibility, count_coverage, shade_pixels, shade_pixels_srgb8, shade_spans,
+        shade_spans_srgb8, blend_pixels, encode_srgb8, sample_texture_points, sample_texture_points_lanes,
+        count_bins, scan_bin_chunks, scan_tiles, scatter_bins, rasterize_tiles, rasterize_small_triangles,
         clear_keys_outside_grid, fill_background_srgb8;
     cl::Kernel complete_culled_records;  // the records setup_triangle_groups leaves out, for readback
     // Segments and points (kernels/rasterize_lines.cl); rasterize_lines needs 64-bit atomics.

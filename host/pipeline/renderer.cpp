@@ -199,9 +199,13 @@ int setup_lanes_for(int setup_width, const DeviceInfo& device) {
     return device.device.getInfo<CL_DEVICE_NATIVE_VECTOR_WIDTH_FLOAT>() >= 16 ? 16 : 8;
 }
 
-// The setup group's kernels are built for the setup width (8 unless CLR_SETUP_LANES says 16).
+// The vertex and setup groups' kernels are built for the setup width (8 unless CLR_SETUP_LANES
+// says 16).
 static ProgramOptions with_setup_lanes(ProgramOptions options, int setup_lanes) {
-    if (setup_lanes == 16) options[ProgramGroup::Setup] += " -DCLR_SETUP_LANES=16";
+    if (setup_lanes == 16) {
+        options[ProgramGroup::Vertex] += " -DCLR_SETUP_LANES=16";
+        options[ProgramGroup::Setup] += " -DCLR_SETUP_LANES=16";
+    }
     return options;
 }
 
@@ -765,6 +769,11 @@ std::vector<float> Renderer::read_world_positions() {
 
 std::vector<float> Renderer::read_world_normals() {
     return read_buffer<float>(pipeline_, pipeline_.world_nrm, size_t(pipeline_.params.vertex_count) * 3);
+}
+
+std::vector<float> Renderer::read_world_tangents() {
+    if (pipeline_.tangent_capacity < pipeline_.params.vertex_count) return {};  // a placeholder
+    return read_buffer<float>(pipeline_, pipeline_.world_tan, size_t(pipeline_.params.vertex_count) * 4);
 }
 
 }  // namespace clr

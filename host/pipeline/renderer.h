@@ -170,6 +170,7 @@ class Renderer {
     std::vector<float> read_clip_positions();   // x, y, z, w
     std::vector<float> read_world_positions();  // x, y, z
     std::vector<float> read_world_normals();    // x, y, z, as transformed (not normalised)
+    std::vector<float> read_world_tangents();   // x, y, z, w; empty without normal maps
 };
 
 }  // namespace clr
