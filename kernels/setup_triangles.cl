@@ -355,10 +355,10 @@ __kernel void setup_triangles(__global const uint* indices, __global const DrawR
                          tri_setup, tri_bounds);
 }
 
-/* setup_triangle_groups writes no record for a triangle it culls: this fills in those records,
- * setup_triangle's culled result, for host readback and count_coverage (the frame's kernels never
- * read them). Records of drawn triangles, and the slots of segments and points (setup_lines'),
- * stay as they are. */
+/* setup_triangle_groups writes no record for a triangle it culls (except in blended draws, whose
+ * records blend_pixels reads): this fills in those records, setup_triangle's culled result, for
+ * host readback and count_coverage (the frame's other kernels never read them). Records of drawn triangles,
+ * and the slots of segments and points (setup_lines'), stay as they are. */
 __kernel void complete_culled_records(__global const uint* indices, __global const DrawRecord* draws,
                                       __global const MaterialRecord* materials,
                                       __global const float* clip_pos, __global const WindowVertex* window_pos,
@@ -642,7 +642,13 @@ __kernel void setup_triangle_groups(__global const uint* indices, __global const
          * of a 112-byte slot make the cache read and write back whole lines of it. Readers of
          * whole records have complete_culled_records write the culled ones first. */
         if (!lane_drawn[i]) {
-            tri_bounds[t] = CULLED_BOUNDS;
+            /* blend_pixels reads the record of every triangle of a blended draw, culled or not:
+             * those get setup_triangle's whole record, as one per work-item. */
+            if (alpha_flags & CLR_TRI_BLEND)
+                set_up_triangle_with_attributes(t, indices, draws, materials, clip_pos, window_pos, frame,
+                                                tri_setup, tri_bounds, tri_attrib);
+            else
+                tri_bounds[t] = CULLED_BOUNDS;
             continue;
         }
         __global int* record = (__global int*)(tri_setup + t);

@@ -343,6 +343,50 @@ TEST_CASE("setup widths: culled triangles' stale records are never read, and rea
     }
 }
 
+TEST_CASE("setup widths: a blended draw's culled triangles read by blending are complete records",
+          "[setup-width][pipeline]") {
+    // blend_pixels reads the record of every triangle of a blended draw. A frame whose view culls
+    // triangles that the frame before drew must not blend those triangles' stale records.
+    const bool simulator = running_on_simulator();
+    const int w = simulator ? 48 : 160, h = simulator ? 40 : 96;
+    const std::string spec = simulator ? "sphere:400" : "sphere:4000";
+    clr::Scene scene = clr::make_synthetic_scene(spec, w, h);
+    REQUIRE(!scene.materials.empty());
+    for (clr::Material& m : scene.materials) {
+        m.alpha_mode = clr::AlphaMode::Blend;
+        m.base_color.a = 0.5f;
+    }
+    const clr::View first = clr::make_view(scene, clr::kAutoCamera, w, h);
+    // The same distance from the other side: the first view's front half is culled in the second.
+    glm::vec3 lo, hi;
+    REQUIRE(scene.bounds(lo, hi));
+    const glm::vec3 centre = 0.5f * (lo + hi);
+    const clr::View second = clr::make_look_at_view(2.0f * centre - first.eye, centre,
+                                                    glm::vec3(0.0f, 1.0f, 0.0f), 0.8f, w, h, 0.01f, 100.0f);
+    clr::RenderSettings settings;
+    settings.width = w;
+    settings.height = h;
+    settings.light = clr::LightMode::Scene;  // blending follows the scene's materials
+    settings.setup_width = 1;
+    clr::Renderer fresh(test_device());
+    fresh.load(scene, settings);
+    fresh.render(second);
+    const std::vector<uint8_t> want = fresh.read_rgba8();
+    // The case occurs: the blended sphere shows (pixels other than the background).
+    size_t shown = 0;
+    for (size_t i = 0; i + 3 < want.size(); i += 4) shown += want[i] != 26 || want[i + 1] != 26;
+    CHECK(shown > want.size() / 40);
+    for (int width : kSetupWidths) {
+        INFO("setup width " << width);
+        settings.setup_width = width;
+        clr::Renderer twice(test_device());
+        twice.load(scene, settings);
+        twice.render(first);
+        twice.render(second);
+        CHECK(twice.read_rgba8() == want);
+    }
+}
+
 TEST_CASE("setup widths: the vertex transform's groups with tangents, skins, Gouraud and flat shading",
           "[setup-width][hard][pipeline]") {
     const bool simulator = running_on_simulator();
