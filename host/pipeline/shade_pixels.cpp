@@ -8,11 +8,32 @@
 
 namespace clr {
 
+// Runs of the SIMD shading kernels, `runs` x `rows` from (first_run, first_row), in work-groups of
+// 8 runs by 16 rows: a CPU thread shades one work-group at a time, row after row, so the texels and
+// vertices one row of the block reads are still in its cache for the next (whole rows as
+// work-groups read each texel row again only a frame row later). Items beyond the frame return
+// at once.
+static cl::Event launch_runs(Pipeline& p, cl::Kernel& k, size_t runs, size_t rows, size_t first_run = 0,
+                             size_t first_row = 0) {
+    const size_t limit = p.kernel_group_limit(k);
+    size_t block_runs = std::min<size_t>(8, runs), block_rows = std::min<size_t>(16, rows);
+    while (block_runs * block_rows > limit && block_rows > 1) block_rows /= 2;
+    while (block_runs * block_rows > limit && block_runs > 1) block_runs /= 2;
+    cl::Event event;
+    p.queue.enqueueNDRangeKernel(k,
+                                 first_run || first_row ? cl::NDRange(first_run, first_row) : cl::NullRange,
+                                 cl::NDRange((runs + block_runs - 1) / block_runs * block_runs,
+                                             (rows + block_rows - 1) / block_rows * block_rows),
+                                 cl::NDRange(block_runs, block_rows), nullptr, &event);
+    note_launch(p, k, event);
+    return event;
+}
+
 // The shading kernel's launch: pixels, or runs of p.shading_lanes pixels along x.
 static cl::Event launch_shading(Pipeline& p, cl::Kernel& k) {
     if (p.shading_lanes <= 1) return launch_pixels(p, k);
     const size_t lanes = size_t(p.shading_lanes);
-    return launch_pixels(p, k, (size_t(p.params.width) + lanes - 1) / lanes, size_t(p.params.height));
+    return launch_runs(p, k, (size_t(p.params.width) + lanes - 1) / lanes, size_t(p.params.height));
 }
 
 std::vector<cl::Event> enqueue_shade_pixels(Pipeline& p) {
@@ -38,7 +59,9 @@ std::vector<cl::Event> enqueue_shade_pixels_shaded_rect(Pipeline& p) {
     if (r.x1 < r.x0 || r.y1 < r.y0) return {};
     const size_t lanes = size_t(std::max(p.shading_lanes, 1)), first_run = size_t(r.x0) / lanes;
     const size_t runs = size_t(r.x1) / lanes + 1 - first_run;
-    return {launch_pixels(p, k, runs, size_t(r.y1 - r.y0 + 1), first_run, size_t(r.y0))};
+    if (p.shading_lanes <= 1)
+        return {launch_pixels(p, k, runs, size_t(r.y1 - r.y0 + 1), first_run, size_t(r.y0))};
+    return {launch_runs(p, k, runs, size_t(r.y1 - r.y0 + 1), first_run, size_t(r.y0))};
 }
 
 std::vector<cl::Event> enqueue_shade_pixels_srgb8(Pipeline& p) {
@@ -51,7 +74,9 @@ std::vector<cl::Event> enqueue_shade_pixels_srgb8(Pipeline& p) {
     if (r.x1 < r.x0 || r.y1 < r.y0) return events;
     const size_t lanes = size_t(std::max(p.shading_lanes, 1)), first_run = size_t(r.x0) / lanes;
     const size_t runs = size_t(r.x1) / lanes + 1 - first_run;
-    events.push_back(launch_pixels(p, k, runs, size_t(r.y1 - r.y0 + 1), first_run, size_t(r.y0)));
+    events.push_back(p.shading_lanes <= 1
+                         ? launch_pixels(p, k, runs, size_t(r.y1 - r.y0 + 1), first_run, size_t(r.y0))
+                         : launch_runs(p, k, runs, size_t(r.y1 - r.y0 + 1), first_run, size_t(r.y0)));
     return events;
 }
 
