@@ -11,12 +11,14 @@ namespace clr {
 // Runs of the SIMD shading kernels, `runs` x `rows` from (first_run, first_row), in work-groups of
 // 8 runs by 16 rows: a CPU thread shades one work-group at a time, row after row, so the texels and
 // vertices one row of the block reads are still in its cache for the next (whole rows as
-// work-groups read each texel row again only a frame row later). Items beyond the frame return
-// at once.
+// work-groups read each texel row again only a frame row later). Items beyond the launch's
+// rectangle shade pixels outside it, whose keys are empty; items beyond the frame return at once.
 static cl::Event launch_runs(Pipeline& p, cl::Kernel& k, size_t runs, size_t rows, size_t first_run = 0,
                              size_t first_row = 0) {
     const size_t limit = p.kernel_group_limit(k);
-    size_t block_runs = std::min<size_t>(8, runs), block_rows = std::min<size_t>(16, rows);
+    // One block shape for every launch, however small the rectangle: PoCL compiles a kernel once
+    // more for each work-group size it meets.
+    size_t block_runs = 8, block_rows = 16;
     while (block_runs * block_rows > limit && block_rows > 1) block_rows /= 2;
     while (block_runs * block_rows > limit && block_runs > 1) block_runs /= 2;
     cl::Event event;
