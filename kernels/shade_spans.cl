@@ -213,6 +213,32 @@ intL wrap_texel_lanes(intL i, intL n, uint mode) {
     return max(min(i, n - 1), (intL)(0));
 }
 
+/* The channels of 16-bit RGBA texels (one 8-byte word a lane, x in the low 16 bits), as floats. */
+float4L rgba16_channels_lanes(ulongL t) {
+    uintL lo = convert_uintL(t), hi = convert_uintL(t >> 32);
+    float4L c = {convert_floatL(lo & 0xFFFFu), convert_floatL(lo >> 16), convert_floatL(hi & 0xFFFFu),
+                 convert_floatL(hi >> 16)};
+    return c;
+}
+
+/* The channels an 8-bit format stores, from the low bits of `t` (x in the lowest byte); the
+ * others 0. */
+float4L texel8_channels_lanes(uintL t, uint format) {
+    floatL zero = (floatL)(0.0f);
+    float4L c = {convert_floatL(t & 0xFFu), zero, zero, zero};
+    if (format == CLR_TEXELS_R8) return c;
+    c.y = convert_floatL((t >> 8) & 0xFFu);
+    if (format == CLR_TEXELS_RG8) return c;
+    c.z = convert_floatL((t >> 16) & 0xFFu);
+    c.w = convert_floatL(t >> 24);
+    return c;
+}
+
+/* log2 of the texels a 32-bit word holds: RGBA8 1, RG8 2, R8 4. */
+uint texels_per_word_log2(uint format) {
+    return format == CLR_TEXELS_R8 ? 2u : format == CLR_TEXELS_RG8 ? 1u : 0u;
+}
+
 /* The raw stored values at `index`, counted in texels of `format` (inactive lanes load texel 0),
  * x the first stored channel, channels not stored 0: place_channels_lanes puts them in place.
  * One aligned load per lane put straight into a vector (no private arrays: their narrow stores
@@ -220,33 +246,21 @@ intL wrap_texel_lanes(intL i, intL n, uint mode) {
  * RGBA an 8-byte word per texel; the 8-bit formats the 32-bit word holding the texel (RG8 two
  * texels a word, R8 four), shifted down to it. */
 float4L fetch_texels_lanes(__global const uchar* texels, uint format, uintL index) {
-    floatL zero = (floatL)(0.0f);
-    float4L c = {zero, zero, zero, zero};
     if (format == CLR_TEXELS_RGBA16) {
 #ifdef __ENDIAN_LITTLE__
         __global const ulong* words = (__global const ulong*)texels; /* x in the low 16 bits */
 #define TEXEL_WORD(i) words[LANE_OF(index, i)]
         ulongL t = (ulongL)PER_LANE(TEXEL_WORD);
 #undef TEXEL_WORD
-        uintL lo = convert_uintL(t), hi = convert_uintL(t >> 32);
 #else
         __global const ushort4* rgba = (__global const ushort4*)texels;
-#define TEXEL_LO(i) (as_uint(rgba[LANE_OF(index, i)].xy))
-#define TEXEL_HI(i) (as_uint(rgba[LANE_OF(index, i)].zw))
-        uintL lo = (uintL)PER_LANE(TEXEL_LO), hi = (uintL)PER_LANE(TEXEL_HI);
-#undef TEXEL_LO
-#undef TEXEL_HI
-        lo = rotate(lo, 16u);
-        hi = rotate(hi, 16u);
+#define TEXEL_WORD(i) as_ulong(rgba[LANE_OF(index, i)].wzyx)
+        ulongL t = (ulongL)PER_LANE(TEXEL_WORD);
+#undef TEXEL_WORD
 #endif
-        c.x = convert_floatL(lo & 0xFFFFu);
-        c.y = convert_floatL(lo >> 16);
-        c.z = convert_floatL(hi & 0xFFFFu);
-        c.w = convert_floatL(hi >> 16);
-        return c;
+        return rgba16_channels_lanes(t);
     }
-    /* log2 of the texels a 32-bit word holds: RGBA8 1, RG8 2, R8 4. */
-    uint per_word_log2 = format == CLR_TEXELS_R8 ? 2u : format == CLR_TEXELS_RG8 ? 1u : 0u;
+    uint per_word_log2 = texels_per_word_log2(format);
     uintL word_index = index >> per_word_log2;
 #ifdef __ENDIAN_LITTLE__
     __global const uint* words = (__global const uint*)texels; /* byte k in bits 8k .. 8k + 7 */
@@ -259,14 +273,48 @@ float4L fetch_texels_lanes(__global const uchar* texels, uint format, uintL inde
     uintL t = (uintL)PER_LANE(TEXEL_WORD);
 #undef TEXEL_WORD
 #endif
-    t >>= (index & ((1u << per_word_log2) - 1u)) * (32u >> per_word_log2);
-    c.x = convert_floatL(t & 0xFFu);
-    if (format == CLR_TEXELS_R8) return c;
-    c.y = convert_floatL((t >> 8) & 0xFFu);
-    if (format == CLR_TEXELS_RG8) return c;
-    c.z = convert_floatL((t >> 16) & 0xFFu);
-    c.w = convert_floatL(t >> 24);
-    return c;
+    return texel8_channels_lanes(t >> ((index & ((1u << per_word_log2) - 1u)) * (32u >> per_word_log2)),
+                                 format);
+}
+
+/* fetch_texels_lanes at `index` and at index + 1 (the texel to its right, where it lies in the
+ * same row) from one load a lane: 16 bytes of 16-bit RGBA, the two 32-bit words from the one
+ * holding the texel for the 8-bit formats. The load reaches at most 8 bytes past the last texel:
+ * the upload pads the texels by 8 bytes. */
+void fetch_texel_pairs_lanes(__global const uchar* texels, uint format, uintL index, float4L* at,
+                             float4L* right) {
+    if (format == CLR_TEXELS_RGBA16) {
+#ifdef __ENDIAN_LITTLE__
+        __global const ulong* words = (__global const ulong*)texels;
+#define PAIR_FIRST(i) vload2(0, words + LANE_OF(index, i)).x
+#define PAIR_SECOND(i) vload2(0, words + LANE_OF(index, i)).y
+#else
+        __global const ushort4* rgba = (__global const ushort4*)texels;
+#define PAIR_FIRST(i) as_ulong(rgba[LANE_OF(index, i)].wzyx)
+#define PAIR_SECOND(i) as_ulong(rgba[LANE_OF(index, i) + 1].wzyx)
+#endif
+        *at = rgba16_channels_lanes((ulongL)PER_LANE(PAIR_FIRST));
+        *right = rgba16_channels_lanes((ulongL)PER_LANE(PAIR_SECOND));
+#undef PAIR_FIRST
+#undef PAIR_SECOND
+        return;
+    }
+    uint per_word_log2 = texels_per_word_log2(format), texel_bits = 32u >> per_word_log2;
+    uintL word_index = index >> per_word_log2;
+#ifdef __ENDIAN_LITTLE__
+    __global const uint* words = (__global const uint*)texels; /* the next word in the high half */
+#define PAIR_WORDS(i) as_ulong(vload2(0, words + LANE_OF(word_index, i)))
+#else
+    __global const uchar4* bytes = (__global const uchar4*)texels;
+#define PAIR_WORDS(i)                                     \
+    ((ulong)as_uint(bytes[LANE_OF(word_index, i)].wzyx) | \
+     ((ulong)as_uint(bytes[LANE_OF(word_index, i) + 1].wzyx) << 32))
+#endif
+    ulongL t = (ulongL)PER_LANE(PAIR_WORDS);
+#undef PAIR_WORDS
+    t >>= convert_ulongL((index & ((1u << per_word_log2) - 1u)) * texel_bits);
+    *at = texel8_channels_lanes(convert_uintL(t), format);
+    *right = texel8_channels_lanes(convert_uintL(t >> texel_bits), format);
 }
 
 /* lerp4 and a scale of the channels a format stores: the others stay 0 and cost nothing. */
@@ -377,14 +425,28 @@ float4L sample_level_lanes(__global const uchar* texels, __global const TextureR
         c = scale_stored_lanes(fetch_texels_lanes(texels, format, index), scale, channels);
     }
     if (t->bilinear) {
-        float4L t00 =
-            fetch_texels_lanes(texels, format, select(base + as_uintL(t->t00), (uintL)(0u), t->off));
-        float4L t10 =
-            fetch_texels_lanes(texels, format, select(base + as_uintL(t->t10), (uintL)(0u), t->off));
-        float4L t01 =
-            fetch_texels_lanes(texels, format, select(base + as_uintL(t->t01), (uintL)(0u), t->off));
-        float4L t11 =
-            fetch_texels_lanes(texels, format, select(base + as_uintL(t->t11), (uintL)(0u), t->off));
+        /* 16-bit RGBA: each row's two texels from one 16-byte load a lane where the right one is
+         * the next texel (every lane but those on a wrap or clamp at the level's right edge,
+         * fetched again alone). */
+        float4L t00, t10, t01, t11;
+        uintL i00 = select(base + as_uintL(t->t00), (uintL)(0u), t->off),
+              i10 = select(base + as_uintL(t->t10), (uintL)(0u), t->off),
+              i01 = select(base + as_uintL(t->t01), (uintL)(0u), t->off),
+              i11 = select(base + as_uintL(t->t11), (uintL)(0u), t->off);
+        if (format == CLR_TEXELS_RGBA16) {
+            fetch_texel_pairs_lanes(texels, format, i00, &t00, &t10);
+            fetch_texel_pairs_lanes(texels, format, i01, &t01, &t11);
+            intL apart = ~t->off & (t->t10 != t->t00 + 1);
+            if (any(apart)) {
+                t10 = select4(t10, fetch_texels_lanes(texels, format, i10), apart);
+                t11 = select4(t11, fetch_texels_lanes(texels, format, i11), apart);
+            }
+        } else {
+            t00 = fetch_texels_lanes(texels, format, i00);
+            t10 = fetch_texels_lanes(texels, format, i10);
+            t01 = fetch_texels_lanes(texels, format, i01);
+            t11 = fetch_texels_lanes(texels, format, i11);
+        }
         float4L f = scale_stored_lanes(
             lerp_stored_lanes(lerp_stored_lanes(t00, t10, t->fx, channels),
                               lerp_stored_lanes(t01, t11, t->fx, channels), t->fy, channels),

@@ -772,7 +772,7 @@ TEST_CASE("build_texture_upload lays out every level and maps the sampler state"
             byte += texels * texel_bytes;
         }
     }
-    CHECK(upload.texels.size() == (byte + 7) / 8 * 8);
+    CHECK(upload.texels.size() == (byte + 7) / 8 * 8 + 8);  // the pair loads' padding
     CHECK(upload.records[1].wrap_s == CLR_WRAP_MIRROR);
     CHECK(upload.records[1].wrap_t == CLR_WRAP_CLAMP);
     CHECK(upload.records[1].min_filter == CLR_FILTER_NEAREST_MIPMAP_LINEAR);
@@ -1141,7 +1141,8 @@ TEST_CASE("images used as colour and as data: 16-bit and 8-bit records, the orac
     }
 
     // What --stats reports as texel_bytes: every level of every record at its format's bytes a
-    // texel (16-bit RGBA 8, RGBA8 4, RG8 2, R8 1), each record 8-byte aligned.
+    // texel (16-bit RGBA 8, RGBA8 4, RG8 2, R8 1), each record 8-byte aligned, and the 8 bytes of
+    // padding the vector filters' pair loads may reach past the last texel.
     size_t want_texel_bytes = 0;
     for (const clr::TextureUse& u : packed.texture_uses) {
         const clr::Texture& tex = scene.textures[size_t(u.texture)];
@@ -1158,7 +1159,7 @@ TEST_CASE("images used as colour and as data: 16-bit and 8-bit records, the orac
                                                              : 1;
         want_texel_bytes = (want_texel_bytes + 7) / 8 * 8 + texels * bytes;
     }
-    want_texel_bytes = (want_texel_bytes + 7) / 8 * 8;
+    want_texel_bytes = (want_texel_bytes + 7) / 8 * 8 + 8;
 
     check_squares_at_every_width(scene, settings,
                                  [&](clr::Renderer& r) { CHECK(r.texel_bytes() == want_texel_bytes); });

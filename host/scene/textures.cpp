@@ -185,7 +185,9 @@ TextureUpload build_texture_upload(const Scene& scene, const std::vector<Texture
         }
         upload.records.push_back(r);
     }
-    upload.texels.resize((total + 7) / 8 * 8);
+    // 8 bytes past the last texel: shade_spans.cl's pair loads (a texel and the next in one load)
+    // reach that far from the last texel.
+    upload.texels.resize((total + 7) / 8 * 8 + 8);
     std::vector<std::future<void>> conversions;
     for (size_t u = 0; u < uses.size(); ++u)
         conversions.push_back(std::async(std::launch::async, [&, u] {
