@@ -12,6 +12,7 @@
 #include <cstddef>
 #include <cstring>
 #include <glm/gtc/matrix_transform.hpp>
+#include <memory>
 #include <random>
 
 #include "scene/gltf_loader.h"
@@ -285,12 +286,34 @@ TEST_CASE("setup widths: auto takes SIMD groups on CPU devices and one per work-
 // second frame whose camera has turned away from most of the sphere (its triangles drawn in the
 // first frame now outside the view) must give, on every coverage path, the visibility and coverage
 // counts of a renderer that saw only that frame, and read back the records width 1 writes.
-TEST_CASE("setup widths: culled triangles' stale records are never read, and read back complete",
-          "[setup-width][coverage][pipeline]") {
+namespace {
+
+// The stale-record tests' image size and sphere (smaller on the Oclgrind simulator).
+struct StaleRecordCase {
+    int w, h;
+    clr::Scene scene;
+};
+StaleRecordCase stale_record_case(int triangles) {
     const bool simulator = running_on_simulator();
     const int w = simulator ? 48 : 160, h = simulator ? 40 : 96;
-    const std::string spec = simulator ? "sphere:400" : "sphere:20000";
-    clr::Scene scene = clr::make_synthetic_scene(spec, w, h);
+    return {w, h, clr::make_synthetic_scene("sphere:" + std::to_string(simulator ? 400 : triangles), w, h)};
+}
+
+// A renderer that has rendered `first` and then `second`.
+std::unique_ptr<clr::Renderer> rendered_twice(const clr::Scene& scene, const clr::RenderSettings& settings,
+                                              const clr::View& first, const clr::View& second) {
+    auto renderer = std::make_unique<clr::Renderer>(test_device());
+    renderer->load(scene, settings);
+    renderer->render(first);
+    renderer->render(second);
+    return renderer;
+}
+
+}  // namespace
+
+TEST_CASE("setup widths: culled triangles' stale records are never read, and read back complete",
+          "[setup-width][coverage][pipeline]") {
+    auto [w, h, scene] = stale_record_case(20000);
     const clr::View first = clr::make_view(scene, clr::kAutoCamera, w, h);
     // The camera moved sideways in its own plane until the sphere's centre lies beyond the edge
     // of the view (a view-space x of 1.3 half-widths at its depth): a slice of it stays inside.
@@ -329,10 +352,8 @@ TEST_CASE("setup widths: culled triangles' stale records are never read, and rea
             if (width == 1) continue;
             INFO("setup width " << width);
             settings.setup_width = width;
-            clr::Renderer twice(test_device());
-            twice.load(scene, settings);
-            twice.render(first);
-            twice.render(second);
+            std::unique_ptr<clr::Renderer> renderer = rendered_twice(scene, settings, first, second);
+            clr::Renderer& twice = *renderer;
             REQUIRE(twice.pipeline().setup_lanes == width);
             CHECK(twice.read_visibility() == want_keys);
             const std::vector<TriSetup> setup = twice.read_tri_setup();
@@ -347,10 +368,7 @@ TEST_CASE("setup widths: a blended draw's culled triangles read by blending are 
           "[setup-width][pipeline]") {
     // blend_pixels reads the record of every triangle of a blended draw. A frame whose view culls
     // triangles that the frame before drew must not blend those triangles' stale records.
-    const bool simulator = running_on_simulator();
-    const int w = simulator ? 48 : 160, h = simulator ? 40 : 96;
-    const std::string spec = simulator ? "sphere:400" : "sphere:4000";
-    clr::Scene scene = clr::make_synthetic_scene(spec, w, h);
+    auto [w, h, scene] = stale_record_case(4000);
     REQUIRE(!scene.materials.empty());
     for (clr::Material& m : scene.materials) {
         m.alpha_mode = clr::AlphaMode::Blend;
@@ -379,11 +397,7 @@ TEST_CASE("setup widths: a blended draw's culled triangles read by blending are 
     for (int width : kSetupWidths) {
         INFO("setup width " << width);
         settings.setup_width = width;
-        clr::Renderer twice(test_device());
-        twice.load(scene, settings);
-        twice.render(first);
-        twice.render(second);
-        CHECK(twice.read_rgba8() == want);
+        CHECK(rendered_twice(scene, settings, first, second)->read_rgba8() == want);
     }
 }
 
