@@ -277,44 +277,24 @@ float4L fetch_texels_lanes(__global const uchar* texels, uint format, uintL inde
                                  format);
 }
 
-/* fetch_texels_lanes at `index` and at index + 1 (the texel to its right, where it lies in the
- * same row) from one load a lane: 16 bytes of 16-bit RGBA, the two 32-bit words from the one
- * holding the texel for the 8-bit formats. The load reaches at most 8 bytes past the last texel:
- * the upload pads the texels by 8 bytes. */
-void fetch_texel_pairs_lanes(__global const uchar* texels, uint format, uintL index, float4L* at,
-                             float4L* right) {
-    if (format == CLR_TEXELS_RGBA16) {
+/* fetch_texels_lanes of 16-bit RGBA at `index` and at index + 1 (the texel to its right, where
+ * it lies in the same row) from one 16-byte load a lane. The load reaches 8 bytes past the last
+ * texel: the upload pads the texels by 8 bytes. (Pairs of 8-bit texels, one 8-byte load a lane,
+ * measured slower than two loads.) */
+void fetch_rgba16_pairs_lanes(__global const uchar* texels, uintL index, float4L* at, float4L* right) {
 #ifdef __ENDIAN_LITTLE__
-        __global const ulong* words = (__global const ulong*)texels;
+    __global const ulong* words = (__global const ulong*)texels;
 #define PAIR_FIRST(i) vload2(0, words + LANE_OF(index, i)).x
 #define PAIR_SECOND(i) vload2(0, words + LANE_OF(index, i)).y
 #else
-        __global const ushort4* rgba = (__global const ushort4*)texels;
+    __global const ushort4* rgba = (__global const ushort4*)texels;
 #define PAIR_FIRST(i) as_ulong(rgba[LANE_OF(index, i)].wzyx)
 #define PAIR_SECOND(i) as_ulong(rgba[LANE_OF(index, i) + 1].wzyx)
 #endif
-        *at = rgba16_channels_lanes((ulongL)PER_LANE(PAIR_FIRST));
-        *right = rgba16_channels_lanes((ulongL)PER_LANE(PAIR_SECOND));
+    *at = rgba16_channels_lanes((ulongL)PER_LANE(PAIR_FIRST));
+    *right = rgba16_channels_lanes((ulongL)PER_LANE(PAIR_SECOND));
 #undef PAIR_FIRST
 #undef PAIR_SECOND
-        return;
-    }
-    uint per_word_log2 = texels_per_word_log2(format), texel_bits = 32u >> per_word_log2;
-    uintL word_index = index >> per_word_log2;
-#ifdef __ENDIAN_LITTLE__
-    __global const uint* words = (__global const uint*)texels; /* the next word in the high half */
-#define PAIR_WORDS(i) as_ulong(vload2(0, words + LANE_OF(word_index, i)))
-#else
-    __global const uchar4* bytes = (__global const uchar4*)texels;
-#define PAIR_WORDS(i)                                     \
-    ((ulong)as_uint(bytes[LANE_OF(word_index, i)].wzyx) | \
-     ((ulong)as_uint(bytes[LANE_OF(word_index, i) + 1].wzyx) << 32))
-#endif
-    ulongL t = (ulongL)PER_LANE(PAIR_WORDS);
-#undef PAIR_WORDS
-    t >>= convert_ulongL((index & ((1u << per_word_log2) - 1u)) * texel_bits);
-    *at = texel8_channels_lanes(convert_uintL(t), format);
-    *right = texel8_channels_lanes(convert_uintL(t >> texel_bits), format);
 }
 
 /* lerp4 and a scale of the channels a format stores: the others stay 0 and cost nothing. */
@@ -434,8 +414,8 @@ float4L sample_level_lanes(__global const uchar* texels, __global const TextureR
               i01 = select(base + as_uintL(t->t01), (uintL)(0u), t->off),
               i11 = select(base + as_uintL(t->t11), (uintL)(0u), t->off);
         if (format == CLR_TEXELS_RGBA16) {
-            fetch_texel_pairs_lanes(texels, format, i00, &t00, &t10);
-            fetch_texel_pairs_lanes(texels, format, i01, &t01, &t11);
+            fetch_rgba16_pairs_lanes(texels, i00, &t00, &t10);
+            fetch_rgba16_pairs_lanes(texels, i01, &t01, &t11);
             intL apart = ~t->off & (t->t10 != t->t00 + 1);
             if (any(apart)) {
                 t10 = select4(t10, fetch_texels_lanes(texels, format, i10), apart);
