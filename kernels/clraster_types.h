@@ -56,8 +56,10 @@
  *                                 primitive: the primitive ids of triangles, segments and points
  *                                 in draw order. Of a culled triangle setup_triangle_groups writes
  *                                 nothing (its empty tri_bounds entry says it is culled, and the
- *                                 frame's kernels read that first); complete_culled_records writes
- *                                 such records for host readback and count_coverage
+ *                                 frame's kernels read that first) unless its draw is blended
+ *                                 (blend_pixels reads every record of a blended draw);
+ *                                 complete_culled_records writes the others for host readback
+ *                                 and count_coverage
  *   tri_attrib  TriAttributes[T]  W setup_triangle_groups or setup_attributes, setup_lines   R shade_pixels,
  *                                 blend_pixels, rasterize_* (alpha test)   barycentric planes; not
  *                                 written for culled triangles, nor the padding
