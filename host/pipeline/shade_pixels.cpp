@@ -38,6 +38,16 @@ static cl::Event launch_shading(Pipeline& p, cl::Kernel& k) {
     return launch_runs(p, k, (size_t(p.params.width) + lanes - 1) / lanes, size_t(p.params.height));
 }
 
+// The shading kernel over p.shaded (not empty): runs of p.shading_lanes pixels aligned as in a
+// whole-frame launch, so every pixel is shaded by the same lanes either way (the same floats).
+static cl::Event launch_shading_rect(Pipeline& p, cl::Kernel& k) {
+    const Pipeline::PixelRect& r = p.shaded;
+    const size_t lanes = size_t(std::max(p.shading_lanes, 1)), first_run = size_t(r.x0) / lanes;
+    const size_t runs = size_t(r.x1) / lanes + 1 - first_run, rows = size_t(r.y1 - r.y0 + 1);
+    if (p.shading_lanes <= 1) return launch_pixels(p, k, runs, rows, first_run, size_t(r.y0));
+    return launch_runs(p, k, runs, rows, first_run, size_t(r.y0));
+}
+
 std::vector<cl::Event> enqueue_shade_pixels(Pipeline& p) {
     ensure_color_buffer(p);
     cl::Kernel& k = p.shading_lanes > 1 ? p.shade_spans : p.shade_pixels;
@@ -51,19 +61,13 @@ std::vector<cl::Event> enqueue_shade_pixels(Pipeline& p) {
     return events;
 }
 
-// Runs of p.shading_lanes pixels aligned as in a whole-frame launch, so every pixel is shaded by
-// the same lanes either way (the same floats).
 std::vector<cl::Event> enqueue_shade_pixels_shaded_rect(Pipeline& p) {
     ensure_color_buffer(p);
     cl::Kernel& k = p.shading_lanes > 1 ? p.shade_spans : p.shade_pixels;
     set_args(k, set_surface_args(p, k), p.visibility, p.color);
     const Pipeline::PixelRect& r = p.shaded;
     if (r.x1 < r.x0 || r.y1 < r.y0) return {};
-    const size_t lanes = size_t(std::max(p.shading_lanes, 1)), first_run = size_t(r.x0) / lanes;
-    const size_t runs = size_t(r.x1) / lanes + 1 - first_run;
-    if (p.shading_lanes <= 1)
-        return {launch_pixels(p, k, runs, size_t(r.y1 - r.y0 + 1), first_run, size_t(r.y0))};
-    return {launch_runs(p, k, runs, size_t(r.y1 - r.y0 + 1), first_run, size_t(r.y0))};
+    return {launch_shading_rect(p, k)};
 }
 
 std::vector<cl::Event> enqueue_shade_pixels_srgb8(Pipeline& p) {
@@ -74,11 +78,7 @@ std::vector<cl::Event> enqueue_shade_pixels_srgb8(Pipeline& p) {
     std::vector<cl::Event> events = enqueue_fill_background_srgb8(p);
     const Pipeline::PixelRect& r = p.shaded;
     if (r.x1 < r.x0 || r.y1 < r.y0) return events;
-    const size_t lanes = size_t(std::max(p.shading_lanes, 1)), first_run = size_t(r.x0) / lanes;
-    const size_t runs = size_t(r.x1) / lanes + 1 - first_run;
-    events.push_back(p.shading_lanes <= 1
-                         ? launch_pixels(p, k, runs, size_t(r.y1 - r.y0 + 1), first_run, size_t(r.y0))
-                         : launch_runs(p, k, runs, size_t(r.y1 - r.y0 + 1), first_run, size_t(r.y0)));
+    events.push_back(launch_shading_rect(p, k));
     return events;
 }
 

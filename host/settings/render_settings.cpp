@@ -185,8 +185,9 @@ std::vector<SettingOption> make_options() {
         "one width whatever the device. Same visibility; colour within the oracle's bound."));
     options.push_back(word_option<int, &RenderSettings::setup_width, setup_width_words>(
         "setup-width",
-        "vertices and triangles per work-item in the vertex transform and triangle setup: 16 or 8 in SIMD vectors on CPUs and 1 "
-        "elsewhere (auto), or one width whatever the device. Bit-identical results at every width."));
+        "vertices and triangles per work-item in the vertex transform and triangle setup: 16 or 8 in "
+        "SIMD vectors on CPUs and 1 elsewhere (auto), or one width whatever the device. Bit-identical "
+        "results at every width."));
     return options;
 }
 
